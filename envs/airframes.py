@@ -1,0 +1,200 @@
+"""Airframe presets as typed data, each with its source.
+
+All quantities are SI (kg, m, s, N, N·m) except the ``pvtol`` preset, which is Hauser's
+normalised PVTOL (m = 1, I = 1, g = 1, dimensionless time) as used by Consolini et al.
+Positions along the body are measured on the body x axis (nose positive) from the centre of mass.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from .aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
+
+
+@dataclass(frozen=True)
+class LiftingSurface:
+    """One lifting surface; its force acts at its aerodynamic centre.
+
+    Attributes:
+        name: label used in ``info`` and logs.
+        area: planform area [m²].
+        x_ac: aerodynamic centre on the body x axis, from the centre of mass [m] (nose positive).
+        coefficients: c_L, c_D model of α.
+        slipstream_area: part of the area washed by the propeller slipstream [m²] (Casau (4)).
+    """
+
+    name: str
+    area: float
+    x_ac: float
+    coefficients: CoefficientModel
+    slipstream_area: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (self.area > 0 and math.isfinite(self.area)):
+            raise ValueError(f"surface {self.name!r}: area must be a positive finite number of m², got {self.area}")
+        if not (0 <= self.slipstream_area <= self.area):
+            raise ValueError(
+                f"surface {self.name!r}: slipstream_area must be in [0, area={self.area}] m², got {self.slipstream_area}"
+            )
+        if not math.isfinite(self.x_ac):
+            raise ValueError(f"surface {self.name!r}: x_ac must be finite, got {self.x_ac}")
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Visual dimensions only (no effect on the dynamics) [m]."""
+
+    fuselage_length: float
+    fuselage_radius: float
+    wing_span: float
+    wing_chord: float
+    tail_span: float
+    tail_chord: float
+    tail_x: float
+    propeller_radius: float
+    nose_x: float
+
+
+@dataclass(frozen=True)
+class Airframe:
+    """A planar tail-sitter.
+
+    Attributes:
+        name, source: preset name and where its numbers come from.
+        mass [kg], inertia_yy [kg·m²]: compiled into the MuJoCo body exactly.
+        gravity [m/s²], air_density [kg/m³].
+        surfaces: lifting surfaces (empty: no aerodynamics).
+        thrust_min, thrust_max [N]; torque_max [N·m] (torque bounds are ±torque_max).
+        propeller_disk_area [m²]: for the slipstream speed ``u_p = sqrt(T / (ρ A_p))`` (Casau (5)).
+        torque_force_coupling [1/m]: Hauser's ε; a pitch torque τ also pushes the body with
+            ``ε τ`` along ``-b`` (body z), as in Consolini et al. (1). Zero for real aircraft.
+        touchdown_speed [m/s]: ground contact faster than this is a crash.
+    """
+
+    name: str
+    source: str
+    mass: float
+    inertia_yy: float
+    gravity: float
+    air_density: float
+    surfaces: tuple[LiftingSurface, ...]
+    thrust_min: float
+    thrust_max: float
+    torque_max: float
+    geometry: Geometry
+    propeller_disk_area: float | None = None
+    torque_force_coupling: float = 0.0
+    touchdown_speed: float = 2.0
+    notes: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "inertia_yy", "gravity", "thrust_max", "torque_max", "touchdown_speed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"airframe {self.name!r}: {name} must be positive and finite, got {value}")
+        if not (math.isfinite(self.air_density) and self.air_density >= 0):
+            raise ValueError(f"airframe {self.name!r}: air_density must be >= 0, got {self.air_density}")
+        if not (0 <= self.thrust_min < self.thrust_max):
+            raise ValueError(
+                f"airframe {self.name!r}: need 0 <= thrust_min < thrust_max, got {self.thrust_min}, {self.thrust_max}"
+            )
+        if any(s.slipstream_area > 0 for s in self.surfaces) and not self.propeller_disk_area:
+            raise ValueError(f"airframe {self.name!r}: a slipstream area needs propeller_disk_area > 0")
+        if not math.isfinite(self.torque_force_coupling):
+            raise ValueError(f"airframe {self.name!r}: torque_force_coupling must be finite")
+
+    @property
+    def weight(self) -> float:
+        """m g [N]."""
+        return self.mass * self.gravity
+
+    def with_changes(self, **changes) -> "Airframe":
+        """A copy with some fields replaced (e.g. for model-mismatch sweeps)."""
+        return replace(self, **changes)
+
+
+PUCCI = Airframe(
+    name="pucci",
+    source="Pucci et al., Section V: m = 10 kg, Σ = 1 m², ρ = 1.292 kg/m³, NACA 0021 at Re = 160e3 (23), "
+    "point-mass aerodynamics at the CoM, thrust along the zero-lift line (δ = 0).",
+    mass=10.0,
+    inertia_yy=1.0,
+    gravity=9.81,
+    air_density=1.292,
+    surfaces=(LiftingSurface("wing", area=1.0, x_ac=0.0, coefficients=NACA0021_RE160K),),
+    thrust_min=0.0,
+    thrust_max=3.0 * 10.0 * 9.81,
+    torque_max=200.0,
+    geometry=Geometry(
+        fuselage_length=1.6, fuselage_radius=0.09, wing_span=2.2, wing_chord=0.455,
+        tail_span=0.8, tail_chord=0.2, tail_x=-0.7, propeller_radius=0.35, nose_x=0.8,
+    ),
+    touchdown_speed=2.0,
+    notes="Pucci gives no inertia, thrust or torque limits: I_yy = 1 kg·m² (a 10 kg, 2.2 m span airframe), "
+    "thrust up to 3 m g, and ±200 N·m so that an inner rate loop can follow the ~12 rad/s pitch-rate burst "
+    "the thrust-direction controller commands when the equilibrium orientation jumps.",
+)
+
+CASAU = Airframe(
+    name="casau",
+    source="Casau et al., Section VII-A: m = 1.64 kg, I_yy = 0.08 kg·m², A_w = 0.29 m², b = 1.07 m, "
+    "ρ = 1.225 kg/m³, g = 9.81, x_ac,hs = -0.56 m, A_hs = 0.0575 m², A_p = 0.0415 m², A_p,hs = 0.0155 m²; "
+    "lift/drag: Beard & McLain blend with the constants of Fig. 11 (NACA 0025, Re = 80e3).",
+    mass=1.64,
+    inertia_yy=0.08,
+    gravity=9.81,
+    air_density=1.225,
+    surfaces=(
+        LiftingSurface("wing", area=0.29, x_ac=0.0, coefficients=CASAU_NACA0025),
+        LiftingSurface(
+            "stabiliser", area=0.0575, x_ac=-0.56, coefficients=CASAU_NACA0025, slipstream_area=0.0155
+        ),
+    ),
+    thrust_min=0.0,
+    thrust_max=2.5 * 1.64 * 9.81,
+    torque_max=2.0,
+    propeller_disk_area=0.0415,
+    geometry=Geometry(
+        fuselage_length=1.0, fuselage_radius=0.045, wing_span=1.07, wing_chord=0.271,
+        tail_span=0.4, tail_chord=0.144, tail_x=-0.56, propeller_radius=0.115, nose_x=0.35,
+    ),
+    touchdown_speed=1.5,
+    notes="The wing's aerodynamic centre is at the CoM (Casau puts the aerodynamic moment on the tail only). "
+    "The pitch-torque action is the elevator moment (Casau's 'torque as input'); the stabiliser's own lift "
+    "and drag at α act at x_ac,hs with their moment. Thrust up to 2.5 m g and ±2 N·m are our choices.",
+)
+
+PVTOL = Airframe(
+    name="pvtol",
+    source="Consolini et al. (1), Hauser's normalised PVTOL: m = 1, I = 1 (μ = 1), g = 1, ε = 1 (μ/ε = 1 as in "
+    "their Section 5); no aerodynamics.",
+    mass=1.0,
+    inertia_yy=1.0,
+    gravity=1.0,
+    air_density=0.0,
+    surfaces=(),
+    thrust_min=0.0,
+    thrust_max=4.0,
+    torque_max=4.0,
+    torque_force_coupling=1.0,
+    geometry=Geometry(
+        fuselage_length=0.25, fuselage_radius=0.05, wing_span=0.8, wing_chord=0.12,
+        tail_span=0.0, tail_chord=0.0, tail_x=0.0, propeller_radius=0.12, nose_x=0.12,
+    ),
+    touchdown_speed=0.5,
+    notes="Normalised units throughout (g = 1). The thrust and torque bounds are our choices.",
+)
+
+AIRFRAMES: dict[str, Airframe] = {a.name: a for a in (PUCCI, CASAU, PVTOL)}
+
+
+def get_airframe(airframe: str | Airframe) -> Airframe:
+    """Look up a preset by name (``pucci``, ``casau``, ``pvtol``) or pass an :class:`Airframe` through."""
+    if isinstance(airframe, Airframe):
+        return airframe
+    try:
+        return AIRFRAMES[airframe]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown airframe {airframe!r}; expected one of {sorted(AIRFRAMES)} or an Airframe") from None
