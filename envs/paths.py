@@ -1,0 +1,458 @@
+"""Closed planar paths in the world (x, z) plane, parametrised by arc length.
+
+Used by the ``PathFollowing`` task and by Consolini et al.'s path-following controller
+(``consolini-pvtol-path-following.txt``). Every path is a regular Jordan curve traversed
+counter-clockwise; all public functions take the **arc length** ``s`` [m] (any real number, taken
+modulo the length ``L``) and accept a float or an array:
+
+- ``point(s)`` -> (x, z); ``tangent(s)`` -> unit tangent σ'(s) (direction of travel);
+- ``normal(s)`` -> unit normal, the tangent rotated by +90°, i.e. to the LEFT of travel
+  (towards the inside of a counter-clockwise curve); it is Consolini's τ = R_{π/2} σ' of (26);
+- ``curvature(s)`` -> signed curvature κ = φ' [1/m] (positive when turning left);
+- ``curvature_derivative(s)`` -> dκ/ds = φ'' [1/m²] (needed by f'' in Consolini (18));
+- ``tangent_angle(s)`` -> φ(s) = atan2(t_z, t_x) in [-π, π) (Consolini's φ, defined mod 2π);
+- ``project(x, z, s_guess=None)`` -> :class:`Projection`, the closest point of the path.
+
+How arc length is computed
+--------------------------
+Each path has a smooth T-periodic parametrisation σ̂(t) (not unit speed, except the circle)
+with closed-form derivatives up to third order. At construction the arc-length function
+g(t) = ∫_0^t |σ̂'| dτ (Consolini (25)) is integrated with 8-point Gauss–Legendre on each of
+N = 2048 equal t-intervals (error ~1e-13 on these curves), giving L = g(T). Two periodic cubic
+Hermite tables are then built, both using the exact derivative at each knot:
+s(t) on uniform t-knots (slope |σ̂'(t)|) and its inverse t(s) on uniform s-knots (knots found
+by Newton on g(t) = s, slope 1/|σ̂'|). Their interpolation error is below 1e-10 m. Geometry at
+arc length s is σ̂ and its derivatives evaluated at t(s), so points lie exactly on the curve.
+
+Projection (Consolini Section 5.1, (24)–(27))
+---------------------------------------------
+``project`` minimises |p - σ̂(t)|² over t: without ``s_guess``, a global search over 512
+precomputed curve samples picks the closest one; with ``s_guess``, the search starts at
+t(s_guess). Newton's method on (p - σ̂)·σ̂' = 0 then refines t (steps are limited to one grid
+spacing; where the Newton denominator is not positive, a Gauss–Newton step is used instead).
+``s = g(t*)`` follows from the table, ``signed_distance = (p - point)·normal`` (Consolini's ξ1 of
+(26), positive to the left of travel). A warm start is only a local search: pass ``s_guess``
+only when it is known to be close (e.g. the previous control step).
+
+Symmetry (Consolini Assumption 1 (i))
+-------------------------------------
+All three presets are symmetric about the vertical line x = x_c (``symmetry_axis_x``). The
+lowest point on that axis has φ = 0; its arc length is ``theta0``. For the circle and the Cassini
+oval s = 0 is the right-most point (t = 0), so θ0 = [-L/4]_L = 3L/4 as in the paper; for the
+spline s = 0 is the first interpolation point (4, 0) and θ0 is the arc length of (0, -2)
+(not 3L/4, since the spline is not symmetric about the horizontal axis).
+Assumption 1 (ii), the curvature condition (3), is :meth:`Path.satisfies_curvature_condition`.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+_N_TABLE = 2048
+_N_SEARCH = 512
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Closest point of a path to a query point p = (x, z).
+
+    Attributes:
+        s: arc length of the closest point, in [0, L) [m].
+        point: the closest point σ(s), world (x, z) [m].
+        tangent: unit tangent at s (direction of travel).
+        normal: unit normal at s, tangent rotated +90° (left of travel).
+        curvature: signed curvature at s [1/m].
+        signed_distance: (p - point)·normal [m], positive to the left of travel.
+    """
+
+    s: float
+    point: np.ndarray
+    tangent: np.ndarray
+    normal: np.ndarray
+    curvature: float
+    signed_distance: float
+
+
+class _PeriodicHermite:
+    """Periodic cubic Hermite interpolant on uniform knots: y(u) = slope·u + r(u), r periodic."""
+
+    def __init__(self, period: float, values: np.ndarray, derivatives: np.ndarray, slope: float) -> None:
+        self.period = float(period)
+        self.n = len(values)
+        self.h = self.period / self.n
+        knots = np.arange(self.n) * self.h
+        self.r = np.append(values - slope * knots, values[0])  # residual, periodic
+        self.dr = np.append(derivatives - slope, derivatives[0] - slope)
+        self.slope = float(slope)
+
+    def __call__(self, u):
+        u = np.asarray(u, dtype=float)
+        um = np.mod(u, self.period)
+        k = np.minimum((um / self.h).astype(int), self.n - 1)
+        tau = um / self.h - k
+        h00 = (1 + 2 * tau) * (1 - tau) ** 2
+        h10 = tau * (1 - tau) ** 2
+        h01 = tau**2 * (3 - 2 * tau)
+        h11 = tau**2 * (tau - 1)
+        r = h00 * self.r[k] + h10 * self.h * self.dr[k] + h01 * self.r[k + 1] + h11 * self.h * self.dr[k + 1]
+        return self.slope * um + r
+
+    def scalar(self, u: float) -> float:
+        """Fast path for one float (no numpy overhead); u taken modulo the period."""
+        um = u % self.period
+        k = min(int(um / self.h), self.n - 1)
+        tau = um / self.h - k
+        t1 = 1.0 - tau
+        r = ((1 + 2 * tau) * t1 * t1 * self.r[k] + tau * t1 * t1 * self.h * self.dr[k]
+             + tau * tau * (3 - 2 * tau) * self.r[k + 1] + tau * tau * (tau - 1) * self.h * self.dr[k + 1])
+        return self.slope * um + float(r)
+
+
+class Path(ABC):
+    """A closed, counter-clockwise, regular planar curve in the world (x, z) plane.
+
+    Subclasses give a T-periodic parametrisation σ̂(t) through :meth:`_derivs`; this class builds
+    the arc-length tables and implements everything else in terms of arc length s.
+    """
+
+    name: str = "path"
+    #: Period T of the raw parameter t.
+    period: float
+    #: Raw parameter of the symmetry point (lowest point on the symmetry axis, φ = 0).
+    _t_symmetry: float
+    #: x of the vertical symmetry axis [m].
+    symmetry_axis_x: float
+
+    def __init__(self) -> None:
+        T = self.period
+        h = T / _N_TABLE
+        knots = np.arange(_N_TABLE) * h
+        # Gauss–Legendre on each interval [t_k, t_k + h].
+        nodes = knots[:, None] + 0.5 * h * (_GL_NODES[None, :] + 1.0)
+        speed = self._speed(nodes.ravel()).reshape(nodes.shape)
+        pieces = 0.5 * h * speed @ _GL_WEIGHTS
+        s_knots = np.concatenate([[0.0], np.cumsum(pieces)[:-1]])
+        self.length = float(np.sum(pieces))
+        if not (self.length > 0 and math.isfinite(self.length)):
+            raise ValueError(f"path {self.name!r}: length must be positive and finite, got {self.length}")
+        speed_knots = self._speed(knots)
+        self._s_of_t = _PeriodicHermite(T, s_knots, speed_knots, self.length / T)
+        # Inverse table: t at uniform arc-length knots, by Newton on g(t) = s.
+        L = self.length
+        s_u = np.arange(_N_TABLE) * (L / _N_TABLE)
+        t_u = s_u * (T / L)
+        for _ in range(30):
+            err = self._s_of_t(t_u) - s_u
+            err = np.mod(err + 0.5 * L, L) - 0.5 * L
+            t_u = t_u - err / self._speed(t_u)
+            if np.max(np.abs(err)) < 1e-13 * L:
+                break
+        self._t_of_s = _PeriodicHermite(L, np.mod(t_u, T), 1.0 / self._speed(t_u), T / L)
+        # Global-search grid.
+        self._search_t = np.arange(_N_SEARCH) * (T / _N_SEARCH)
+        x, z = self._derivs(self._search_t, np)[:2]
+        self._search_xz = np.stack([x, z], axis=1)
+        self.theta0 = float(self._s_of_t(self._t_symmetry)) % L
+
+    # --- parametrisation (subclasses) -----------------------------------------------------------
+
+    @abstractmethod
+    def _derivs(self, t, xp):
+        """σ̂ and its derivatives at raw parameter t: (x, z, x', z', x'', z'', x''', z''').
+
+        ``xp`` is ``math`` (t a float) or ``numpy`` (t an array).
+        """
+
+    def _speed(self, t: np.ndarray) -> np.ndarray:
+        d = self._derivs(np.asarray(t, dtype=float), np)
+        return np.hypot(d[2], d[3])
+
+    def t_of_s(self, s):
+        """Raw parameter t of arc length s (array or float)."""
+        return self._t_of_s(s)
+
+    def s_of_t(self, t):
+        """Arc length s in [0, L) of raw parameter t (Consolini's g(t), (25))."""
+        return np.mod(self._s_of_t(t), self.length)
+
+    # --- geometry as functions of arc length ---------------------------------------------------
+
+    def _at(self, s):
+        t = self._t_of_s(s)
+        return self._derivs(t, np)
+
+    def point(self, s) -> np.ndarray:
+        """σ(s): world (x, z) [m], shape (2,) or (n, 2)."""
+        x, z = self._at(s)[:2]
+        return np.stack([x, z], axis=-1)
+
+    def tangent(self, s) -> np.ndarray:
+        """Unit tangent σ'(s), shape (2,) or (n, 2)."""
+        d = self._at(s)
+        v = np.hypot(d[2], d[3])
+        return np.stack([d[2] / v, d[3] / v], axis=-1)
+
+    def normal(self, s) -> np.ndarray:
+        """Unit normal R_{+90°} σ'(s) (left of travel), shape (2,) or (n, 2)."""
+        t = self.tangent(s)
+        return np.stack([-t[..., 1], t[..., 0]], axis=-1)
+
+    def tangent_angle(self, s):
+        """φ(s) = angle of the tangent from world +x [rad], in [-π, π)."""
+        d = self._at(s)
+        phi = np.arctan2(d[3], d[2])
+        return np.mod(phi + np.pi, 2 * np.pi) - np.pi
+
+    def curvature(self, s):
+        """Signed curvature κ(s) = φ'(s) [1/m], positive turning left."""
+        d = self._at(s)
+        return _curvature(d)
+
+    def curvature_derivative(self, s):
+        """dκ/ds = φ''(s) [1/m²]."""
+        d = self._at(s)
+        return _curvature_derivative(d)
+
+    def geometry_at(self, s: float) -> tuple[float, float, float, float, float, float, float]:
+        """Everything at one arc length s (float, fast): (x, z, t_x, t_z, φ, κ, dκ/ds)."""
+        t = self._t_of_s.scalar(float(s))
+        d = self._derivs(t, math)
+        v = math.hypot(d[2], d[3])
+        tx, tz = d[2] / v, d[3] / v
+        return d[0], d[1], tx, tz, math.atan2(tz, tx), _curvature(d), _curvature_derivative(d)
+
+    # --- Assumption 1 --------------------------------------------------------------------------
+
+    def max_abs_curvature(self, n: int = 4096) -> float:
+        """max |κ| over n equally spaced arc lengths [1/m]."""
+        return float(np.max(np.abs(self.curvature(np.arange(n) * (self.length / n)))))
+
+    def curvature_limit(self, mu_over_eps: float) -> float:
+        """Right-hand side of Consolini (3): sqrt((2π/L)² + (μ/ε)²) [1/m]."""
+        if not (mu_over_eps > 0 and math.isfinite(mu_over_eps)):
+            raise ValueError(f"mu_over_eps must be positive and finite, got {mu_over_eps}")
+        return math.hypot(2 * math.pi / self.length, mu_over_eps)
+
+    def satisfies_curvature_condition(self, mu_over_eps: float) -> bool:
+        """Consolini Assumption 1 (ii), (3): |φ'(s)| < sqrt((2π/L)² + (μ/ε)²) for all s."""
+        return self.max_abs_curvature() < self.curvature_limit(mu_over_eps)
+
+    # --- projection ------------------------------------------------------------------------------
+
+    def project(self, x: float, z: float, s_guess: float | None = None) -> Projection:
+        """Closest point of the path to (x, z) [m]; see the module docstring (Section 5.1)."""
+        x, z = float(x), float(z)
+        if not (math.isfinite(x) and math.isfinite(z)):
+            raise ValueError(f"project needs finite (x, z), got ({x}, {z})")
+        T = self.period
+        if s_guess is None:
+            d2 = (self._search_xz[:, 0] - x) ** 2 + (self._search_xz[:, 1] - z) ** 2
+            t = float(self._search_t[int(np.argmin(d2))])
+        else:
+            s_guess = float(s_guess)
+            if not math.isfinite(s_guess):
+                raise ValueError(f"s_guess must be finite or None, got {s_guess}")
+            t = self._t_of_s.scalar(s_guess)
+        max_step = T / 32 if s_guess is not None else T / _N_SEARCH
+        derivs = self._derivs
+        for _ in range(30):
+            d = derivs(t, math)
+            ex, ez = x - d[0], z - d[1]
+            grad = ex * d[2] + ez * d[3]  # (p - σ̂)·σ̂' ; zero at the closest point
+            speed2 = d[2] * d[2] + d[3] * d[3]
+            hess = speed2 - (ex * d[4] + ez * d[5])  # -d/dt of grad
+            step = grad / hess if hess > 1e-3 * speed2 else grad / speed2
+            step = max(-max_step, min(max_step, step))
+            t += step
+            if abs(step) < 1e-13 * T:
+                break
+        t %= T
+        d = derivs(t, math)
+        v = math.hypot(d[2], d[3])
+        tx, tz = d[2] / v, d[3] / v
+        dist = (x - d[0]) * (-tz) + (z - d[1]) * tx
+        s = self._s_of_t.scalar(t) % self.length
+        return Projection(
+            s=s,
+            point=np.array([d[0], d[1]]),
+            tangent=np.array([tx, tz]),
+            normal=np.array([-tz, tx]),
+            curvature=_curvature(d),
+            signed_distance=dist,
+        )
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r}, length={self.length:.6g})"
+
+
+def _curvature(d):
+    x1, z1, x2, z2 = d[2], d[3], d[4], d[5]
+    v2 = x1 * x1 + z1 * z1
+    return (x1 * z2 - z1 * x2) / v2**1.5
+
+
+def _curvature_derivative(d):
+    x1, z1, x2, z2, x3, z3 = d[2], d[3], d[4], d[5], d[6], d[7]
+    v2 = x1 * x1 + z1 * z1
+    v = v2**0.5
+    cross = x1 * z2 - z1 * x2
+    dk_dt = (x1 * z3 - z1 * x3) / v2**1.5 - 3.0 * cross * (x1 * x2 + z1 * z2) / v2**2.5
+    return dk_dt / v
+
+
+def _sqrt_derivs(q, q1, q2, q3, xp):
+    """w = sqrt(q) and dw/dt, d²w/dt², d³w/dt³ from q and its derivatives."""
+    w = xp.sqrt(q)
+    w1 = q1 / (2 * w)
+    w2 = q2 / (2 * w) - q1 * q1 / (4 * w**3)
+    w3 = q3 / (2 * w) - q2 * w1 / (2 * w * w) - q1 * q2 / (2 * w**3) + 3 * q1 * q1 * w1 / (4 * w**4)
+    return w, w1, w2, w3
+
+
+class Circle(Path):
+    """Circle of radius r [m] about ``center``, counter-clockwise; σ̂(t) = c + r(cos(t/r), sin(t/r)).
+
+    t is already arc length (T = L = 2πr); s = 0 at the right-most point, θ0 = 3L/4 (bottom).
+    Curvature 1/r everywhere.
+    """
+
+    name = "circle"
+
+    def __init__(self, radius: float = 1.0, center: tuple[float, float] = (0.0, 0.0)) -> None:
+        if not (radius > 0 and math.isfinite(radius)):
+            raise ValueError(f"Circle radius must be positive and finite [m], got {radius}")
+        cx, cz = (float(c) for c in center)
+        if not (math.isfinite(cx) and math.isfinite(cz)):
+            raise ValueError(f"Circle center must be finite, got {center}")
+        self.radius = float(radius)
+        self.center = (cx, cz)
+        self.period = 2 * math.pi * self.radius
+        self._t_symmetry = 0.75 * self.period
+        self.symmetry_axis_x = cx
+        super().__init__()
+
+    def _derivs(self, t, xp):
+        r = self.radius
+        c, s = xp.cos(t / r), xp.sin(t / r)
+        return (self.center[0] + r * c, self.center[1] + r * s, -s, c, -c / r, -s / r, s / r**2, -c / r**2)
+
+
+class PeriodicCubicSpline(Path):
+    """Periodic cubic spline through ``points`` (closed, counter-clockwise), Consolini Section 5.1.
+
+    Parametrisation: uniform knots t = 0, 1, ..., n (T = n) with periodic end conditions
+    (C² everywhere; curvature is continuous, dκ/ds jumps at the knots). With the paper's points
+    this gives L = 22.068 and max curvature 0.728 (paper: L = 22.06, max curvature < 0.75);
+    chord-length knots give L = 22.067 but max curvature 0.666, centripetal L = 22.027.
+    s = 0 at the first point. The default points are symmetric about x = 0; θ0 is the arc
+    length of the lowest point on that axis, (0, -2).
+    """
+
+    name = "spline"
+
+    def __init__(self, points=((4.0, 0.0), (0.0, 4.0), (-4.0, 0.0), (0.0, -2.0))) -> None:
+        from scipy.interpolate import CubicSpline
+
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 3 or not np.all(np.isfinite(pts)):
+            raise ValueError(f"PeriodicCubicSpline needs >= 3 finite (x, z) points, got {points!r}")
+        n = pts.shape[0]
+        area2 = float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
+        if area2 <= 0:
+            raise ValueError("PeriodicCubicSpline points must go round counter-clockwise")
+        self.points = pts
+        cs = CubicSpline(np.arange(n + 1, dtype=float), np.vstack([pts, pts[:1]]), bc_type="periodic")
+        self._coef = np.asarray(cs.c)  # (4, n, 2): coefficient of (t - k)^(3 - i)
+        self._coef_list = self._coef.transpose(1, 2, 0).tolist()  # [k][dim][i] for the scalar path
+        self.period = float(n)
+        axis_x = 0.5 * (pts[:, 0].min() + pts[:, 0].max())
+        on_axis = np.flatnonzero(np.abs(pts[:, 0] - axis_x) < 1e-12)
+        self.symmetry_axis_x = float(axis_x)
+        self._t_symmetry = float(on_axis[np.argmin(pts[on_axis, 1])]) if on_axis.size else 0.0
+        super().__init__()
+
+    def _derivs(self, t, xp):
+        n = self._coef.shape[1]
+        if xp is math:
+            tm = t % n
+            k = min(int(tm), n - 1)
+            u = tm - k
+            (a0, b0, c0, d0), (a1, b1, c1, d1) = self._coef_list[k]
+            x = ((a0 * u + b0) * u + c0) * u + d0
+            z = ((a1 * u + b1) * u + c1) * u + d1
+            return (x, z, (3 * a0 * u + 2 * b0) * u + c0, (3 * a1 * u + 2 * b1) * u + c1,
+                    6 * a0 * u + 2 * b0, 6 * a1 * u + 2 * b1, 6 * a0, 6 * a1)
+        t = np.asarray(t, dtype=float)
+        tm = np.mod(t, n)
+        k = np.minimum(tm.astype(int), n - 1)
+        u = tm - k
+        a, b, c, d = (self._coef[i][k] for i in range(4))  # each (..., 2)
+        u2 = u[..., None]
+        p = ((a * u2 + b) * u2 + c) * u2 + d
+        p1 = (3 * a * u2 + 2 * b) * u2 + c
+        p2 = 6 * a * u2 + 2 * b
+        p3 = 6 * a + 0 * u2
+        return (p[..., 0], p[..., 1], p1[..., 0], p1[..., 1], p2[..., 0], p2[..., 1], p3[..., 0], p3[..., 1])
+
+
+class CassiniOval(Path):
+    """Cassini oval {(x² + z² + a²)² - 4a²x² = b⁴}, b > a (one loop), Consolini (28).
+
+    σ̂(t) = R(t)(cos t, sin t), R(t) = sqrt(a² cos 2t + sqrt(b⁴ - a⁴ sin² 2t)), T = 2π; s = 0 at
+    the right-most point, counter-clockwise. Symmetric about x = 0, θ0 = [-L/4]_L = 3L/4 (bottom).
+    With a = 3, b = 3.15: L = 21.518 (paper: 21.518).
+    """
+
+    name = "cassini"
+
+    def __init__(self, a: float = 3.0, b: float = 1.05 * 3.0) -> None:
+        if not (a > 0 and b > a and math.isfinite(b)):
+            raise ValueError(f"CassiniOval needs 0 < a < b (one closed loop), got a={a}, b={b}")
+        self.a, self.b = float(a), float(b)
+        self.period = 2 * math.pi
+        self._t_symmetry = 1.5 * math.pi
+        self.symmetry_axis_x = 0.0
+        super().__init__()
+
+    def cartesian_residual(self, x, z):
+        """γ(x, z) = (x² + z² + a²)² - 4a²x² - b⁴ (zero on the oval), Consolini Section 5.2."""
+        a2 = self.a**2
+        return (np.asarray(x) ** 2 + np.asarray(z) ** 2 + a2) ** 2 - 4 * a2 * np.asarray(x) ** 2 - self.b**4
+
+    def _derivs(self, t, xp):
+        a2, a4, b4 = self.a**2, self.a**4, self.b**4
+        c2, s2, c4, s4 = xp.cos(2 * t), xp.sin(2 * t), xp.cos(4 * t), xp.sin(4 * t)
+        # q = b⁴ - a⁴ sin² 2t = b⁴ - a⁴/2 + (a⁴/2) cos 4t
+        q = b4 - 0.5 * a4 + 0.5 * a4 * c4
+        w, w1, w2, w3 = _sqrt_derivs(q, -2 * a4 * s4, -8 * a4 * c4, 32 * a4 * s4, xp)
+        u, u1, u2, u3 = a2 * c2 + w, -2 * a2 * s2 + w1, -4 * a2 * c2 + w2, 8 * a2 * s2 + w3
+        R, R1, R2, R3 = _sqrt_derivs(u, u1, u2, u3, xp)
+        c, s = xp.cos(t), xp.sin(t)
+        x = R * c
+        z = R * s
+        x1 = R1 * c - R * s
+        z1 = R1 * s + R * c
+        x2 = R2 * c - 2 * R1 * s - R * c
+        z2 = R2 * s + 2 * R1 * c - R * s
+        x3 = R3 * c - 3 * R2 * s - 3 * R1 * c + R * s
+        z3 = R3 * s + 3 * R2 * c - 3 * R1 * s - R * c
+        return x, z, x1, z1, x2, z2, x3, z3
+
+
+PATH_NAMES = ("circle", "spline", "cassini")
+
+
+def make_path(name: "str | Path") -> Path:
+    """A preset by name (``circle``: unit circle, ``spline``: Consolini Section 5.1,
+    ``cassini``: Consolini Section 5.2) or a :class:`Path` passed through."""
+    if isinstance(name, Path):
+        return name
+    factories = {"circle": Circle, "spline": PeriodicCubicSpline, "cassini": CassiniOval}
+    if name not in factories:
+        raise ValueError(f"unknown path {name!r}; expected one of {list(PATH_NAMES)} or a Path")
+    return factories[name]()
