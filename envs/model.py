@@ -1,0 +1,89 @@
+"""Build the MuJoCo model of an airframe from the one MJCF template in ``assets/``.
+
+``mujoco.MjSpec`` sets the mass and inertia of the aircraft body exactly to the preset's, the
+gravity, the physics timestep, the torque-force coupling, and adds the visual and collision
+geometry (fuselage, wing, stabiliser, fin, propeller) scaled from :class:`Geometry`.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+
+import mujoco
+
+from .airframes import Airframe
+
+TEMPLATE = "tailsitter.xml"
+
+
+def template_xml() -> str:
+    """The MJCF template shipped in ``tailsitter.assets``."""
+    return resources.files("tailsitter.assets").joinpath(TEMPLATE).read_text()
+
+
+def _add_geom(body, name, gtype, size, pos, material, collide, euler=None, fromto=None):
+    geom = body.add_geom()
+    geom.name = name
+    geom.type = gtype
+    geom.size = size
+    if fromto is not None:
+        geom.fromto = fromto
+    else:
+        geom.pos = pos
+    if euler is not None:
+        geom.alt.euler = euler
+    geom.material = material
+    geom.contype = 1 if collide else 0
+    geom.conaffinity = 0
+    geom.group = 0 if collide else 1
+    return geom
+
+
+def build_spec(airframe: Airframe, physics_dt: float) -> mujoco.MjSpec:
+    """MjSpec of the world with ``airframe``, integrated with semi-implicit Euler at ``physics_dt`` [s]."""
+    if not (math.isfinite(physics_dt) and physics_dt > 0):
+        raise ValueError(f"physics_dt must be a positive number of seconds, got {physics_dt}")
+    spec = mujoco.MjSpec.from_string(template_xml())
+    spec.option.timestep = physics_dt
+    spec.option.gravity = [0.0, 0.0, -airframe.gravity]
+    body = spec.body("aircraft")
+    body.mass = airframe.mass
+    body.inertia = [airframe.inertia_yy, airframe.inertia_yy, airframe.inertia_yy]
+    body.ipos = [0.0, 0.0, 0.0]
+    body.explicitinertial = True
+
+    g = airframe.geometry
+    gtype = mujoco.mjtGeom
+    half = g.fuselage_length / 2
+    fus_front = g.nose_x
+    fus_back = g.nose_x - g.fuselage_length
+    _add_geom(body, "fuselage", gtype.mjGEOM_CAPSULE, [g.fuselage_radius, 0, 0], None, "airframe", True,
+              fromto=[fus_back, 0, 0, fus_front, 0, 0])
+    wing_thickness = max(0.12 * g.wing_chord, 0.01)
+    _add_geom(body, "wing", gtype.mjGEOM_BOX, [g.wing_chord / 2, g.wing_span / 2, wing_thickness / 2],
+              [0.0, 0.0, 0.0], "wing", True)
+    if g.tail_span > 0:
+        _add_geom(body, "stabiliser", gtype.mjGEOM_BOX, [g.tail_chord / 2, g.tail_span / 2, 0.006],
+                  [g.tail_x, 0, 0], "tail", False)
+        _add_geom(body, "fin", gtype.mjGEOM_BOX, [g.tail_chord / 2, 0.006, g.tail_span / 4],
+                  [g.tail_x, 0, g.tail_span / 4], "tail", False)
+    # Propeller disc in the body y-z plane at the nose (cylinder axis along body x).
+    _add_geom(body, "propeller", gtype.mjGEOM_CYLINDER, [g.propeller_radius, 0.006, 0],
+              [g.nose_x + 0.02, 0, 0], "propeller", False, euler=[0, math.pi / 2, 0])
+    # Landing skids at the tail so that the tail-sitter can stand on its tail.
+    for side, y in (("left", 1), ("right", -1)):
+        _add_geom(body, f"skid_{side}", gtype.mjGEOM_SPHERE, [max(0.02, 0.04 * half), 0, 0],
+                  [fus_back, y * 0.35 * g.wing_span, 0], "airframe", True)
+    spec.site("propeller").pos = [g.nose_x, 0, 0]
+    spec.actuator("torque").gear = [0, 0, -airframe.torque_force_coupling, 0, -1, 0]
+    # Scale the chase camera to the aircraft.
+    scale = max(g.wing_span, g.fuselage_length)
+    spec.camera("chase").pos = [0, -6.0 * scale, 0.7 * scale]
+    spec.camera("side").pos = [0, -3.0 * scale, 0]
+    return spec
+
+
+def build_model(airframe: Airframe, physics_dt: float) -> mujoco.MjModel:
+    """Compiled MjModel for ``airframe`` (see :func:`build_spec`)."""
+    return build_spec(airframe, physics_dt).compile()
