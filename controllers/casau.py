@@ -500,6 +500,13 @@ class CasauController(Policy):
         tau_q = q_star_dot - k.k_q * (xi[Q] - q_star) - math.sin(err) / k.gamma2
         return thrust, self.model.torque_for(tau_q, xi)
 
+    def current_reference(self) -> tuple[float, float, float, float] | None:
+        """(u*, w*, q*, θ*) of the transition reference at the controller's clock, or None outside transition."""
+        if self.mode != TRANSITION or self._reference is None:
+            return None
+        xi, _, _ = self._reference(self.time - self._mode_entry_time)
+        return float(xi[U]), float(xi[W]), float(xi[Q]), float(xi[TH])
+
     # --- Policy interface --------------------------------------------------------------------
 
     def control(self, xi: np.ndarray) -> np.ndarray:
