@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from types import ModuleType
 from typing import Protocol, runtime_checkable
 
@@ -27,8 +28,9 @@ import numpy as np
 _TWO_PI = 2.0 * math.pi
 
 
-def _wrap(alpha, xp: ModuleType):
-    return xp.fmod(xp.fmod(alpha + math.pi, _TWO_PI) + _TWO_PI, _TWO_PI) - math.pi
+def _wrap(alpha, xp: ModuleType | None = None):
+    """α wrapped to [-π, π); ``%`` works the same on floats and numpy arrays."""
+    return (alpha + math.pi) % _TWO_PI - math.pi
 
 
 @runtime_checkable
@@ -119,6 +121,12 @@ class BlendedNacaModel(_Model):
     k_lift: float
     k_drag: float
 
+    @cached_property
+    def _sigma_norms(self) -> tuple[float, float]:
+        """Denominators ``1 + tanh(k ᾱ²)`` of (21) for k_L and k_D."""
+        ab2 = self.alpha_bar * self.alpha_bar
+        return 1.0 + math.tanh(self.k_lift * ab2), 1.0 + math.tanh(self.k_drag * ab2)
+
     @property
     def small_angle(self) -> SmallAngleModel:
         return SmallAngleModel(self.c0, self.c2, self.c3)
@@ -128,18 +136,20 @@ class BlendedNacaModel(_Model):
         return FlatPlateModel(self.c0, self.c1)
 
     def _formula(self, alpha, xp):
-        a = _wrap(alpha, xp)
+        a = (alpha + math.pi) % _TWO_PI - math.pi  # _wrap, inlined: this is the per-substep hot path
         s, c = xp.sin(a), xp.cos(a)
         s2, sin2a = s * s, 2.0 * s * c
-        d = (self.c2 - self.c3) * c * c + self.c3
-        cl_small = 0.5 * self.c2 * self.c2 * sin2a / d
-        cd_small = self.c0 + self.c2 * self.c3 * s2 / d
-        cl_large = self.c1 * sin2a
-        cd_large = self.c0 + 2.0 * self.c1 * s2
+        c0, c1, c2, c3 = self.c0, self.c1, self.c2, self.c3
+        d = (c2 - c3) * c * c + c3
+        cl_small = 0.5 * c2 * c2 * sin2a / d
+        cd_small = c0 + c2 * c3 * s2 / d
+        cl_large = c1 * sin2a
+        cd_large = c0 + 2.0 * c1 * s2
         a2 = a * a
         kl, kd, ab2 = self.k_lift, self.k_drag, self.alpha_bar * self.alpha_bar
-        sig_l = (1.0 + xp.tanh(kl * (ab2 - a2))) / (1.0 + math.tanh(kl * ab2))
-        sig_d = (1.0 + xp.tanh(kd * (ab2 - a2))) / (1.0 + math.tanh(kd * ab2))
+        norm_l, norm_d = self._sigma_norms
+        sig_l = (1.0 + xp.tanh(kl * (ab2 - a2))) / norm_l
+        sig_d = (1.0 + xp.tanh(kd * (ab2 - a2))) / norm_d
         return (
             cl_large + (cl_small - cl_large) * sig_l,
             cd_large + (cd_small - cd_large) * sig_d,
@@ -176,7 +186,7 @@ class BeardMcLainModel(_Model):
     k: float = 0.0112
 
     def _formula(self, alpha, xp):
-        a = _wrap(alpha, xp)
+        a = (alpha + math.pi) % _TWO_PI - math.pi  # _wrap, inlined (hot path)
         # exp(M(|a| + a0)) overflows only past |a| ~ 79 rad; a is wrapped to [-pi, pi).
         e_minus = xp.exp(-self.M * (a - self.alpha0))
         e_plus = xp.exp(self.M * (a + self.alpha0))

@@ -157,6 +157,9 @@ class TailSitterEnv(gym.Env):
         self._action_low = np.array([a.thrust_min, -a.torque_max])
         self._action_high = np.array([a.thrust_max, a.torque_max])
         self.action_space = gym.spaces.Box(self._action_low.astype(np.float32), self._action_high.astype(np.float32), dtype=np.float32)
+        self._thrust_bounds = (float(a.thrust_min), float(a.thrust_max))
+        self._torque_max = float(a.torque_max)
+        self._speed = 0.0
         self._action_mid = 0.5 * (self._action_low + self._action_high)
         self._action_half = 0.5 * (self._action_high - self._action_low)
         # normalised action of the hover thrust (zero torque), the reference of the effort term
@@ -202,21 +205,23 @@ class TailSitterEnv(gym.Env):
         self.sim.reset(state, np.random.default_rng(int(wind_seed)))
         self._noise_rng = np.random.default_rng(int(noise_seed))
         true_state = self.sim.state_tuple()
+        self._speed = math.hypot(true_state[3], true_state[4])
         self.task.reset(true_state)
         self._steps = 0
         self._diverged = False
         obs = self._observation(true_state)
         self._last_obs = obs
-        return obs.copy(), self._info(true_state, np.zeros(2), np.zeros(2), False, {}, False, False)
+        return obs.copy(), self._info(true_state, (0.0, 0.0), (0.0, 0.0), False, {}, False, False)
 
     def step(self, action):
         if self._diverged:
             raise RuntimeError("the simulation diverged in the last step; call reset() before stepping again")
-        command = self._validate_action(action)
-        applied = np.minimum(np.maximum(command, self._action_low), self._action_high)
-        clipped = bool(np.any(applied != command))
-        thrust, torque = float(applied[0]), float(applied[1])
-        speed_before = math.hypot(*self.sim._qvel[:2].tolist())
+        thrust_cmd, torque_cmd = self._validate_action(action)
+        thrust = min(max(thrust_cmd, self._thrust_bounds[0]), self._thrust_bounds[1])
+        torque = min(max(torque_cmd, -self._torque_max), self._torque_max)
+        clipped = thrust != thrust_cmd or torque != torque_cmd
+        command, applied = (thrust_cmd, torque_cmd), (thrust, torque)
+        speed_before = self._speed
 
         ok = self.sim.step(thrust, torque)
         self._steps += 1
@@ -227,7 +232,8 @@ class TailSitterEnv(gym.Env):
             self.task.advance(state)
 
         t = self.sim.time
-        crashed = self.sim.in_contact and max(speed_before, math.hypot(state[3], state[4])) > self.airframe.touchdown_speed
+        self._speed = speed = math.hypot(state[3], state[4])
+        crashed = self.sim.in_contact and max(speed_before, speed) > self.airframe.touchdown_speed
         out_of_envelope = self._out_of_envelope(state)
         terminated = crashed or out_of_envelope
         truncated = (not terminated) and self._steps >= self._max_steps
@@ -258,16 +264,18 @@ class TailSitterEnv(gym.Env):
 
     # --- helpers ---------------------------------------------------------------------------
 
-    def _validate_action(self, action) -> np.ndarray:
+    @staticmethod
+    def _validate_action(action) -> tuple[float, float]:
         try:
             command = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"action must be numeric [thrust (N), torque (N·m)], got {action!r}") from None
         if command.shape != (2,):
             raise ValueError(f"action must have shape (2,) = [thrust (N), torque (N·m)], got shape {command.shape}")
-        if not np.all(np.isfinite(command)):
-            raise ValueError(f"action must be finite [thrust (N), torque (N·m)], got {command.tolist()}")
-        return command
+        thrust, torque = command.tolist()
+        if not (math.isfinite(thrust) and math.isfinite(torque)):
+            raise ValueError(f"action must be finite [thrust (N), torque (N·m)], got {[thrust, torque]}")
+        return thrust, torque
 
     def _measured_state(self, state):
         noise = self.sensor_noise
@@ -303,10 +311,10 @@ class TailSitterEnv(gym.Env):
         wx, wz = self.sim.wind_velocity()
         info = {
             "time": t,
-            "thrust_cmd": float(command[0]),
-            "torque_cmd": float(command[1]),
-            "thrust": float(applied[0]),
-            "torque": float(applied[1]),
+            "thrust_cmd": command[0],
+            "torque_cmd": command[1],
+            "thrust": applied[0],
+            "torque": applied[1],
             "action_clipped": clipped,
             "wind": (wx, wz),
             "reward_terms": terms,
@@ -316,7 +324,7 @@ class TailSitterEnv(gym.Env):
             "diverged": False,
             "is_success": self.task.is_success(t, state),
         }
-        surfaces = self.sim.surface_forces()
+        surfaces = self.sim.surface_forces(count=1)
         if surfaces:
             wing = surfaces[0]
             info["alpha"] = wing.alpha
@@ -336,10 +344,10 @@ class TailSitterEnv(gym.Env):
         terms = {"crash": -self.crash_penalty}
         info = {
             "time": self.sim.time,
-            "thrust_cmd": float(command[0]),
-            "torque_cmd": float(command[1]),
-            "thrust": float(applied[0]),
-            "torque": float(applied[1]),
+            "thrust_cmd": command[0],
+            "torque_cmd": command[1],
+            "thrust": applied[0],
+            "torque": applied[1],
             "action_clipped": clipped,
             "reward_terms": terms,
             "crashed": False,

@@ -84,6 +84,7 @@ class Simulator:
         )
         self._thrust = 0.0
         self._torque = 0.0
+        self._warnings = tuple(self.data.warning[w] for w in _BAD_WARNINGS)
 
     # --- state -----------------------------------------------------------------------------
 
@@ -170,8 +171,8 @@ class Simulator:
         return self._warning_count() == warnings_before
 
     def _warning_count(self) -> int:
-        warning = self.data.warning
-        return sum(int(warning[w].number) for w in _BAD_WARNINGS)
+        w_pos, w_vel, w_acc = self._warnings
+        return w_pos.number + w_vel.number + w_acc.number
 
     # --- reporting (not on the hot path) ---------------------------------------------------
 
@@ -180,13 +181,14 @@ class Simulator:
         x, z, *_ = self._qpos.tolist()
         return self.wind.velocity(self.data.time, x, z)
 
-    def surface_forces(self) -> list[SurfaceForces]:
-        """Lift and drag of each surface at the current state, as the last substep applied them."""
+    def surface_forces(self, count: int | None = None) -> list[SurfaceForces]:
+        """Lift and drag of each surface (or of the first ``count``) at the current state, as
+        the aerodynamics of the next substep see them."""
         x, z, th, vx, vz, q = self.state_tuple()
         c, s = math.cos(th), math.sin(th)
         wx, wz = self.wind_velocity()
         out = []
-        for surface, (x_ac, half_rho_area, coefficients) in zip(self.airframe.surfaces, self._surfaces):
+        for surface, (x_ac, half_rho_area, coefficients) in zip(self.airframe.surfaces[:count], self._surfaces):
             ax = vx - q * x_ac * s - wx
             az = vz + q * x_ac * c - wz
             speed = math.hypot(ax, az)

@@ -1,0 +1,32 @@
+# Two commands do all set-up on a fresh machine:
+#   make demo   creates .venv, installs, flies the baseline transition flight, writes a Rerun
+#               recording and a video, prints a summary
+#   make test   installs if needed and runs the whole test suite
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: install test demo bench clean
+
+$(STAMP): pyproject.toml
+	@if [ -f .ci/system-deps.sh ]; then bash .ci/system-deps.sh; fi
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	# torch is pinned (RL extra) to the CPU build; an unpinned torch pulls a multi-GB CUDA build
+	$(PY) -m pip install --quiet -e ".[dev,rl]"
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+demo: $(STAMP)
+	$(PY) -m tailsitter.scripts.demo
+
+bench: $(STAMP)
+	$(PY) -m tailsitter.scripts.bench_throughput
+
+clean:
+	rm -rf $(VENV) build dist *.egg-info out

@@ -1,0 +1,49 @@
+"""The built wheel installs as ``tailsitter`` in a clean venv, finds its MJCF, and makes an env."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import sysconfig
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.timeout(900)
+def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
+    wheel_dir = tmp_path / "dist"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(wheel_dir), str(ROOT)],
+        check=True,
+    )
+    (wheel,) = wheel_dir.glob("tailsitter-*.whl")
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    # Dependencies come from this environment's site-packages through a .pth path entry; the
+    # editable install's finder (a .pth *inside* that directory) is not executed that way, so
+    # only the wheel can provide `tailsitter`.
+    site = Path(subprocess.check_output([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], text=True).strip())
+    (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", str(wheel)], check=True)
+    script = textwrap.dedent(
+        """
+        import importlib.util, pathlib, sys
+        import gymnasium as gym
+        import tailsitter
+        assert pathlib.Path(tailsitter.__file__).resolve().is_relative_to(pathlib.Path(sys.prefix).resolve()), tailsitter.__file__
+        for bare in ("envs", "controllers", "scripts", "assets"):
+            assert importlib.util.find_spec(bare) is None, f"bare top-level module {bare!r} installed"
+        env = gym.make("TailSitter/Transition-v0")
+        obs, info = env.reset(seed=0)
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        print("OK", obs.shape, tailsitter.__file__)
+        """
+    )
+    result = subprocess.run([str(python), "-c", script], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("OK (12,)")
