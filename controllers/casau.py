@@ -244,7 +244,9 @@ class CasauConfig:
     """Everything the hybrid controller needs.
 
     ``dt`` [s]: control period (the controller's clock); ``level_pitch`` [rad]: θ of the level
-    trim (paper: 10°); ``target``: the mode the automaton drives to (``"level"`` or ``"hover"``).
+    trim (paper: 10°); ``target``: the mode the automaton drives to (``"level"`` or ``"hover"``,
+    changeable in flight with :meth:`CasauController.set_target`); ``back_maneuver``: the level ->
+    hover maneuver (None: ours, see :class:`CasauController`).
     """
 
     airframe: Airframe
@@ -299,9 +301,13 @@ class CasauController(Policy):
             phi_theta=m.phi_theta, t_theta=m.t_theta,
         )
         self.reference_to_level = ReferenceTrajectory(self.model, self.maneuver, w0=0.0)
-        self.reference_to_hover = None
-        if config.back_maneuver is not None:
-            self.reference_to_hover = ReferenceTrajectory(self.model, config.back_maneuver, w0=self.level_trim.w)
+        # Level -> hover (Section V: "a pitch up maneuver at constant forward speed"; the speed is
+        # brought down to u = 1 m/s only once the nose is nearly up). Default parameters are ours.
+        back = config.back_maneuver or Maneuver(
+            u0=self.level_trim.u, u_inf=1.0, phi_u=1.0, t_u=3.0,
+            theta0=self.level_trim.theta, theta_inf=math.pi / 2, phi_theta=0.7, t_theta=0.0,
+        )
+        self.reference_to_hover = ReferenceTrajectory(self.model, back, w0=self.level_trim.w)
         self.reset()
 
     @classmethod
@@ -317,6 +323,7 @@ class CasauController(Policy):
     # --- episode state ----------------------------------------------------------------------
 
     def reset(self) -> None:
+        self.target = self.config.target
         self.time = 0.0
         self.mode: str | None = None
         self.mode_history: list[tuple[float, str]] = []
@@ -344,7 +351,13 @@ class CasauController(Policy):
             self._reference = self.reference_to_level if self._going_to_level() else self.reference_to_hover
 
     def _going_to_level(self) -> bool:
-        return self.config.target == LEVEL
+        return self.target == LEVEL
+
+    def set_target(self, target: str) -> None:
+        """Drive the automaton to ``"level"`` or back to ``"hover"`` (Fig. 5's L -> X -> H branch)."""
+        if target not in (LEVEL, HOVER):
+            raise ValueError(f"target must be 'level' or 'hover', got {target!r}")
+        self.target = target
 
     # --- guards ------------------------------------------------------------------------------
 
@@ -413,7 +426,7 @@ class CasauController(Policy):
         elif self.mode == LEVEL:
             if self.level_distance(xi) > g.level_high:
                 self._switch(RECOVERY, xi)
-            elif not self._going_to_level() and self.reference_to_hover is not None:
+            elif not self._going_to_level():
                 xi0, _, _ = self.reference_to_hover(0.0)
                 if self._si_distance(xi, xi0) <= g.epsilon0:
                     self._switch(TRANSITION, xi)

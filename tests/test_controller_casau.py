@@ -245,3 +245,23 @@ def test_script_writes_pngs(tmp_path, capsys):
     assert (tmp_path / "casau_run2.png").stat().st_size > 10_000
     out = capsys.readouterr().out
     assert "paper (VII-A)" in out and "our mode sequence" in out
+
+
+def test_level_to_hover_branch_of_the_automaton():
+    env = gym.make("TailSitter/Transition-v0", airframe=rc.casau_airframe(), sensor_noise="casau",
+                   duration=30.0, altitude=100.0)
+    ctrl = CasauController.from_env(env)
+    obs, _ = env.reset(seed=0, options={"state": {"theta": math.pi / 2}})
+    for k in range(int(30.0 / env.unwrapped.dt)):
+        if k == int(15.0 / env.unwrapped.dt):
+            assert ctrl.mode == "level"
+            ctrl.set_target("hover")
+        action, _ = ctrl.predict(obs)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not terminated
+    assert rc.mode_sequence(ctrl.mode_history) == ["hover", "transition", "level", "transition", "hover"]
+    s = env.unwrapped.state
+    assert abs(s["theta"] - math.pi / 2) < math.radians(3) and math.hypot(s["vx"], s["vz"]) < 0.5
+    with pytest.raises(ValueError):
+        ctrl.set_target("cruise")
+    env.close()
