@@ -20,7 +20,7 @@ import control
 import numpy as np
 from scipy.optimize import least_squares
 
-from .casau_model import NominalModel, TH, U, W, ZC
+from .casau_model import NominalModel, TH, U, W
 
 
 def numerical_jacobians(
@@ -216,5 +216,5 @@ def design_regulator(
 
 __all__ = [
     "LinearRegulator", "Trim", "augment_with_integrators", "bryson", "design_regulator", "hover_trim",
-    "level_trim", "linearize", "lqr_gain", "numerical_jacobians", "ZC",
+    "level_trim", "linearize", "lqr_gain", "numerical_jacobians",
 ]
