@@ -107,7 +107,8 @@ class TailSitterEnv(gym.Env):
     Args:
         task: ``"hover"``, ``"transition"``, ``"recovery"`` or ``"path_following"`` (set by the id).
         airframe: preset name (``"pucci"``, ``"casau"``, ``"pvtol"``) or an :class:`Airframe`.
-        wind: ``None``/``"calm"``, a preset name, a dict spec or a wind model (:mod:`.wind`).
+        wind: ``"default"`` (the task's: light Dryden turbulence for hover, calm otherwise),
+            ``None``/``"calm"``, a preset name, a dict spec or a wind model (:mod:`.wind`).
         sensor_noise: ``None``, ``"casau"``, a dict or a :class:`SensorNoise`.
         control_dt: control period [s]; physics_dt: MuJoCo timestep [s] (control_dt must be a multiple).
         render_mode: ``None`` or ``"rgb_array"`` (off-screen, chase camera).
@@ -122,7 +123,7 @@ class TailSitterEnv(gym.Env):
         self,
         task: str = "hover",
         airframe: str | Airframe | None = None,
-        wind: Any = None,
+        wind: Any = "default",
         sensor_noise: Any = None,
         control_dt: float = 0.02,
         physics_dt: float = 0.002,
@@ -140,7 +141,7 @@ class TailSitterEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.airframe = get_airframe(airframe if airframe is not None else DEFAULT_AIRFRAME[task])
         self.task = make_task(task, self.airframe, **task_options)
-        self.wind = make_wind(wind, dt=physics_dt)
+        self.wind = make_wind(self.task.default_wind if isinstance(wind, str) and wind == "default" else wind, dt=physics_dt)
         self.sensor_noise = make_sensor_noise(sensor_noise)
         self.sim = Simulator(self.airframe, self.wind, physics_dt, control_dt)
         self.envelope = envelope or _ENVELOPES.get(self.airframe.name, _ENVELOPES["pucci"])

@@ -46,6 +46,8 @@ class Task(ABC):
 
     name: str
     observation_names: tuple[str, ...]
+    default_wind: object = None
+    """Wind spec used when the env is made without ``wind`` (see :func:`tailsitter.envs.wind.make_wind`)."""
 
     def __init__(self, airframe: Airframe, config):
         _check_config(config)
@@ -117,6 +119,8 @@ class HoverTask(Task):
 
     name = "hover"
     observation_names = ("x_error", "z_error", "theta_error")
+    # "under disturbances": light MIL-F-8785C turbulence at 20 m (σ_u ≈ 1.4 m/s, σ_w ≈ 0.8 m/s)
+    default_wind = {"type": "dryden", "altitude": 20.0, "w20": "light", "airspeed": 5.0}
 
     def __init__(self, airframe: Airframe, config: HoverConfig | None = None):
         super().__init__(airframe, config or HoverConfig())
