@@ -154,7 +154,7 @@ CASAU = Airframe(
     ),
     thrust_min=0.0,
     thrust_max=2.5 * 1.64 * 9.81,
-    torque_max=2.0,
+    torque_max=4.0,
     propeller_disk_area=0.0415,
     geometry=Geometry(
         fuselage_length=1.0, fuselage_radius=0.045, wing_span=1.07, wing_chord=0.271,
@@ -163,7 +163,9 @@ CASAU = Airframe(
     touchdown_speed=1.5,
     notes="The wing's aerodynamic centre is at the CoM (Casau puts the aerodynamic moment on the tail only). "
     "The pitch-torque action is the elevator moment (Casau's 'torque as input'); the stabiliser's own lift "
-    "and drag at α act at x_ac,hs with their moment. Thrust up to 2.5 m g and ±2 N·m are our choices.",
+    "and drag at α act at x_ac,hs with their moment. Thrust up to 2.5 m g and ±4 N·m are our choices: the level trim alone needs 1.47 N·m "
+    "against the stabiliser's nose-down moment, and Casau's recovery from θ0 = -3π/4 needs ~3.3 N·m (with 2 N·m "
+    "it locks into fast flight and leaves the envelope).",
 )
 
 PVTOL = Airframe(

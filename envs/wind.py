@@ -40,11 +40,12 @@ LOW_ALTITUDE_W20: dict[str, float] = {"light": 15.0 * KNOT, "moderate": 30.0 * K
 """MIL-F-8785C §3.7.3.3 wind speeds at 20 ft (W20) for light / moderate / severe low-altitude
 turbulence: 15, 30, 45 kt, here in m/s."""
 
-CASAU_GUST_START = 1.0
+CASAU_GUST_START = 3.0
 """Start [s] of the ``"casau_gust"`` preset. Casau et al. only say the gust hits "during the
-transition"; with their reference (Fig. 7: Φ_u = 1 s⁻¹, Φ_θ = 0.7 s⁻¹) the aircraft is mid-way
-through the pitch-down 1–2 s after the transition starts at t = 0, when the gust (1 s long,
-peak at 1.5 s) is applied. This is our choice, not the paper's."""
+transition"; the Casau controller (``controllers/casau.py``) starts its transition after 2 s of
+settled hover, and with the paper's reference (Fig. 7: Φ_u = 1 s⁻¹, Φ_θ = 0.7 s⁻¹) the aircraft is
+mid-way through the pitch-down 1 s later, when this gust (1 s long, peak at 3.5 s) is applied.
+This is our choice, not the paper's."""
 
 
 def _finite(name: str, value: Any) -> float:
