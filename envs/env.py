@@ -110,7 +110,10 @@ class TailSitterEnv(gym.Env):
         wind: ``"default"`` (the task's: light Dryden turbulence for hover, calm otherwise),
             ``None``/``"calm"``, a preset name, a dict spec or a wind model (:mod:`.wind`).
         sensor_noise: ``None``, ``"casau"``, a dict or a :class:`SensorNoise`.
-        control_dt: control period [s]; physics_dt: MuJoCo timestep [s] (control_dt must be a multiple).
+        control_dt: control period [s] (default 0.02 s); physics_dt: MuJoCo timestep [s]
+            (control_dt must be an integer multiple of it).
+        frame_skip: physics substeps per control step, the Gymnasium-MuJoCo way of setting the
+            control period (``control_dt = frame_skip * physics_dt``); give it or ``control_dt``.
         render_mode: ``None`` or ``"rgb_array"`` (off-screen, chase camera).
         envelope: a :class:`FlightEnvelope` (default per airframe).
         crash_penalty: reward term added once when the episode terminates by a failure.
@@ -125,8 +128,9 @@ class TailSitterEnv(gym.Env):
         airframe: str | Airframe | None = None,
         wind: Any = "default",
         sensor_noise: Any = None,
-        control_dt: float = 0.02,
+        control_dt: float | None = None,
         physics_dt: float = 0.002,
+        frame_skip: int | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -139,6 +143,16 @@ class TailSitterEnv(gym.Env):
             raise ValueError(f"unknown task {task!r}; expected one of {sorted(DEFAULT_AIRFRAME)}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if frame_skip is not None:
+            if isinstance(frame_skip, bool) or not isinstance(frame_skip, int | np.integer) or frame_skip < 1:
+                raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
+            if control_dt is not None and abs(control_dt - frame_skip * physics_dt) > 1e-12:
+                raise ValueError(
+                    f"give frame_skip or control_dt, not both inconsistent: {frame_skip} x {physics_dt} s != {control_dt} s"
+                )
+            control_dt = frame_skip * physics_dt
+        elif control_dt is None:
+            control_dt = 0.02
         self.airframe = get_airframe(airframe if airframe is not None else DEFAULT_AIRFRAME[task])
         self.task = make_task(task, self.airframe, **task_options)
         self.wind = make_wind(self.task.default_wind if isinstance(wind, str) and wind == "default" else wind, dt=physics_dt)

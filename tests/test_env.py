@@ -222,6 +222,18 @@ def test_episode_truncates_at_the_task_duration():
     assert state["z"] > 0
 
 
+def test_frame_skip_sets_the_control_period():
+    env = gym.make("TailSitter/Hover-v0", frame_skip=5, physics_dt=0.004)
+    assert env.unwrapped.dt == pytest.approx(0.02) and env.unwrapped.sim.frame_skip == 5
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([CASAU.weight, 0.0]))
+    assert info["time"] == pytest.approx(0.02)
+    with pytest.raises(ValueError, match="frame_skip"):
+        gym.make("TailSitter/Hover-v0", frame_skip=0)
+    with pytest.raises(ValueError, match="not both"):
+        gym.make("TailSitter/Hover-v0", frame_skip=5, control_dt=0.02, physics_dt=0.002)
+
+
 def test_action_space_is_in_physical_units():
     env = gym.make("TailSitter/Transition-v0")
     np.testing.assert_allclose(env.action_space.low, [PUCCI.thrust_min, -PUCCI.torque_max], rtol=1e-6)
