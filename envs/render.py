@@ -2,32 +2,188 @@
 
 The GL backend is chosen by the ``MUJOCO_GL`` environment variable, which must be set before
 ``mujoco`` is first imported; ``import tailsitter`` sets it to ``egl`` when there is no display
-and the variable is unset.
+and the variable is unset. On a machine without GPU, EGL runs Mesa's llvmpipe (software).
+
+Camera ``"chase"`` is this renderer's tracking camera (:class:`ChaseCamera`): it looks at the
+aircraft's centre of mass from behind and to the left, slightly above, so the wing is seen at an
+angle and the aircraft stays centred over any distance flown (the MJCF's own ``chase`` camera is
+a side view kept for other MuJoCo viewers). Any other name is a camera of the model (``"side"``).
+
+Shadows are off by default: with Mesa's software renderer the 4096² shadow map of the model
+costs ~4x the rest of a frame, and at cruise altitude the shadow is out of frame anyway.
+
+:func:`flight_vectors` gives the arrows both this renderer and the Rerun logger draw (thrust,
+weight, lift, drag, wind, velocity), in world coordinates; :class:`Overlay` carries them, the
+trail and the reference into a frame.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
+
 import mujoco
 import numpy as np
 
+Vec2 = tuple[float, float]
+RGBA = tuple[float, float, float, float]
+
+COLORS: dict[str, RGBA] = {
+    "thrust": (1.0, 0.55, 0.0, 1.0),
+    "weight": (0.25, 0.25, 0.25, 1.0),
+    "lift": (0.12, 0.67, 0.24, 1.0),
+    "drag": (0.82, 0.16, 0.16, 1.0),
+    "wind": (0.0, 0.7, 0.86, 1.0),
+    "velocity": (0.16, 0.31, 0.9, 1.0),
+    "reference": (0.78, 0.0, 0.78, 1.0),
+    "trail": (0.35, 0.35, 0.78, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class ChaseCamera:
+    """Tracking camera: looks at the centre of mass from ``distance`` [m] (None: 8 aircraft radii),
+    ``azimuth_deg`` (MuJoCo's: 90 looks along +y, i.e. from the left side) and ``elevation_deg``
+    (negative looks down)."""
+
+    distance: float | None = None
+    azimuth_deg: float = 60.0
+    elevation_deg: float = -12.0
+
+    def __post_init__(self) -> None:
+        if self.distance is not None and not (math.isfinite(self.distance) and self.distance > 0):
+            raise ValueError(f"ChaseCamera.distance must be a positive number of metres, got {self.distance}")
+        for name in ("azimuth_deg", "elevation_deg"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"ChaseCamera.{name} must be finite")
+
+
+@dataclass
+class Overlay:
+    """Decorations of one frame, world (x, z) [m] in the flight plane y = 0.
+
+    ``arrows``: (origin, vector, rgba); ``polylines``: (points, rgba); ``points``: (point, rgba);
+    ``text``: a line of text drawn in the top-left corner (needs Pillow).
+    """
+
+    arrows: list[tuple[Vec2, Vec2, RGBA]] = field(default_factory=list)
+    polylines: list[tuple[list[Vec2], RGBA]] = field(default_factory=list)
+    points: list[tuple[Vec2, RGBA]] = field(default_factory=list)
+    text: str | None = None
+
+
+def aircraft_radius(model: mujoco.MjModel) -> float:
+    """Radius [m] of the sphere about the body origin that holds the aircraft's geoms."""
+    body = model.body("aircraft").id
+    radii = [float(np.linalg.norm(model.geom_pos[i]) + model.geom_rbound[i])
+             for i in range(model.ngeom) if model.geom_bodyid[i] == body]
+    return max(radii) if radii else 1.0
+
+
+def flight_vectors(sim, force_scale: float, velocity_scale: float) -> dict[str, list[tuple[Vec2, Vec2]]]:
+    """Arrows at their points of application, world (x, z): name -> [(origin [m], vector [m])].
+
+    Forces (``thrust`` at the propeller along the nose, ``weight`` at the centre of mass,
+    ``lift`` and ``drag`` of each surface at its aerodynamic centre) are scaled by
+    ``force_scale`` [m/N]; ``wind`` and ``velocity`` at the centre of mass by ``velocity_scale`` [s].
+    """
+    x, z, th, vx, vz, _ = sim.state_tuple()
+    c, s = math.cos(th), math.sin(th)
+    af = sim.airframe
+    thrust = sim.applied_thrust
+    fs, vs = force_scale, velocity_scale
+    nose = af.geometry.nose_x
+    out = {
+        "thrust": [((x + nose * c, z + nose * s), (fs * thrust * c, fs * thrust * s))],
+        "weight": [((x, z), (0.0, -fs * af.mass * af.gravity))],
+    }
+    forces = sim.surface_forces() if af.surfaces else []
+    out["lift"] = [(f.point, (fs * f.lift[0], fs * f.lift[1])) for f in forces]
+    out["drag"] = [(f.point, (fs * f.drag[0], fs * f.drag[1])) for f in forces]
+    wx, wz = sim.wind_velocity()
+    out["wind"] = [((x, z), (vs * wx, vs * wz))]
+    out["velocity"] = [((x, z), (vs * vx, vs * vz))]
+    return out
+
 
 class OffscreenRenderer:
-    """Renders RGB frames (height, width, 3) uint8 from a named camera."""
+    """Renders RGB frames (height, width, 3) uint8 from the chase camera or a named model camera."""
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str = "chase"):
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str = "chase",
+                 chase: ChaseCamera | None = None, shadows: bool = False):
         if width <= 0 or height <= 0:
             raise ValueError(f"render size must be positive, got {width}x{height}")
-        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
-            names = [model.camera(i).name for i in range(model.ncam)]
-            raise ValueError(f"unknown camera {camera!r}; the model has {names}")
+        self._free: mujoco.MjvCamera | None = None
+        if camera == "chase":
+            chase = chase or ChaseCamera()
+            self._free = mujoco.MjvCamera()
+            self._free.type = mujoco.mjtCamera.mjCAMERA_FREE
+            self._free.distance = chase.distance if chase.distance is not None else 8.0 * aircraft_radius(model)
+            self._free.azimuth = chase.azimuth_deg
+            self._free.elevation = chase.elevation_deg
+        elif mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+            names = ["chase"] + [model.camera(i).name for i in range(model.ncam) if model.camera(i).name != "chase"]
+            raise ValueError(f"unknown camera {camera!r}; expected one of {names}")
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         self._renderer = mujoco.Renderer(model, height=height, width=width)
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
         self._camera = camera
+        self._qpos_adr = model.jnt_qposadr[model.joint("x").id], model.jnt_qposadr[model.joint("z").id]
+        self._line_width = max(0.02, 0.02 * aircraft_radius(model))
+        self.width, self.height = width, height
 
-    def render(self, data: mujoco.MjData) -> np.ndarray:
-        self._renderer.update_scene(data, camera=self._camera)
-        return self._renderer.render().copy()
+    def render(self, data: mujoco.MjData, overlay: Overlay | None = None) -> np.ndarray:
+        if self._free is not None:
+            self._free.lookat[:] = (data.qpos[self._qpos_adr[0]], 0.0, data.qpos[self._qpos_adr[1]])
+            self._renderer.update_scene(data, camera=self._free)
+        else:
+            self._renderer.update_scene(data, camera=self._camera)
+        if overlay is not None:
+            self._decorate(overlay)
+        frame = self._renderer.render().copy()
+        if overlay is not None and overlay.text:
+            frame = _draw_text(frame, overlay.text)
+        return frame
+
+    def _decorate(self, overlay: Overlay) -> None:
+        scene = self._renderer.scene
+        w = self._line_width
+
+        def add(gtype, a, b, rgba, width):
+            if scene.ngeom >= scene.maxgeom:
+                return
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, gtype, np.zeros(3), np.zeros(3), np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+            mujoco.mjv_connector(geom, gtype, width, np.array([a[0], 0.0, a[1]]), np.array([b[0], 0.0, b[1]]))
+            geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+            scene.ngeom += 1
+
+        for origin, vector, rgba in overlay.arrows:
+            if math.hypot(*vector) > 1e-6:
+                add(mujoco.mjtGeom.mjGEOM_ARROW, origin, (origin[0] + vector[0], origin[1] + vector[1]), rgba, w)
+        for points, rgba in overlay.polylines:
+            for a, b in zip(points[:-1], points[1:]):
+                add(mujoco.mjtGeom.mjGEOM_CAPSULE, a, b, rgba, 0.5 * w)
+        for point, rgba in overlay.points:
+            if scene.ngeom < scene.maxgeom:
+                geom = scene.geoms[scene.ngeom]
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, 3 * w), np.array([point[0], 0.0, point[1]]),
+                                    np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+                scene.ngeom += 1
 
     def close(self) -> None:
         self._renderer.close()
+
+
+def _draw_text(frame: np.ndarray, text: str) -> np.ndarray:
+    try:
+        from PIL import Image, ImageDraw
+    except ImportError:  # Pillow comes with imageio; without it, frames carry no text
+        return frame
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    box = draw.textbbox((6, 4), text)
+    draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(255, 255, 255))
+    draw.text((6, 4), text, fill=(0, 0, 0))
+    return np.asarray(image)

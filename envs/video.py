@@ -1,0 +1,218 @@
+"""Off-screen MP4 video of tail-sitter flights (MuJoCo ``Renderer`` + imageio-ffmpeg).
+
+:class:`VideoRecorder` wraps any tailsitter env and writes one MP4 of every episode it sees
+(episodes follow each other in the file). Frames are taken at the reset and every ``frame_skip``
+control steps, and the file's frame rate is ``1 / (frame_skip · control_dt)``, so playback is
+exactly real time; ``frame_skip`` defaults to the smallest that keeps the rate at or below
+``max_fps``. The chase camera (:mod:`.render`) keeps the aircraft centred over any distance.
+Each frame shows the trail, the force arrows of :func:`.render.flight_vectors`, the task's
+reference and a line of text (time, speed, pitch, α, thrust/weight, mode).
+
+The env's own ``render()`` (``render_mode="rgb_array"``) gives plain frames from the same
+camera, which is what Gymnasium's ``RecordVideo`` records (it needs ``moviepy``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .render import COLORS, ChaseCamera, OffscreenRenderer, Overlay, flight_vectors
+
+
+def real_time_frame_skip(control_dt: float, max_fps: float) -> int:
+    """Smallest k >= 1 with 1 / (k · control_dt) <= max_fps."""
+    if not (math.isfinite(control_dt) and control_dt > 0 and math.isfinite(max_fps) and max_fps > 0):
+        raise ValueError(f"control_dt [s] and max_fps must be positive, got {control_dt}, {max_fps}")
+    return max(1, math.ceil(1.0 / (control_dt * max_fps) - 1e-9))
+
+
+class FlightVideo:
+    """Renders frames of one env and writes them to an MP4 file.
+
+    Args:
+        env: a tailsitter env (wrapped or not).
+        path: output ``.mp4`` (parent folders are created).
+        width, height: frame size [px], even numbers (H.264 with yuv420p).
+        max_fps: upper bound of the frame rate; ``frame_skip`` overrides it.
+        camera: ``"chase"`` or a model camera name; chase: :class:`ChaseCamera` settings.
+        decorations: draw trail, arrows, reference and text.
+        mode_fn / policy: the controller's mode for the text line (like the Rerun logger).
+        force_scale [m/N], velocity_scale [s]: arrow lengths (defaults as the Rerun logger's).
+        trail_points: at most this many segments of the trail are drawn.
+    """
+
+    def __init__(self, env, path: str | Path, *, width: int = 640, height: int = 360, max_fps: float = 30.0,
+                 frame_skip: int | None = None, camera: str = "chase", chase: ChaseCamera | None = None,
+                 decorations: bool = True, policy: Any = None, mode_fn: Callable[[], str | None] | None = None,
+                 force_scale: float | None = None, velocity_scale: float | None = None,
+                 trail_points: int = 300, quality: float = 7.0, shadows: bool = False):
+        import imageio.v2 as imageio
+
+        if width <= 0 or height <= 0 or width % 2 or height % 2:
+            raise ValueError(f"video size must be positive even numbers of pixels, got {width}x{height}")
+        if mode_fn is not None and policy is not None:
+            raise ValueError("give either policy or mode_fn, not both")
+        self.base = env.unwrapped
+        self.sim = self.base.sim
+        self.task = self.base.task
+        dt = self.sim.control_dt
+        self.frame_skip = int(frame_skip) if frame_skip is not None else real_time_frame_skip(dt, max_fps)
+        if self.frame_skip < 1:
+            raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
+        self.fps = 1.0 / (self.frame_skip * dt)
+        af = self.base.airframe
+        self.weight = af.mass * af.gravity
+        length = max(af.geometry.fuselage_length, af.geometry.wing_span, 0.1)
+        self.force_scale = float(force_scale) if force_scale is not None else length / self.weight
+        self.velocity_scale = float(velocity_scale) if velocity_scale is not None else length / 10.0
+        if policy is not None:
+            mode_fn = lambda: getattr(policy, "mode", None)  # noqa: E731
+        self.mode_fn = mode_fn
+        self.decorations = bool(decorations)
+        self.trail_points = int(trail_points)
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.renderer = OffscreenRenderer(self.sim.model, width, height, camera=camera, chase=chase, shadows=shadows)
+        self._writer = imageio.get_writer(str(self.path), fps=self.fps, codec="libx264", pixelformat="yuv420p",
+                                          quality=quality, macro_block_size=2, ffmpeg_log_level="error")
+        self.frames = 0
+        self._steps = 0
+        self._trail: list[tuple[float, float]] = []
+        self._reference_line: list[tuple[float, float]] = []
+        self._closed = False
+
+    # --- frames -----------------------------------------------------------------------------
+
+    def on_reset(self) -> None:
+        self._steps = 0
+        x, z = self.sim.state_tuple()[:2]
+        self._trail = [(x, z)]
+        self._reference_line = self._reference_polyline()
+        self._capture()
+
+    def on_step(self, terminated: bool = False, truncated: bool = False) -> None:
+        self._steps += 1
+        x, z = self.sim.state_tuple()[:2]
+        self._trail.append((x, z))
+        if self._steps % self.frame_skip == 0:
+            self._capture()
+
+    def _reference_polyline(self) -> list[tuple[float, float]]:
+        task = self.task
+        if task.name == "path_following":
+            s = np.linspace(0.0, task.path.length, 201)
+            pts = np.asarray(task.path.point(s), dtype=float)
+            if pts.shape[0] == 2 and pts.shape[1] != 2:
+                pts = pts.T
+            ox, oz = task.origin
+            return [(float(px + ox), float(pz + oz)) for px, pz in pts]
+        return []
+
+    def _overlay(self) -> Overlay:
+        sim, task = self.sim, self.task
+        x, z, th, vx, vz, _ = sim.state_tuple()
+        overlay = Overlay()
+        for name, arrows in flight_vectors(sim, self.force_scale, self.velocity_scale).items():
+            overlay.arrows.extend((o, v, COLORS[name]) for o, v in arrows)
+        stride = max(1, math.ceil(len(self._trail) / self.trail_points))
+        trail = self._trail[::stride]
+        if trail[-1] != self._trail[-1]:
+            trail.append(self._trail[-1])
+        overlay.polylines.append((trail, COLORS["trail"]))
+        ref = COLORS["reference"]
+        if task.name == "hover":
+            overlay.points.append((tuple(task.target), ref))
+        elif task.name == "transition":
+            vx_ref, vz_ref, _, _ = task.reference(sim.time)
+            overlay.arrows.append(((x, z), (self.velocity_scale * vx_ref, self.velocity_scale * vz_ref), ref))
+            overlay.polylines.append(([(x - 30.0, task.z_ref), (x + 30.0, task.z_ref)], ref))
+        elif self._reference_line:
+            overlay.polylines.append((self._reference_line, ref))
+        info = f"t {sim.time:5.2f} s   V {math.hypot(vx, vz):5.1f} m/s   pitch {math.degrees(th):6.1f} deg"
+        forces = sim.surface_forces() if self.base.airframe.surfaces else []
+        if forces:
+            info += f"   alpha {math.degrees(forces[0].alpha):6.1f} deg"
+        info += f"   T/W {sim.applied_thrust / self.weight:4.2f}"
+        if self.mode_fn is not None and self.mode_fn() is not None:
+            info += f"   mode {self.mode_fn()}"
+        overlay.text = info
+        return overlay
+
+    def _capture(self) -> None:
+        overlay = self._overlay() if self.decorations else None
+        self._writer.append_data(self.renderer.render(self.sim.data, overlay))
+        self.frames += 1
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._writer.close()
+        self.renderer.close()
+
+
+class VideoRecorder(gym.Wrapper):
+    """Gymnasium wrapper writing an MP4 of every episode (see :class:`FlightVideo` for options).
+
+    ``enabled=False`` makes it a pass-through (no renderer, no file). The file is complete after
+    ``close()``.
+    """
+
+    def __init__(self, env: gym.Env, path: str | Path | None = None, *, enabled: bool = True, **video_kwargs):
+        super().__init__(env)
+        self.enabled = bool(enabled) and path is not None
+        if enabled and path is None:
+            raise ValueError("VideoRecorder needs a path (.mp4) when enabled")
+        self.video = FlightVideo(env, path, **video_kwargs) if self.enabled else None
+        if not self.enabled:
+            self.step = env.step  # type: ignore[method-assign]
+            self.reset = env.reset  # type: ignore[method-assign]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.video.on_reset()
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.video.on_step(terminated, truncated)
+        return obs, reward, terminated, truncated, info
+
+    def close(self):
+        if self.video is not None:
+            self.video.close()
+        super().close()
+
+
+def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, seed: int | None = 0,
+                 **video_kwargs) -> dict:
+    """Fly ``policy`` for ``episodes`` episodes (seeds ``seed + i``) and write one MP4.
+
+    Returns ``{"path", "frames", "fps", "steps"}``.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    if "mode_fn" not in video_kwargs and hasattr(policy, "mode"):
+        video_kwargs["policy"] = policy
+    recorder = VideoRecorder(env, path, **video_kwargs)
+    steps = 0
+    try:
+        for i in range(episodes):
+            obs, _ = recorder.reset(seed=None if seed is None else seed + i)
+            if hasattr(policy, "reset"):
+                policy.reset()
+            done = False
+            while not done:
+                action, _ = policy.predict(obs, deterministic=True)
+                obs, _, terminated, truncated, _ = recorder.step(action)
+                steps += 1
+                done = terminated or truncated
+    finally:
+        recorder.video.close()
+    return {"path": str(path), "frames": recorder.video.frames, "fps": recorder.video.fps, "steps": steps}
