@@ -1,0 +1,169 @@
+"""Hyper-parameters of the RL agents, one readable dataclass per (task, algorithm).
+
+Reward shaping is NOT here: it lives in the env's task config (``envs/tasks.py``,
+``RewardWeights``). What is here is how the agent is trained: the algorithm and its
+hyper-parameters, the budget, the vectorisation, the observation normalisation and which
+observation entries the agent sees.
+
+``drop_observations`` names entries of the env's observation layout (``envs/layout.py``) that
+the agent does not see. Absolute position is dropped where the task block already carries the
+error to the reference: the tasks are invariant to where the aircraft is, and an unbounded
+``x`` (the transition flies 300 m) would make the running observation statistics drift.
+:func:`tailsitter.controllers.sb3_policy.load_sb3_policy` applies the same selection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+ENV_ALIASES = {
+    "hover": "TailSitter/Hover-v0",
+    "transition": "TailSitter/Transition-v0",
+    "recovery": "TailSitter/Recovery-v0",
+    "path_following": "TailSitter/PathFollowing-v0",
+    "pathfollowing": "TailSitter/PathFollowing-v0",
+}
+
+ALGORITHMS = ("ppo", "sac", "td3")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How to train one agent on one env id.
+
+    Attributes:
+        env_id: Gymnasium id; ``env_kwargs`` go to ``gymnasium.make`` (airframe, wind, task options).
+        algo: ``"ppo"``, ``"sac"`` or ``"td3"``.
+        total_timesteps: environment steps over all workers.
+        n_envs: parallel workers; ``vec_env``: ``"dummy"`` (one process) or ``"subproc"``.
+        norm_obs, norm_reward: VecNormalize switches; ``clip_obs``: clip of the normalised obs.
+        drop_observations: observation entries (layout names) hidden from the agent.
+        hyperparams: keyword arguments of the SB3 algorithm (``policy_kwargs`` included).
+        eval_freq: evaluate every this many env steps (total over workers); ``eval_episodes`` each time.
+        checkpoint_freq: save a checkpoint every this many env steps (total over workers).
+    """
+
+    env_id: str
+    algo: str
+    total_timesteps: int
+    n_envs: int = 2
+    vec_env: str = "dummy"
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    norm_obs: bool = True
+    norm_reward: bool = True
+    clip_obs: float = 10.0
+    drop_observations: tuple[str, ...] = ()
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    eval_freq: int = 20_000
+    eval_episodes: int = 10
+    checkpoint_freq: int = 100_000
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"unknown algorithm {self.algo!r}; expected one of {ALGORITHMS}")
+        if self.vec_env not in ("dummy", "subproc"):
+            raise ValueError(f"vec_env must be 'dummy' or 'subproc', got {self.vec_env!r}")
+        for name in ("total_timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
+            if not getattr(self, name) >= 1:
+                raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
+
+    def with_changes(self, **changes: Any) -> "TrainConfig":
+        return replace(self, **changes)
+
+
+# --- shared defaults -------------------------------------------------------------------------
+
+_PPO = dict(
+    learning_rate=3e-4,
+    n_steps=1024,  # per worker: 2048 steps per update with 2 workers
+    batch_size=256,
+    n_epochs=10,
+    gamma=0.99,
+    gae_lambda=0.95,
+    clip_range=0.2,
+    ent_coef=0.0,
+    max_grad_norm=0.5,
+    policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5),
+)
+
+_SAC = dict(
+    learning_rate=3e-4,
+    buffer_size=300_000,
+    learning_starts=5_000,
+    batch_size=256,
+    tau=0.005,
+    gamma=0.99,
+    train_freq=1,
+    gradient_steps=1,
+    policy_kwargs=dict(net_arch=[128, 128]),
+)
+
+_TD3 = dict(
+    learning_rate=1e-3,
+    buffer_size=300_000,
+    learning_starts=5_000,
+    batch_size=256,
+    gamma=0.99,
+    train_freq=1,
+    gradient_steps=1,
+    policy_kwargs=dict(net_arch=[128, 128]),
+)
+
+_POSITION = ("x", "z")
+
+CONFIGS: dict[tuple[str, str], TrainConfig] = {
+    # Hover (casau, 10 s = 500 steps).
+    ("TailSitter/Hover-v0", "ppo"): TrainConfig(
+        "TailSitter/Hover-v0", "ppo", total_timesteps=600_000, drop_observations=_POSITION, hyperparams=_PPO
+    ),
+    ("TailSitter/Hover-v0", "sac"): TrainConfig(
+        "TailSitter/Hover-v0", "sac", total_timesteps=60_000, norm_reward=False,
+        drop_observations=_POSITION, hyperparams=_SAC, eval_freq=10_000,
+    ),
+    # Transition (pucci, 20 s = 1000 steps, ramp to 20 m/s).
+    ("TailSitter/Transition-v0", "ppo"): TrainConfig(
+        "TailSitter/Transition-v0", "ppo", total_timesteps=1_000_000, drop_observations=_POSITION,
+        hyperparams={**_PPO, "n_steps": 2048, "gamma": 0.995},
+    ),
+    ("TailSitter/Transition-v0", "sac"): TrainConfig(
+        "TailSitter/Transition-v0", "sac", total_timesteps=80_000, norm_reward=False,
+        drop_observations=_POSITION, hyperparams=_SAC, eval_freq=10_000, eval_episodes=5,
+    ),
+    # Recovery (casau, any attitude; 10 s). Absolute altitude kept: the ground is 80 m below.
+    ("TailSitter/Recovery-v0", "ppo"): TrainConfig(
+        "TailSitter/Recovery-v0", "ppo", total_timesteps=1_000_000, drop_observations=("x",), hyperparams=_PPO
+    ),
+    ("TailSitter/Recovery-v0", "sac"): TrainConfig(
+        "TailSitter/Recovery-v0", "sac", total_timesteps=100_000, norm_reward=False,
+        drop_observations=("x",), hyperparams=_SAC, eval_freq=10_000,
+    ),
+    # Path following (Hauser's PVTOL, normalised units; 40 s = 2000 steps). The path block is
+    # relative; the absolute position is kept because the path is fixed in the world.
+    ("TailSitter/PathFollowing-v0", "ppo"): TrainConfig(
+        "TailSitter/PathFollowing-v0", "ppo", total_timesteps=1_000_000, hyperparams={**_PPO, "n_steps": 2048}
+    ),
+    ("TailSitter/PathFollowing-v0", "sac"): TrainConfig(
+        "TailSitter/PathFollowing-v0", "sac", total_timesteps=100_000, norm_reward=False,
+        hyperparams=_SAC, eval_freq=20_000, eval_episodes=3,
+    ),
+}
+
+
+def resolve_env_id(name: str) -> str:
+    """``"hover"`` -> ``"TailSitter/Hover-v0"``; full ids pass through."""
+    if name in ENV_ALIASES:
+        return ENV_ALIASES[name]
+    if name in {c.env_id for c in CONFIGS.values()}:
+        return name
+    raise ValueError(f"unknown env {name!r}; expected an id {sorted({c.env_id for c in CONFIGS.values()})} or an alias {sorted(ENV_ALIASES)}")
+
+
+def get_config(env: str, algo: str) -> TrainConfig:
+    """The config of ``algo`` on ``env`` (id or alias); TD3 takes SAC's budget with TD3 parameters."""
+    env_id = resolve_env_id(env)
+    if algo not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {algo!r}; expected one of {ALGORITHMS}")
+    if algo == "td3":
+        return CONFIGS[(env_id, "sac")].with_changes(algo="td3", hyperparams=_TD3)
+    return CONFIGS[(env_id, algo)]

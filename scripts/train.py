@@ -1,0 +1,319 @@
+"""``tailsitter-train``: train a stable-baselines3 agent (PPO, SAC, TD3) on a tailsitter env.
+
+Example::
+
+    tailsitter-train --env hover --algo ppo --out runs/hover_ppo --export models/hover_ppo
+
+Pipeline per worker: ``gymnasium.make(env_id, **env_kwargs)`` -> drop the observation entries
+the config names -> ``RescaleAction(-1, 1)`` -> ``Monitor``; the workers run in a
+``DummyVecEnv`` or ``SubprocVecEnv`` under ``VecNormalize``. No ``ClipAction``: its action space
+is unbounded, which would hide the [-1, 1] bounds from SB3 (PPO clips to them, SAC/TD3 squash);
+the env clips anything outside its bounds itself. Callbacks: EvalCallback (the best model and its
+normalisation statistics are kept), CheckpointCallback (with statistics), a tqdm progress bar.
+Outputs in ``--out``: ``final/`` and ``best/`` agents (each ``model.zip`` + ``vecnormalize.pkl``
++ ``meta.json``, loadable by :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`),
+``checkpoints/``, ``monitor/``, ``eval/evaluations.npz``, ``training_curve.png``.
+Hyper-parameters: :mod:`tailsitter.scripts.rl_configs`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import tailsitter  # noqa: F401  (registers the env ids)
+from tailsitter.controllers.sb3_policy import (
+    META_FILE,
+    MODEL_FILE,
+    VECNORMALIZE_FILE,
+    kept_observation_indices,
+)
+from tailsitter.scripts.rl_configs import ALGORITHMS, TrainConfig, get_config
+
+
+class SelectObservation(gym.ObservationWrapper):
+    """Keep the observation entries an agent sees (all but ``drop``, by layout name)."""
+
+    def __init__(self, env: gym.Env, drop: tuple[str, ...]):
+        super().__init__(env)
+        self.kept = kept_observation_indices(tuple(env.unwrapped.observation_layout.names), drop)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(self.kept),), dtype=np.float64)
+
+    def observation(self, observation):
+        return observation[self.kept]
+
+
+def make_training_env(config: TrainConfig, monitor_file: str | None = None) -> gym.Env:
+    """One worker: the env as the agent sees it (selected observation, actions in [-1, 1])."""
+    from stable_baselines3.common.monitor import Monitor
+
+    env = gym.make(config.env_id, **config.env_kwargs)
+    env = SelectObservation(env, tuple(config.drop_observations))
+    env = gym.wrappers.RescaleAction(env, np.float32(-1.0), np.float32(1.0))
+    return Monitor(env, monitor_file, info_keywords=("is_success",))
+
+
+class _EnvFactory:
+    """Picklable worker constructor (SubprocVecEnv)."""
+
+    def __init__(self, config: TrainConfig, monitor_file: str | None):
+        self.config = config
+        self.monitor_file = monitor_file
+
+    def __call__(self):
+        import torch
+
+        torch.set_num_threads(1)
+        return make_training_env(self.config, self.monitor_file)
+
+
+def make_vec_env(config: TrainConfig, seed: int, monitor_dir: Path | None, n_envs: int | None = None, vec_env: str | None = None):
+    """The (un-normalised) vectorised env: ``n_envs`` workers seeded ``seed, seed + 1, ...``."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    n = n_envs or config.n_envs
+    kind = vec_env or config.vec_env
+    factories = [
+        _EnvFactory(config, str(monitor_dir / f"worker{i}") if monitor_dir is not None else None) for i in range(n)
+    ]
+    venv = SubprocVecEnv(factories, start_method="forkserver") if kind == "subproc" and n > 1 else DummyVecEnv(factories)
+    venv.seed(seed)
+    return venv
+
+
+def _algorithm(name: str):
+    import stable_baselines3 as sb3
+
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[name]
+
+
+def _hyperparams(config: TrainConfig) -> dict[str, Any]:
+    params = {k: (dict(v) if isinstance(v, dict) else v) for k, v in config.hyperparams.items()}
+    if config.algo == "td3" and "action_noise_std" not in params:
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        params["action_noise"] = NormalActionNoise(np.zeros(2), 0.1 * np.ones(2))
+    return params
+
+
+def save_agent(model, vecnorm, directory: Path, meta: dict[str, Any]) -> Path:
+    """Write ``model.zip``, ``vecnormalize.pkl`` (if any) and ``meta.json`` to ``directory``."""
+    directory.mkdir(parents=True, exist_ok=True)
+    model.save(directory / MODEL_FILE)
+    if vecnorm is not None:
+        vecnorm.save(str(directory / VECNORMALIZE_FILE))
+    (directory / META_FILE).write_text(json.dumps(meta, indent=2, default=str))
+    return directory
+
+
+def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, progress: bool):
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+    class SaveBestAgent(BaseCallback):
+        """On a new best evaluation: save the agent with its normalisation statistics."""
+
+        def _on_step(self) -> bool:
+            parent = self.parent
+            save_agent(self.model, train_env if config.norm_obs or config.norm_reward else None, out / "best",
+                       {**meta, "timesteps": int(self.num_timesteps), "best_mean_reward": float(parent.best_mean_reward)})
+            return True
+
+    class TqdmBar(BaseCallback):
+        """tqdm progress bar over the environment steps (SB3's own bar needs ``rich``)."""
+
+        def _on_training_start(self) -> None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.locals["total_timesteps"], unit="step", desc=f"{config.algo} {config.env_id}",
+                            dynamic_ncols=True, mininterval=1.0)
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.training_env.num_envs)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    callbacks = [
+        EvalCallback(
+            eval_env,
+            callback_on_new_best=SaveBestAgent(),
+            n_eval_episodes=config.eval_episodes,
+            eval_freq=max(config.eval_freq // n_envs, 1),
+            log_path=str(out / "eval"),
+            best_model_save_path=None,
+            deterministic=True,
+            verbose=0,
+        ),
+        CheckpointCallback(
+            save_freq=max(config.checkpoint_freq // n_envs, 1),
+            save_path=str(out / "checkpoints"),
+            name_prefix=config.algo,
+            save_vecnormalize=config.norm_obs or config.norm_reward,
+        ),
+    ]
+    if progress:
+        callbacks.append(TqdmBar())
+    return callbacks
+
+
+def plot_training_curve(out: Path, title: str) -> Path:
+    """``training_curve.png``: episode return of the workers and the deterministic evaluations."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from stable_baselines3.common.monitor import load_results
+
+    fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    try:
+        monitor = load_results(str(out / "monitor"))
+    except Exception:  # no finished episode yet
+        monitor = None
+    if monitor is not None and len(monitor):
+        steps = np.cumsum(monitor["l"].to_numpy())
+        ret = monitor["r"].to_numpy()
+        ax_r.plot(steps, ret, ".", ms=2, alpha=0.3, color="tab:gray", label="training episodes")
+        w = max(1, len(ret) // 50)
+        if len(ret) >= w:
+            smooth = np.convolve(ret, np.ones(w) / w, mode="valid")
+            ax_r.plot(steps[w - 1:], smooth, color="tab:blue", label=f"training, mean of {w}")
+    evaluations = out / "eval" / "evaluations.npz"
+    if evaluations.is_file():
+        data = np.load(evaluations)
+        t, r = data["timesteps"], data["results"]
+        ax_r.errorbar(t, r.mean(axis=1), yerr=r.std(axis=1), color="tab:red", capsize=2, label="evaluation (deterministic)")
+        if "successes" in data and data["successes"].size:
+            ax_s.plot(t, data["successes"].mean(axis=1), "o-", color="tab:green")
+    ax_r.set_ylabel("episode return")
+    ax_r.legend(loc="lower right", fontsize=8)
+    ax_r.set_title(title)
+    ax_s.set_ylabel("evaluation success rate")
+    ax_s.set_ylim(-0.05, 1.05)
+    ax_s.set_xlabel("environment steps")
+    for ax in (ax_r, ax_s):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = out / "training_curve.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = True, verbose: int = 0) -> dict[str, Any]:
+    """Train one agent; returns the training record (also in ``out/final/meta.json``)."""
+    import stable_baselines3
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)
+    out = Path(out)
+    for sub in ("monitor", "eval", "checkpoints", "best", "final"):
+        if (out / sub).exists():
+            shutil.rmtree(out / sub)
+    (out / "monitor").mkdir(parents=True, exist_ok=True)
+
+    train_env = make_vec_env(config, seed, out / "monitor")
+    eval_env = make_vec_env(config, seed + 10_000, None, n_envs=1, vec_env="dummy")
+    normalise = config.norm_obs or config.norm_reward
+    if normalise:
+        gamma = config.hyperparams.get("gamma", 0.99)
+        train_env = VecNormalize(train_env, norm_obs=config.norm_obs, norm_reward=config.norm_reward,
+                                 clip_obs=config.clip_obs, gamma=gamma)
+        eval_env = VecNormalize(eval_env, training=False, norm_obs=config.norm_obs, norm_reward=False,
+                                clip_obs=config.clip_obs, gamma=gamma)
+
+    probe = gym.make(config.env_id, **config.env_kwargs)
+    base = probe.unwrapped
+    meta = {
+        "algo": config.algo,
+        "env_id": config.env_id,
+        "env_kwargs": config.env_kwargs,
+        "airframe": base.airframe.name,
+        "observation_names": list(base.observation_layout.names),
+        "drop_observations": list(config.drop_observations),
+        "action_bounds": [base.action_space.low.tolist(), base.action_space.high.tolist()],
+        "seed": seed,
+        "config": asdict(config),
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+    }
+    probe.close()
+
+    model = _algorithm(config.algo)("MlpPolicy", train_env, seed=seed, device="cpu", verbose=verbose, **_hyperparams(config))
+    callbacks = _make_callbacks(config, out, train_env if normalise else None, eval_env, meta, train_env.num_envs, progress)
+    start = time.perf_counter()
+    model.learn(total_timesteps=config.total_timesteps, callback=callbacks)
+    wall = time.perf_counter() - start
+
+    record = {**meta, "timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
+              "steps_per_s": round(model.num_timesteps / wall, 1)}
+    save_agent(model, train_env if normalise else None, out / "final", record)
+    best = out / "best" / META_FILE
+    if best.is_file():  # add the wall time of the whole run to the best agent's record
+        best_meta = json.loads(best.read_text())
+        best.write_text(json.dumps({**best_meta, "run_wall_time_s": record["wall_time_s"]}, indent=2, default=str))
+    record["curve"] = str(plot_training_curve(out, f"{config.algo.upper()} on {config.env_id} ({meta['airframe']})"))
+    train_env.close()
+    eval_env.close()
+    return record
+
+
+def export_agent(source: Path, destination: Path) -> Path:
+    """Copy a saved agent directory (model, statistics, meta) to ``destination``."""
+    destination.mkdir(parents=True, exist_ok=True)
+    for name in (MODEL_FILE, VECNORMALIZE_FILE, META_FILE):
+        if (source / name).is_file():
+            shutil.copy2(source / name, destination / name)
+    return destination
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(prog="tailsitter-train", description=__doc__.split("\n")[0])
+    parser.add_argument("--env", default="hover", help="env id or alias (hover, transition, recovery, path_following)")
+    parser.add_argument("--algo", default="ppo", choices=ALGORITHMS)
+    parser.add_argument("--timesteps", type=int, help="override the config's total_timesteps")
+    parser.add_argument("--n-envs", type=int, help="override the number of workers")
+    parser.add_argument("--vec-env", choices=("dummy", "subproc"), help="override the vectorisation")
+    parser.add_argument("--eval-freq", type=int, help="override eval_freq (env steps)")
+    parser.add_argument("--eval-episodes", type=int, help="override eval_episodes")
+    parser.add_argument("--checkpoint-freq", type=int, help="override checkpoint_freq (env steps)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", help="output directory (default runs/<env>_<algo>)")
+    parser.add_argument("--export", help="copy the chosen agent here (e.g. models/hover_ppo)")
+    parser.add_argument("--export-which", choices=("best", "final"), default="best")
+    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--verbose", type=int, default=0)
+    args = parser.parse_args(argv)
+
+    config = get_config(args.env, args.algo)
+    overrides = {"total_timesteps": args.timesteps, "n_envs": args.n_envs, "vec_env": args.vec_env,
+                 "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes, "checkpoint_freq": args.checkpoint_freq}
+    config = config.with_changes(**{k: v for k, v in overrides.items() if v is not None})
+    short = config.env_id.split("/")[1].split("-")[0].lower()
+    out = Path(args.out or os.path.join("runs", f"{short}_{config.algo}"))
+    record = train(config, out, seed=args.seed, progress=not args.no_progress, verbose=args.verbose)
+    print(f"trained {config.algo} on {config.env_id}: {record['timesteps']} steps in {record['wall_time_s']} s "
+          f"({record['steps_per_s']} steps/s); agent in {out / 'final'}; curve {record['curve']}")
+    if args.export:
+        source = out / args.export_which
+        if not (source / MODEL_FILE).is_file():
+            source = out / "final"
+        dest = export_agent(source, Path(args.export))
+        size = sum(f.stat().st_size for f in dest.iterdir()) / 1e6
+        print(f"exported {source} -> {dest} ({size:.2f} MB)")
+        record["exported"] = str(dest)
+    return record
+
+
+if __name__ == "__main__":
+    main()

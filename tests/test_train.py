@@ -1,0 +1,126 @@
+"""tailsitter-train: a short run saves an agent that flies through the Policy interface."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+import tailsitter  # noqa: F401,E402
+from tailsitter.controllers.sb3_policy import load_sb3_policy  # noqa: E402
+from tailsitter.scripts import train as train_script  # noqa: E402
+from tailsitter.scripts.rl_configs import CONFIGS, get_config  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def hover_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("hover_ppo")
+    record = train_script.main([
+        "--env", "hover", "--algo", "ppo", "--timesteps", "2048", "--eval-freq", "1024", "--eval-episodes", "1",
+        "--checkpoint-freq", "1024", "--no-progress", "--out", str(out), "--export", str(out / "exported"),
+    ])
+    return out, record
+
+
+def test_short_run_writes_agent_curve_and_checkpoints(hover_run):
+    out, record = hover_run
+    assert record["timesteps"] >= 2048
+    for sub in ("final", "best", "exported"):
+        for name in ("model.zip", "vecnormalize.pkl", "meta.json"):
+            assert (out / sub / name).is_file(), f"{sub}/{name} missing"
+    assert list((out / "checkpoints").glob("*.zip")), "no checkpoint"
+    assert (out / "eval" / "evaluations.npz").is_file()
+    curve = out / "training_curve.png"
+    assert curve.is_file() and curve.stat().st_size > 10_000
+    meta = json.loads((out / "final" / "meta.json").read_text())
+    assert meta["algo"] == "ppo" and meta["env_id"] == "TailSitter/Hover-v0"
+    assert meta["wall_time_s"] > 0
+
+
+def test_loaded_agent_acts_in_physical_units_within_bounds(hover_run):
+    out, _ = hover_run
+    env = gym.make("TailSitter/Hover-v0")
+    policy = load_sb3_policy(out / "exported", env)
+    low, high = env.action_space.low, env.action_space.high
+    obs, _ = env.reset(seed=3)
+    policy.reset()
+    thrusts = []
+    for _ in range(50):
+        action, state = policy.predict(obs)
+        assert state is None
+        assert action.shape == (2,) and np.all(np.isfinite(action))
+        assert np.all(action >= low) and np.all(action <= high)
+        thrusts.append(action[0])
+        obs, _, terminated, truncated, info = env.step(action)
+        assert not info["action_clipped"]
+        if terminated or truncated:
+            obs, _ = env.reset(seed=4)
+    # physical units: a thrust in newtons of the order of the weight, not a number in [-1, 1]
+    assert max(thrusts) > 1.5
+
+
+def test_policy_applies_the_training_pipeline_exactly(hover_run):
+    """Raw obs -> policy == wrapped obs -> VecNormalize -> model -> RescaleAction, for the same state."""
+    out, _ = hover_run
+    agent = out / "final"
+    meta = json.loads((agent / "meta.json").read_text())
+    config = get_config("hover", "ppo").with_changes(drop_observations=tuple(meta["drop_observations"]))
+    raw = gym.make("TailSitter/Hover-v0")
+    wrapped = train_script.make_training_env(config)
+    policy = load_sb3_policy(agent, raw)
+    obs_raw, _ = raw.reset(seed=11)
+    obs_agent, _ = wrapped.reset(seed=11)
+    assert obs_agent.shape == (raw.observation_space.shape[0] - len(meta["drop_observations"]),)
+    for _ in range(20):
+        expected_normalised, _ = policy.model.predict(
+            policy._normalizer.normalize_obs(obs_agent).astype(np.float32), deterministic=True)
+        rescale = wrapped.env  # Monitor(RescaleAction(...)): the wrapper the agent trained through
+        assert isinstance(rescale, gym.wrappers.RescaleAction)
+        expected = rescale.action(np.clip(expected_normalised, -1, 1))
+        action, _ = policy.predict(obs_raw)
+        np.testing.assert_allclose(action, expected, rtol=0, atol=1e-5)
+        obs_raw, *_ = raw.step(action)
+        obs_agent, *_ = wrapped.step(np.clip(expected_normalised, -1, 1))
+        np.testing.assert_array_equal(obs_raw[policy._kept], obs_agent)
+
+
+def test_loader_refuses_an_agent_for_another_env(hover_run):
+    out, _ = hover_run
+    with pytest.raises(ValueError, match="observation"):
+        load_sb3_policy(out / "final", gym.make("TailSitter/Transition-v0"))
+    with pytest.raises(ValueError, match="not a saved agent"):
+        load_sb3_policy(out / "eval", gym.make("TailSitter/Hover-v0"))
+
+
+def test_sac_short_run(tmp_path):
+    config = get_config("hover", "sac").with_changes(
+        total_timesteps=600, eval_freq=600, eval_episodes=1, checkpoint_freq=600,
+        hyperparams={**get_config("hover", "sac").hyperparams, "learning_starts": 200, "buffer_size": 1000},
+    )
+    record = train_script.train(config, tmp_path, seed=1, progress=False)
+    assert record["algo"] == "sac"
+    env = gym.make("TailSitter/Hover-v0")
+    policy = load_sb3_policy(tmp_path / "final", env)
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs)
+    assert action.shape == (2,) and np.all(action >= env.action_space.low) and np.all(action <= env.action_space.high)
+
+
+def test_every_env_id_has_ppo_and_sac_configs():
+    from tailsitter.envs import ENV_IDS
+
+    for env_id in ENV_IDS:
+        for algo in ("ppo", "sac", "td3"):
+            config = get_config(env_id, algo)
+            env = gym.make(env_id)
+            names = env.unwrapped.observation_layout.names
+            assert set(config.drop_observations) <= set(names)
+    assert len(CONFIGS) == 2 * len(ENV_IDS)
+    with pytest.raises(ValueError, match="unknown env"):
+        get_config("cruise", "ppo")
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        get_config("hover", "dqn")
