@@ -1,0 +1,248 @@
+"""Pucci et al.'s thrust-direction velocity controller (34) with the smooth switch μ_τ (33).
+
+Pucci, Hamel, Morin, Samson, "Nonlinear Control of Aerial Vehicles Subjected to Aerodynamic
+Forces", Section IV-A. In Pucci's coordinates (:mod:`tailsitter.envs.spherical_equivalency`)::
+
+    T = F̄_1 + k1 |F_p| ṽ_1                                                           (34a)
+    ω = k2 |F_p| ṽ_2 + μτ(|F_p| + F̄_p1) k3 |F_p| F̄_p2 / (|F_p| + F̄_p1)²
+                     - μτ(|F_p|) F_pᵀ S F_δ / |F_p|²                                   (34b)
+
+with ṽ = Rᵀ(ẋ - ẋ_r), F (27a) and F_p (27b) computed with the *controller's* model (m̂, k̂_a,
+c0..c3, ᾱ, k_L, k_D), F̄ = RᵀF. As in the paper's Section V the feed-forward F_δ is zero.
+
+Our additions (not in the paper), each stated in :class:`PucciConfig`:
+- Pucci's ω is a pitch-*rate* command (a backstepping assumption). The torque comes from an inner
+  rate loop ``τ = Î_yy (k_ω (ω_cmd - q) + ω̇_ff)``, clipped to ±torque_max; ω̇_ff (a backward
+  difference of ω_cmd over one control period) is off by default.
+- An optional outer altitude loop adds ``-k_z (z - z_ref)`` to the vertical reference velocity
+  and ``-k_z (vz - vz_ref)`` to its acceleration (off by default: Pucci controls velocity only).
+- No wind estimate: the air velocity is taken equal to the ground velocity (Section V has no wind).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..envs.aero import BlendedNacaModel
+from ..envs.airframes import Airframe
+from ..envs.layout import ObservationLayout
+from ..envs.spherical_equivalency import (
+    PucciModel,
+    aerodynamic_force,
+    forces,
+    from_project,
+    mu_tau,
+    rotation,
+    vector_from_project,
+)
+from .base import Policy
+
+_FEEDFORWARD_STEP = 1e-4
+"""Time step [s] of the central difference that gives the model-based dω_cmd/dt."""
+
+REQUIRED_ENTRIES = ("z", "cos_theta", "sin_theta", "vx", "vz", "q", "vx_error", "vz_error", "z_error", "ax_ref", "az_ref")
+
+
+@dataclass(frozen=True)
+class PucciConfig:
+    """Controller parameters; defaults are Pucci Section V's mismatched controller model and gains.
+
+    Attributes:
+        mass: m̂ [kg]; k_a: k̂_a = ρΣ/2 [kg/m]; c0..c3: coefficients of (22) (dimensionless);
+        alpha_bar [rad], k_lift, k_drag [1/rad²]: blend (21); Section V gives no k_L, k_D for the
+            controller, we use the plant's (28, 167). delta [rad]: zero-lift line to thrust (0).
+        gravity [m/s²].
+        k1 [s/m], k2 [rad/(N·m)], k3 [rad/s], tau [N]: gains of (34) and (33).
+        rate_gain: k_ω [1/s] of the inner rate loop; None = 0.5 / dt, i.e. a sampled rate-error
+            contraction of 1 - k_ω dt = 0.5 per control step (no overshoot, stable for k_ω dt < 2).
+        rate_feedforward: "model" (default): dω_cmd/dt along the motion predicted by the
+            controller's model (backstepping); "difference": backward difference of ω_cmd;
+            "none".
+        inertia_yy: Î_yy [kg·m²] of the rate loop; None takes the airframe's.
+        altitude_gain: k_z [1/s] of the optional outer altitude loop (0 = off, Pucci's law).
+
+    Sampling requirement (measured, see tests/test_controller_pucci.py): with these gains the
+    cruise closed loop (ω as input, linearised at 20 m/s) has poles -3.8 ± 53.6j rad/s
+    (ζ ≈ 0.07), because |F_p| ≈ 1000 N in cruise makes k2 |F_p| ≈ 24 rad/s per m/s. A 0.02 s
+    sample-and-hold destabilises it even with perfect rate tracking; 0.005 s and below work.
+    The ~12 rad/s burst near t ≈ 8 s needs about ±300 N·m with I_yy = 1 (±200 fails).
+        inertia_yy: Î_yy [kg·m²] of the rate loop; None takes the airframe's.
+        altitude_gain: k_z [1/s] of the optional outer altitude loop (0 = off, Pucci's law).
+    """
+
+    mass: float = 9.0
+    k_a: float = 0.51
+    c0: float = 0.02
+    c1: float = 0.9
+    c2: float = 5.0
+    c3: float = 0.5
+    alpha_bar: float = math.radians(10.0)
+    k_lift: float = 28.0
+    k_drag: float = 167.0
+    delta: float = 0.0
+    gravity: float = 9.81
+    k1: float = 0.1529
+    k2: float = 0.0234
+    k3: float = 6.0
+    tau: float = 80.0
+    rate_gain: float | None = None
+    rate_feedforward: str = "model"
+    inertia_yy: float | None = None
+    altitude_gain: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.rate_feedforward not in ("model", "difference", "none"):
+            raise ValueError(f"rate_feedforward must be 'model', 'difference' or 'none', got {self.rate_feedforward!r}")
+        if self.rate_gain is not None and not (math.isfinite(self.rate_gain) and self.rate_gain > 0):
+            raise ValueError(f"PucciConfig.rate_gain must be positive (or None), got {self.rate_gain}")
+        for name in ("mass", "gravity", "k1", "k2", "k3", "tau"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"PucciConfig.{name} must be positive and finite, got {v}")
+        for name in ("k_a", "altitude_gain"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"PucciConfig.{name} must be >= 0 and finite, got {v}")
+        if self.inertia_yy is not None and not (math.isfinite(self.inertia_yy) and self.inertia_yy > 0):
+            raise ValueError(f"PucciConfig.inertia_yy must be positive (or None), got {self.inertia_yy}")
+
+    def model(self) -> PucciModel:
+        """The controller's (estimated) plant model."""
+        coeffs = BlendedNacaModel(self.c0, self.c1, self.c2, self.c3, self.alpha_bar, self.k_lift, self.k_drag)
+        return PucciModel(self.mass, self.k_a, coeffs, delta=self.delta, gravity=self.gravity)
+
+
+@dataclass
+class PucciCommand:
+    """One evaluation of (34) and the rate loop (Pucci coordinates, SI)."""
+
+    thrust: float  # T of (34a) before clipping [N]
+    omega_cmd: float  # ω of (34b) [rad/s]
+    torque: float  # rate-loop torque before clipping [N·m]
+    omega_dot: float  # feed-forward dω_cmd/dt [rad/s²]
+    theta_p: float  # Pucci orientation [rad]
+    alpha: float  # controller's α [rad]
+    v_tilde: np.ndarray  # Rᵀ(ẋ - ẋ_r) [m/s]
+    F_p_norm: float  # |F_p| [N]
+    F_p_body: np.ndarray  # F̄_p [N]
+    mu_attitude: float  # μτ(|F_p| + F̄_p1)
+    reference_velocity: np.ndarray  # ẋ_r [m/s]
+
+
+class PucciController(Policy):
+    """Pucci's (34) + an inner pitch-rate loop, for ``TailSitter/Transition-v0``-style observations.
+
+    Args:
+        layout: the env's observation layout; needs the entries of :data:`REQUIRED_ENTRIES`.
+        airframe: bounds (thrust_min, thrust_max, torque_max) and I_yy for the rate loop.
+        dt: control period [s].
+        config: :class:`PucciConfig` (default: Pucci Section V).
+    """
+
+    def __init__(self, layout: ObservationLayout, airframe: Airframe, dt: float, config: PucciConfig | None = None):
+        for name in REQUIRED_ENTRIES:
+            layout.index(name)  # ValueError naming what is missing
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"control period dt must be positive [s], got {dt}")
+        self.layout = layout
+        self.airframe = airframe
+        self.dt = float(dt)
+        self.config = config or PucciConfig()
+        self._model = self.config.model()
+        self._inertia = self.config.inertia_yy if self.config.inertia_yy is not None else airframe.inertia_yy
+        self._rate_gain = self.config.rate_gain if self.config.rate_gain is not None else 0.5 / self.dt
+        if self._rate_gain * self.dt >= 2.0:
+            raise ValueError(
+                f"rate_gain * dt = {self._rate_gain * self.dt:.3g} >= 2 makes the sampled rate loop unstable"
+            )
+        self.last: PucciCommand | None = None
+        self._prev_omega: float | None = None
+
+    @classmethod
+    def from_env(cls, env, config: PucciConfig | None = None) -> "PucciController":
+        u = env.unwrapped
+        return cls(u.observation_layout, u.airframe, u.dt, config)
+
+    def reset(self) -> None:
+        self.last = None
+        self._prev_omega = None
+
+    def _law(self, xdot, theta_p, xdot_r, xddot_r):
+        """(34) in Pucci's coordinates: (T, ω, forces, ṽ, |F_p|, μτ(|F_p| + F̄_p1))."""
+        c = self.config
+        f = forces(self._model, xdot, theta_p, xddot_r)  # no wind estimate: ẋ_a = ẋ
+        v_tilde = rotation(theta_p).T @ (xdot - xdot_r)
+        n = float(np.linalg.norm(f.F_p))
+        s = n + float(f.F_p_body[0])
+        mu_s = mu_tau(s, c.tau)
+        # μτ(s)/s² -> π/(2τ²) as s -> 0 (well defined everywhere, as (34) intends)
+        gain = mu_s / (s * s) if s > 0 else math.pi / (2 * c.tau * c.tau)
+        thrust = float(f.F_body[0]) + c.k1 * n * float(v_tilde[0])  # (34a)
+        omega = c.k2 * n * float(v_tilde[1]) + gain * c.k3 * n * float(f.F_p_body[1])  # (34b), F_δ = 0
+        return thrust, omega, f, v_tilde, n, mu_s
+
+    def command(self, observation) -> PucciCommand:
+        """Evaluate (34) and the rate loop for one observation (no clipping, no state update)."""
+        o = self.layout.decode(observation)  # shape / finiteness checked here (ValueError)
+        c = self.config
+        vx, vz, theta, q = o["vx"], o["vz"], o["theta"], o["q"]
+        vx_ref, vz_ref = vx - o["vx_error"], vz - o["vz_error"]
+        ax_ref, az_ref = o["ax_ref"], o["az_ref"]
+        if c.altitude_gain > 0:  # our outer altitude loop (not Pucci's)
+            vz_ref += -c.altitude_gain * o["z_error"]
+            az_ref += -c.altitude_gain * o["vz_error"]
+
+        # Project frame -> Pucci's (i0 down, j0 forward; θ_p = θ - π/2), in this one place.
+        # Pucci's basis is a proper rotation of the project's, so ω = dθ_p/dt = dθ/dt = q.
+        xdot, theta_p = from_project(vx, vz, theta)
+        xdot_r = vector_from_project(vx_ref, vz_ref)
+        xddot_r = vector_from_project(ax_ref, az_ref)
+
+        thrust, omega, f, v_tilde, n, mu_s = self._law(xdot, theta_p, xdot_r, xddot_r)
+
+        omega_dot = 0.0
+        if c.rate_feedforward == "model":
+            # dω/dt along the predicted motion: ẍ from the controller's model with the (clipped)
+            # thrust, θ̇ = q, ẋ_r' = ẍ_r, ẍ_r' = 0 (piecewise-constant reference acceleration).
+            a = self.airframe
+            t_applied = min(max(thrust, a.thrust_min), a.thrust_max)
+            m = self._model.mass
+            xddot = np.array([self._model.gravity, 0.0]) + (
+                aerodynamic_force(self._model, xdot, theta_p) - t_applied * rotation(theta_p)[:, 0]
+            ) / m
+            h = _FEEDFORWARD_STEP
+            w_plus = self._law(xdot + h * xddot, theta_p + h * q, xdot_r + h * xddot_r, xddot_r)[1]
+            w_minus = self._law(xdot - h * xddot, theta_p - h * q, xdot_r - h * xddot_r, xddot_r)[1]
+            omega_dot = (w_plus - w_minus) / (2 * h)
+        elif c.rate_feedforward == "difference" and self._prev_omega is not None:
+            omega_dot = (omega - self._prev_omega) / self.dt
+        torque = self._inertia * (self._rate_gain * (omega - q) + omega_dot)
+        return PucciCommand(
+            thrust, omega, torque, omega_dot, theta_p, f.alpha, v_tilde, n, f.F_p_body.copy(), mu_s, xdot_r
+        )
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()
+        cmd = self.command(observation)
+        self.last = cmd
+        self._prev_omega = cmd.omega_cmd
+        a = self.airframe
+        action = np.array(
+            [
+                min(max(cmd.thrust, a.thrust_min), a.thrust_max),
+                min(max(cmd.torque, -a.torque_max), a.torque_max),
+            ],
+            dtype=np.float32,
+        )
+        return action, state
