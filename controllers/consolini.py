@@ -1,0 +1,346 @@
+"""Consolini, Maggiore, Nielsen & Tosques, "Path following for the PVTOL aircraft": controller (23).
+
+Transverse feedback linearisation of Hauser's PVTOL (1) about the path-following manifold
+Γ1* (4), finite-time stabilisation of the transversal double integrator (9), the virtual
+constraint η1 = f(η3) (15) defining the roll-dynamics manifold Γ2* (11) with δ0 (14) and K (16),
+and the finite-time tangential controller (19)–(20) (with k2^(1/2) in ψ as in (23); (20) prints
+k2^(1/3), which is not the time-scaled Bhat–Bernstein law, see NOTES).
+
+Coordinates (6), computed by the numerical projection of Section 5.1 (:meth:`Path.project`)::
+
+    η1 = x5 (roll), η2 = x6, η3 = s (arc length of the closest point), η4 = ds/dt,
+    ξ1 = signed distance d (positive to the left of travel), ξ2 = dd/dt.
+
+With the Frenet frame (t̂, n̂) of the closest point, curvature κ and κ' = dκ/ds, the plant gives
+``dd/dt = n̂·ẏ``, ``ds/dt = t̂·ẏ / (1 - κ d)`` (27) and
+
+    d̈ = n̂·ÿ - κ η4 (t̂·ẏ),        s̈ (1 - κ d) = t̂·ÿ + 2 κ η4 ξ2 + κ' η4² d.
+
+The feedback transformation (7) asks for ξ̈1 = v⊥ and η̈3 = v∥; solving the two lines above for
+the acceleration ÿ and then ÿ + g ẑ = u1 (-sin x5, cos x5) + ε u2 (cos x5, sin x5) for (u1, u2)
+is exactly (7) with γ = the signed distance (|dγ| = 1, as Section 2 assumes) and π = the
+closest-point projection. On Γ1* the roll dynamics reduce to (10).
+
+The controller is local (Theorem 4.1): it needs the centre of mass near the path, the roll near
+f(η3) and the tangential state (η3, η4) above the separatrix H = H̄ of Lemma 3.12 (region R+ of
+Corollary 3.14); :class:`RollDynamicsManifold` computes that boundary and
+:func:`manifold_start_state` builds such a start. Starting at rest the aircraft oscillates
+about the lowest point of the path instead of traversing it (Remark 3.11).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..envs.airframes import Airframe, get_airframe
+from ..envs.frames import pitch_to_pvtol_roll, pvtol_roll_to_pitch, wrap_angle
+from ..envs.layout import STATE_NAMES, ObservationLayout
+from ..envs.paths import Path, make_path
+from .base import Policy
+
+PATH_FOLLOWING_TASK_NAMES = (
+    "path_distance",
+    "path_distance_rate",
+    "path_progress",
+    "path_speed",
+    "path_tangent_cos",
+    "path_tangent_sin",
+)
+"""Task block of ``TailSitter/PathFollowing-v0`` (used only to build a default layout)."""
+
+
+def _spow(x: float, p: float) -> float:
+    """sgn(x) |x|^p."""
+    return math.copysign(abs(x) ** p, x) if x != 0.0 else 0.0
+
+
+@dataclass(frozen=True)
+class ConsoliniConfig:
+    """Parameters of controller (23) in Hauser's normalised PVTOL units.
+
+    Attributes:
+        path: ``"circle" | "spline" | "cassini"`` or a :class:`Path` (path frame).
+        origin: world (x, z) [m] of the path frame's origin (the task centres its path at
+            ``(0, altitude)``; :meth:`ConsoliniController.from_env` reads it from the task).
+        mu: μ of (1), θ̈ = μ u2, i.e. 1 / I_yy [1/(kg·m²)].
+        eps: ε of (1), the acceleration per unit torque along (cos x5, sin x5):
+            ``torque_force_coupling / mass``.
+        gravity: g [m/s²] (1 in Hauser's normalisation).
+        mass: m [kg]; thrust = m u1.
+        k1: gain of the transversal law (9) (> 0; smaller = faster and stiffer).
+        k2: gain of the tangential law (20)/(23) (> 0; settling time ∝ k2^(1/3)).
+
+    The paper gives no k1, k2. Defaults k1 = 1, k2 = 1: in the scaled variables (k1 ξ) and time
+    (t / k2^(1/3)) both laws are then Bhat & Bernstein's unit-gain laws; a 5 cm offset settles
+    in about 2 time units (≈ 0.3 of a lap on the unit circle), the commands stay within the
+    ``pvtol`` bounds on all three paths, and at the env's 0.02 control period the
+    zero-order-hold chattering of the non-Lipschitz terms stays below 1e-4 in distance.
+    """
+
+    path: str | Path = "circle"
+    origin: tuple[float, float] = (0.0, 0.0)
+    mu: float = 1.0
+    eps: float = 1.0
+    gravity: float = 1.0
+    mass: float = 1.0
+    k1: float = 1.0
+    k2: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("mu", "eps", "gravity", "mass", "k1", "k2"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"ConsoliniConfig.{name} must be positive and finite, got {value!r}")
+        if len(self.origin) != 2 or not all(math.isfinite(float(v)) for v in self.origin):
+            raise ValueError(f"ConsoliniConfig.origin must be a finite (x, z) pair, got {self.origin!r}")
+
+    @classmethod
+    def from_airframe(cls, airframe: str | Airframe, path: str | Path = "circle", **kwargs) -> "ConsoliniConfig":
+        """μ = 1/I_yy, ε = torque_force_coupling / m, g and m from the airframe."""
+        a = get_airframe(airframe)
+        if not a.torque_force_coupling > 0:
+            raise ValueError(
+                f"airframe {a.name!r} has torque_force_coupling = {a.torque_force_coupling}; Consolini's "
+                "controller needs Hauser's ε > 0 (use airframe='pvtol')"
+            )
+        return cls(path=path, mu=1.0 / a.inertia_yy, eps=a.torque_force_coupling / a.mass,
+                   gravity=a.gravity, mass=a.mass, **kwargs)
+
+    @property
+    def mu_over_eps(self) -> float:
+        return self.mu / self.eps
+
+
+class RollDynamicsManifold:
+    """The virtual constraint η1 = f(η3) of Consolini Section 3.4 and the motion on Γ2* (21).
+
+    δ0 (14) makes [λ]_{2π} L-periodic, K (16) makes f odd about θ0, f (15) solves (13):
+    ``f' = (μ/ε) cos(f - φ) + φ' - δ0``. Phase-plane functions M, V of Section 3.6 are tabulated
+    on 4096 arc lengths (trapezoidal cumulative integrals).
+    """
+
+    def __init__(self, path: str | Path, mu_over_eps: float, gravity: float, n_table: int = 4096) -> None:
+        self.path = make_path(path)
+        if not (mu_over_eps > 0 and math.isfinite(mu_over_eps)):
+            raise ValueError(f"mu_over_eps must be positive and finite, got {mu_over_eps}")
+        if not (gravity > 0 and math.isfinite(gravity)):
+            raise ValueError(f"gravity must be positive and finite, got {gravity}")
+        self.mu_over_eps = float(mu_over_eps)
+        self.gravity = float(gravity)
+        L = self.path.length
+        self.delta0 = self.path.curvature_limit(self.mu_over_eps)  # (14)
+        self.max_curvature = self.path.max_abs_curvature()
+        if not self.max_curvature < self.delta0:
+            raise ValueError(
+                f"path {self.path.name!r} violates Consolini's curvature condition (3): max |κ| = "
+                f"{self.max_curvature:.4f} >= sqrt((2π/L)² + (μ/ε)²) = {self.delta0:.4f}"
+            )
+        self.theta0 = self.path.theta0
+        self.K = (L / math.pi) * math.atan(L * self.delta0 / (2 * math.pi) - self.mu_over_eps * L / (2 * math.pi)) \
+            + self.theta0  # (16)
+        # Phase-plane tables, (21) and Section 3.6.
+        s = np.arange(n_table + 1) * (L / n_table)
+        phi1, phi2 = np.empty_like(s), np.empty_like(s)
+        for i, si in enumerate(s):
+            _, _, _, _, phi, kap, dkap = self.path.geometry_at(si)
+            f, f1, f2 = self.constraint(si, phi, kap, dkap)
+            den = kap - self.delta0
+            phi1[i] = self.mu_over_eps * self.gravity * math.sin(f) / den
+            phi2[i] = (self.mu_over_eps * math.sin(f - phi) * kap - f2) / den
+        h = L / n_table
+        int_phi2 = np.concatenate([[0.0], np.cumsum(0.5 * h * (phi2[1:] + phi2[:-1]))])
+        M = np.exp(-2.0 * int_phi2)
+        V = -np.concatenate([[0.0], np.cumsum(0.5 * h * (phi1[1:] * M[1:] + phi1[:-1] * M[:-1]))])
+        self.table_s, self.table_M, self.table_V = s, M, V
+        self.table_phi1, self.table_phi2 = phi1, phi2
+        self.H_max = float(V.max())  # H̄ of Lemma 3.12
+        self.H_min = float(V.min())
+        #: Periodicity defects (Lemma 3.9: both vanish exactly); a check of f, δ0, K.
+        self.M_defect = float(M[-1] - M[0])
+        self.V_defect = float(V[-1] - V[0])
+
+    def constraint(self, s: float, phi: float, kappa: float, dkappa: float) -> tuple[float, float, float]:
+        """(f, f', f'') at arc length s, given φ(s), φ'(s) = κ, φ''(s) = κ'. f in [-π, π).
+
+        (15): f = [φ - π/2 + 2 arctan((1/δ0)((2π/L) tan((π/L)(K - s)) + μ/ε))]_{2π};
+        (13): f' = (μ/ε) cos λ + φ' - δ0 with λ = f - φ; f'' = -(μ/ε) sin λ λ' + φ''.
+        """
+        L = self.path.length
+        me = self.mu_over_eps
+        lam = -0.5 * math.pi + 2.0 * math.atan(
+            ((2 * math.pi / L) * math.tan((math.pi / L) * (self.K - s)) + me) / self.delta0
+        )
+        f = wrap_angle(phi + lam)
+        dlam = me * math.cos(lam) - self.delta0
+        return f, dlam + kappa, -me * math.sin(lam) * dlam + dkappa
+
+    def f(self, s) -> np.ndarray:
+        """Roll angle on Γ2* [rad], vectorised over arc lengths."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        out = np.empty_like(s)
+        for i, si in enumerate(s):
+            g = self.path.geometry_at(si)
+            out[i] = self.constraint(si, g[4], g[5], g[6])[0]
+        return out
+
+    def V(self, s) -> np.ndarray:
+        return np.interp(np.mod(s, self.path.length), self.table_s, self.table_V)
+
+    def M(self, s) -> np.ndarray:
+        return np.interp(np.mod(s, self.path.length), self.table_s, self.table_M)
+
+    def energy(self, s, speed) -> np.ndarray:
+        """H(η3, η4) = ½ M η4² + V (Section 3.6)."""
+        return 0.5 * self.M(s) * np.asarray(speed) ** 2 + self.V(s)
+
+    def separatrix_speed(self, s) -> np.ndarray:
+        """Smallest |η4| at s with H > H̄ (region R±, Corollary 3.14): the PVTOL traverses."""
+        return np.sqrt(np.maximum(2.0 * (self.H_max - self.V(s)) / self.M(s), 0.0))
+
+
+@dataclass
+class ConsoliniDiagnostics:
+    """Internal variables of the last :meth:`ConsoliniController.hauser_inputs` call."""
+
+    eta: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    xi: tuple[float, float] = (0.0, 0.0)
+    e: tuple[float, float] = (0.0, 0.0)
+    v_par: float = 0.0
+    v_perp: float = 0.0
+    f: float = 0.0
+    denominator: float = 0.0
+
+
+class ConsoliniController(Policy):
+    """Path-following controller (23) as a :class:`Policy` for ``TailSitter/PathFollowing-v0``.
+
+    ``predict`` decodes ``x, z, theta, vx, vz, q`` through the env's observation layout, computes
+    its own projection of (x, z) on the path (warm-started from the previous step), and returns
+    ``[thrust, torque]`` unclipped (the env clips and reports it).
+    """
+
+    def __init__(self, config: ConsoliniConfig | None = None, layout: ObservationLayout | None = None) -> None:
+        self.config = config or ConsoliniConfig()
+        self.layout = layout or ObservationLayout.with_task(PATH_FOLLOWING_TASK_NAMES)
+        for name in STATE_NAMES:
+            self.layout.index(name)  # ValueError if the layout lacks a state entry
+        c = self.config
+        self.path = make_path(c.path)
+        self.manifold = RollDynamicsManifold(self.path, c.mu_over_eps, c.gravity)
+        self.diagnostics = ConsoliniDiagnostics()
+        self._s_guess: float | None = None
+
+    @classmethod
+    def from_env(cls, env, **config_kwargs) -> "ConsoliniController":
+        """Build from a ``PathFollowing`` env: its airframe, path, path origin and layout."""
+        env = env.unwrapped
+        task = env.task
+        kwargs = {"path": task.path, "origin": tuple(float(v) for v in task.origin)}
+        kwargs.update(config_kwargs)
+        return cls(ConsoliniConfig.from_airframe(env.airframe, **kwargs), env.observation_layout)
+
+    def reset(self) -> None:
+        self._s_guess = None
+        self.diagnostics = ConsoliniDiagnostics()
+
+    # --- the control law in Hauser's coordinates ------------------------------------------------
+
+    def hauser_inputs(self, x1: float, x2: float, x3: float, x4: float, x5: float, x6: float,
+                      warm_start: bool = True) -> tuple[float, float]:
+        """(u1, u2) of (23) for Hauser's state (1): (x1, x3) position in the path frame, x5 roll."""
+        c = self.config
+        me, g = c.mu_over_eps, c.gravity
+        proj = self.path.project(x1, x3, self._s_guess if warm_start else None)
+        self._s_guess = proj.s
+        s, d = proj.s, proj.signed_distance
+        _, _, tx, tz, phi, kap, dkap = self.path.geometry_at(s)
+        nx, nz = -tz, tx
+        vt = tx * x2 + tz * x4
+        xi2 = nx * x2 + nz * x4
+        scale = 1.0 - kap * d
+        if scale <= 0.05:
+            raise ValueError(
+                f"position ({x1:.3f}, {x3:.3f}) is {d:.3f} from the path, beyond its centre of curvature "
+                f"(1 - κ d = {scale:.3f}); Consolini's controller (23) is local"
+            )
+        eta4 = vt / scale  # (27)
+        xi1 = d
+        # Transversal law (9).
+        k1 = c.k1
+        phi_xi = k1 * xi1 + (2.0 / 3.0) * _spow(k1 * xi2, 1.5)
+        v_perp = -(_spow(k1 * xi2, 0.5) + _spow(phi_xi, 1.0 / 3.0)) / k1
+        # Virtual constraint (13)-(16) and tangential law (18)-(20), (23).
+        f, f1, f2 = self.manifold.constraint(s, phi, kap, dkap)
+        eta1, eta2 = x5, x6
+        e1 = wrap_angle(eta1 - f)  # rotational error, R mod 2π
+        e2 = eta2 - f1 * eta4
+        k2 = c.k2
+        psi = e1 + (2.0 / 3.0) * math.sqrt(k2) * _spow(e2, 1.5)  # (23): k2^(1/2), not (20)'s k2^(1/3)
+        w = -(_spow(k2 * e2, 0.5) + k2 ** (1.0 / 3.0) * _spow(math.sin(psi), 1.0 / 3.0)) / k2
+        beta = me * (g * math.sin(eta1) + (math.sin(eta1 - phi) * kap - f2 / me) * eta4**2)  # (18)
+        den = f1 - me * math.cos(eta1 - phi)
+        if abs(den) < 1e-6:
+            raise ValueError(f"Consolini (19) is singular here (denominator {den:.2e}): roll too far from f(η3)")
+        v_par = (beta - w) / den  # (19)
+        # Feedback transformation (7): acceleration with d̈ = v⊥ and s̈ = v∥, then (u1, u2).
+        a_n = v_perp + kap * eta4 * vt
+        a_t = v_par * scale - 2.0 * kap * eta4 * xi2 - dkap * eta4**2 * d
+        fx = a_t * tx + a_n * nx
+        fz = a_t * tz + a_n * nz + g
+        sx, cx = math.sin(x5), math.cos(x5)
+        u1 = -sx * fx + cx * fz
+        u2 = (cx * fx + sx * fz) / c.eps
+        self.diagnostics = ConsoliniDiagnostics(
+            eta=(eta1, eta2, s, eta4), xi=(xi1, xi2), e=(e1, e2), v_par=v_par, v_perp=v_perp, f=f,
+            denominator=den,
+        )
+        return u1, u2
+
+    # --- Policy --------------------------------------------------------------------------------
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()
+        o = self.layout.decode(observation)  # ValueError on wrong shape / non-finite entries
+        c = self.config
+        # The ONE conversion to Hauser's PVTOL (Consolini (1)), see envs/frames.py:
+        # x1 = x - x_origin (horizontal), x3 = z - z_origin (up), x2 = vx, x4 = vz,
+        # x5 = θ - π/2 (roll, 0 = thrust up), x6 = q; thrust = m u1 [N], torque = u2 [N·m]
+        # (θ̈ = τ / I = μ u2 with μ = 1/I; the coupling force ε_air τ / m = ε u2, ε = ε_air / m).
+        x5 = pitch_to_pvtol_roll(o["theta"])
+        u1, u2 = self.hauser_inputs(o["x"] - c.origin[0], o["vx"], o["z"] - c.origin[1], o["vz"], x5, o["q"])
+        return np.array([c.mass * u1, u2], dtype=np.float64), state
+
+
+def manifold_start_state(manifold: RollDynamicsManifold, s0: float | None = None, offset: float = 0.05,
+                         energy_margin: float = 0.1, origin: tuple[float, float] = (0.0, 0.0)) -> dict[str, float]:
+    """A start near Γ2* inside R+ (project frame, for ``env.reset(options={"state": ...})``).
+
+    Position σ(s0) + offset·n̂(s0) (offset positive = left of travel; default s0 = θ0, the lowest
+    point on the symmetry axis, where f = 0: hover attitude), velocity tangent with the speed
+    ds/dt that puts the energy at H = H̄ + energy_margin·(H̄ - H_min) (above the separatrix,
+    Lemma 3.12), roll on the constraint f(s0) and roll rate f'(s0)·ds/dt (so e = 0; only
+    ξ1 = offset is off the manifold).
+    """
+    if not energy_margin > 0:
+        raise ValueError(f"energy_margin must be > 0 to start above the separatrix, got {energy_margin}")
+    path = manifold.path
+    s0 = manifold.theta0 if s0 is None else float(s0) % path.length
+    H = manifold.H_max + energy_margin * (manifold.H_max - manifold.H_min)
+    speed = math.sqrt(2.0 * (H - float(manifold.V(s0))) / float(manifold.M(s0)))
+    x, z, tx, tz, phi, kap, dkap = path.geometry_at(s0)
+    f, f1, _ = manifold.constraint(s0, phi, kap, dkap)
+    v = speed * (1.0 - kap * offset)  # so that η4 = v / (1 - κ d) = speed
+    return {
+        "x": origin[0] + x - offset * tz,
+        "z": origin[1] + z + offset * tx,
+        "theta": pvtol_roll_to_pitch(f),
+        "vx": v * tx,
+        "vz": v * tz,
+        "q": f1 * speed,
+    }
