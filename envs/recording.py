@@ -176,6 +176,12 @@ def _default_modes(policy) -> tuple[str, ...] | None:
     return tuple(modes) if modes else None
 
 
+def has_modes(policy) -> bool:
+    """Whether ``policy`` is a hybrid controller whose ``mode`` is worth logging (it lists its
+    modes, in ``modes``/``MODES`` or its module's ``MODES``, or sets ``mode`` on itself)."""
+    return policy is not None and (_default_modes(policy) is not None or "mode" in vars(policy))
+
+
 class FlightLogger:
     """Logs frames of one tailsitter env to one Rerun recording.
 
@@ -245,6 +251,7 @@ class FlightLogger:
         self.path = Path(path) if path is not None else None
 
         self.rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
+        rr.set_log_time_enabled(False, recording=self.rec)  # only the simulation's timelines
         blueprint = make_blueprint(with_mode=mode_fn is not None)
         sinks = []
         if self.path is not None:
@@ -601,7 +608,7 @@ def record_rerun(env: gym.Env, policy, path: str | Path | None = None, *, episod
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    if "mode_fn" not in logger_kwargs and hasattr(policy, "mode"):
+    if "mode_fn" not in logger_kwargs and has_modes(policy):
         logger_kwargs["policy"] = policy
     recorder = RerunRecorder(env, path, **logger_kwargs)
     out = []

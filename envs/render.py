@@ -11,6 +11,8 @@ a side view kept for other MuJoCo viewers). Any other name is a camera of the mo
 
 Shadows are off by default: with Mesa's software renderer the 4096² shadow map of the model
 costs ~4x the rest of a frame, and at cruise altitude the shadow is out of frame anyway.
+``antialias=False`` drops the model's 4x multisampling (``offsamples``, set on the model before
+the GL context is made), which makes a 640x360 frame ~3x cheaper in software (measured 32 vs 12 ms).
 
 :func:`flight_vectors` gives the arrows both this renderer and the Rerun logger draw (thrust,
 weight, lift, drag, wind, velocity), in world coordinates; :class:`Overlay` carries them, the
@@ -110,7 +112,7 @@ class OffscreenRenderer:
     """Renders RGB frames (height, width, 3) uint8 from the chase camera or a named model camera."""
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str = "chase",
-                 chase: ChaseCamera | None = None, shadows: bool = False):
+                 chase: ChaseCamera | None = None, shadows: bool = False, antialias: bool = True):
         if width <= 0 or height <= 0:
             raise ValueError(f"render size must be positive, got {width}x{height}")
         self._free: mujoco.MjvCamera | None = None
@@ -124,6 +126,8 @@ class OffscreenRenderer:
         elif mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
             names = ["chase"] + [model.camera(i).name for i in range(model.ncam) if model.camera(i).name != "chase"]
             raise ValueError(f"unknown camera {camera!r}; expected one of {names}")
+        if not antialias:  # multisampling is ~2/3 of a frame's cost in Mesa's software renderer
+            model.vis.quality.offsamples = 0
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         self._renderer = mujoco.Renderer(model, height=height, width=width)

@@ -45,13 +45,14 @@ class FlightVideo:
         mode_fn / policy: the controller's mode for the text line (like the Rerun logger).
         force_scale [m/N], velocity_scale [s]: arrow lengths (defaults as the Rerun logger's).
         trail_points: at most this many segments of the trail are drawn.
+        quality: imageio-ffmpeg's 0-10 quality; shadows, antialias: see :class:`.render.OffscreenRenderer`.
     """
 
     def __init__(self, env, path: str | Path, *, width: int = 640, height: int = 360, max_fps: float = 30.0,
                  frame_skip: int | None = None, camera: str = "chase", chase: ChaseCamera | None = None,
                  decorations: bool = True, policy: Any = None, mode_fn: Callable[[], str | None] | None = None,
                  force_scale: float | None = None, velocity_scale: float | None = None,
-                 trail_points: int = 300, quality: float = 7.0, shadows: bool = False):
+                 trail_points: int = 300, quality: float = 7.0, shadows: bool = False, antialias: bool = True):
         import imageio.v2 as imageio
 
         if width <= 0 or height <= 0 or width % 2 or height % 2:
@@ -78,7 +79,8 @@ class FlightVideo:
         self.trail_points = int(trail_points)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.renderer = OffscreenRenderer(self.sim.model, width, height, camera=camera, chase=chase, shadows=shadows)
+        self.renderer = OffscreenRenderer(self.sim.model, width, height, camera=camera, chase=chase, shadows=shadows,
+                                         antialias=antialias)
         self._writer = imageio.get_writer(str(self.path), fps=self.fps, codec="libx264", pixelformat="yuv420p",
                                           quality=quality, macro_block_size=2, ffmpeg_log_level="error")
         self.frames = 0
@@ -198,7 +200,9 @@ def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, s
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    if "mode_fn" not in video_kwargs and hasattr(policy, "mode"):
+    from .recording import has_modes
+
+    if "mode_fn" not in video_kwargs and has_modes(policy):
         video_kwargs["policy"] = policy
     recorder = VideoRecorder(env, path, **video_kwargs)
     steps = 0

@@ -1,0 +1,91 @@
+"""Policies by name: ``make_policy("pucci", env)``, or a saved SB3 agent by path.
+
+=============  ===================================================================  =====================
+name           policy                                                               made for
+=============  ===================================================================  =====================
+``random``     uniform samples of the env's action space (seeded: ``seed=``)        any env
+``pucci``      :class:`~tailsitter.controllers.pucci.PucciController`               Transition (pucci)
+``casau``      :class:`~tailsitter.controllers.casau.CasauController` (hybrid)      Hover/Transition/
+                                                                                    Recovery (casau)
+``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol)
+a path         a saved SB3 agent (its directory or ``model.zip``) through
+               :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
+=============  ===================================================================  =====================
+
+Controllers are imported only when asked for. Keyword arguments go to the controller's
+``from_env`` (for ``pucci``: the fields of ``PucciConfig``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .base import Policy
+
+POLICY_NAMES = ("random", "pucci", "casau", "consolini")
+
+
+class RandomPolicy(Policy):
+    """Samples the action space uniformly; ``reset()`` does not reseed, so episodes differ."""
+
+    def __init__(self, action_space, seed: int | None = None):
+        self.action_space = action_space
+        self.action_space.seed(seed)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.asarray(self.action_space.sample(), dtype=np.float32), state
+
+
+def _pucci(env, **kwargs):
+    from .pucci import PucciConfig, PucciController
+
+    return PucciController.from_env(env, PucciConfig(**kwargs) if kwargs else None)
+
+
+def _casau(env, **kwargs):
+    from .casau import CasauController
+
+    return CasauController.from_env(env, **kwargs)
+
+
+def _consolini(env, **kwargs):
+    from .consolini import ConsoliniController
+
+    if not hasattr(env.unwrapped.task, "path"):
+        raise ValueError(f"the consolini controller follows a path: use TailSitter/PathFollowing-v0, not the "
+                         f"{env.unwrapped.task.name!r} task")
+    return ConsoliniController.from_env(env, **kwargs)
+
+
+def _random(env, seed: int | None = None):
+    return RandomPolicy(env.action_space, seed=seed)
+
+
+_FACTORIES = {"random": _random, "pucci": _pucci, "casau": _casau, "consolini": _consolini}
+
+
+def is_model_path(name_or_path: str | Path) -> bool:
+    """Whether the argument names a saved agent (an existing path, or anything ending in ``.zip``)."""
+    text = str(name_or_path)
+    return text.endswith(".zip") or Path(text).exists() or "/" in text
+
+
+def make_policy(name_or_path: str | Path, env, **kwargs: Any) -> Policy:
+    """The policy called ``name_or_path`` (see the module table), built for ``env``."""
+    if not isinstance(name_or_path, (str, Path)):
+        raise ValueError(f"policy must be a name {POLICY_NAMES} or a model path, got {name_or_path!r}")
+    key = str(name_or_path)
+    if key in _FACTORIES:
+        return _FACTORIES[key](env, **kwargs)
+    if is_model_path(key):
+        if not Path(key).exists():
+            raise ValueError(f"no saved model at {key!r} (expected an SB3 agent's directory or model.zip)")
+        if kwargs:
+            raise ValueError(f"a saved model takes no keyword arguments, got {sorted(kwargs)}")
+        from .sb3_policy import load_sb3_policy
+
+        return load_sb3_policy(key, env)
+    raise ValueError(f"unknown policy {key!r}; expected one of {list(POLICY_NAMES)} or a saved SB3 model path (*.zip)")

@@ -1,0 +1,81 @@
+"""``make demo``: the baseline transition flight, as a Rerun recording and a video.
+
+Flies ``TailSitter/Transition-v0`` with the pucci airframe and Pucci's controller (through the
+policy registry) from hover to wing-borne flight, writes ``out/demo/transition.rrd`` and
+``out/demo/transition.mp4`` and prints a summary. Open the recording with
+``rerun out/demo/transition.rrd``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import tailsitter  # noqa: F401  (registers the ids, selects EGL when headless)
+
+ENV_ID = "TailSitter/Transition-v0"
+AIRFRAME = "pucci"
+POLICY = "pucci"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="tailsitter-demo", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default="out/demo", help="output folder (default %(default)s)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-video", action="store_true", help="write the Rerun recording only")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+
+    import gymnasium as gym
+
+    from tailsitter.controllers.registry import make_policy
+    from tailsitter.envs.recording import RerunRecorder, has_modes
+    from tailsitter.envs.video import VideoRecorder
+
+    from .record import fly
+
+    out = Path(args.out)
+    rrd, mp4 = out / "transition.rrd", out / "transition.mp4"
+    t0 = time.perf_counter()
+    env = gym.make(ENV_ID, airframe=AIRFRAME)
+    policy_name = POLICY
+    try:
+        policy = make_policy(POLICY, env)
+    except ImportError as e:
+        print(f"NOTE: the Pucci controller is not available ({e}); flying the random policy instead, "
+              "so the recording and the video show the pipeline, not the transition.", file=sys.stderr)
+        policy_name = "random"
+        policy = make_policy("random", env, seed=args.seed)
+    mode = {"policy": policy} if has_modes(policy) else {}
+    env = RerunRecorder(env, rrd, recording_name=f"demo: {ENV_ID}, {AIRFRAME}, {policy_name}", **mode)
+    if not args.no_video:
+        env = VideoRecorder(env, mp4, **mode)
+    try:
+        (summary,) = fly(env, policy, episodes=1, seed=args.seed, progress=not args.no_progress)
+    finally:
+        env.close()
+    wall = time.perf_counter() - t0
+
+    print(f"{ENV_ID}, airframe {AIRFRAME}, policy {policy_name}, seed {args.seed}")
+    print(f"  flight time          {summary.time:.2f} s ({summary.steps} steps), {summary.reason}")
+    print(f"  success              {summary.is_success}")
+    print(f"  final speed          {summary.final_speed:.2f} m/s")
+    print(f"  final pitch          {summary.final_pitch_deg:.1f} deg (0 = level, 90 = hover)")
+    print(f"  altitude change      {summary.altitude_change:+.2f} m")
+    print(f"  distance flown       {summary.distance:.1f} m (start to end)")
+    print(f"  max thrust / weight  {summary.max_thrust_to_weight:.2f}")
+    print(f"  mean tracking error  {summary.mean_tracking_error:.3f} m/s")
+    print(f"  return               {summary.episode_return:.1f}")
+    for label, path in (("recording", rrd), ("video", mp4)):
+        if path.exists() and not (label == "video" and args.no_video):
+            print(f"  {label:<20} {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    print(f"  wall time            {wall:.1f} s")
+    print(f"open the recording with: rerun {rrd}")
+    return 0 if math.isfinite(summary.final_speed) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
