@@ -138,8 +138,8 @@ def test_env_matches_independent_integration_of_pucci_1_2():
     n = len(ref)
     env = np.column_stack([d["vx"][:n], d["vz"][:n], d["theta_p"][:n] + math.pi / 2])
     assert len(d["t"]) == n
-    np.testing.assert_allclose(env[:, :2], ref[:, :2], atol=0.02)  # m/s
-    np.testing.assert_allclose(env[:, 2], ref[:, 2], atol=math.radians(0.2))
+    np.testing.assert_allclose(env[:, :2], ref[:, :2], atol=0.005)  # m/s (measured 0.0007)
+    np.testing.assert_allclose(env[:, 2], ref[:, 2], atol=math.radians(0.1))  # measured 0.034°
     # frame round trip used by the controller
     xdot, th_p = from_project(1.0, 2.0, 0.3)
     np.testing.assert_allclose(xdot, [-2.0, 1.0])
