@@ -213,6 +213,7 @@ class ConsoliniDiagnostics:
     v_perp: float = 0.0
     f: float = 0.0
     denominator: float = 0.0
+    in_domain: bool = True
 
 
 class ConsoliniController(Policy):
@@ -262,11 +263,10 @@ class ConsoliniController(Policy):
         vt = tx * x2 + tz * x4
         xi2 = nx * x2 + nz * x4
         scale = 1.0 - kap * d
-        if scale <= 0.05:
-            raise ValueError(
-                f"position ({x1:.3f}, {x3:.3f}) is {d:.3f} from the path, beyond its centre of curvature "
-                f"(1 - κ d = {scale:.3f}); Consolini's controller (23) is local"
-            )
+        # (27) is singular at the centre of curvature (1 - κ d = 0). The controller is local; far
+        # outside its domain it keeps returning finite commands (diagnostics.in_domain = False).
+        in_domain = scale > 0.05
+        scale = max(scale, 0.05)
         eta4 = vt / scale  # (27)
         xi1 = d
         # Transversal law (9).
@@ -283,8 +283,10 @@ class ConsoliniController(Policy):
         w = -(_spow(k2 * e2, 0.5) + k2 ** (1.0 / 3.0) * _spow(math.sin(psi), 1.0 / 3.0)) / k2
         beta = me * (g * math.sin(eta1) + (math.sin(eta1 - phi) * kap - f2 / me) * eta4**2)  # (18)
         den = f1 - me * math.cos(eta1 - phi)
-        if abs(den) < 1e-6:
-            raise ValueError(f"Consolini (19) is singular here (denominator {den:.2e}): roll too far from f(η3)")
+        # On Γ2* den = φ' - δ0 < 0 (Remark 3.7); it can vanish only far from Γ2*.
+        if abs(den) < 1e-3:
+            in_domain = False
+            den = math.copysign(1e-3, den)
         v_par = (beta - w) / den  # (19)
         # Feedback transformation (7): acceleration with d̈ = v⊥ and s̈ = v∥, then (u1, u2).
         a_n = v_perp + kap * eta4 * vt
@@ -296,7 +298,7 @@ class ConsoliniController(Policy):
         u2 = (cx * fx + sx * fz) / c.eps
         self.diagnostics = ConsoliniDiagnostics(
             eta=(eta1, eta2, s, eta4), xi=(xi1, xi2), e=(e1, e2), v_par=v_par, v_perp=v_perp, f=f,
-            denominator=den,
+            denominator=den, in_domain=in_domain,
         )
         return u1, u2
 
