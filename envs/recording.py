@@ -471,7 +471,8 @@ class FlightLogger:
 
         if self.episode >= 0:
             self.flush()
-            self.time_offset += self.sim.control_dt  # gap after the previous episode's last frame
+            # the next episode starts one control period after the previous one's last frame
+            self.time_offset = self._last_time + self.sim.control_dt
         self.episode += 1
         self.frame += 1
         self.episode_steps = 0
@@ -479,6 +480,7 @@ class FlightLogger:
         self._trail = []
         self._last_mode = None
         t = self.time_offset + self.sim.time
+        self._last_time = t
         self._set_time(t, self.frame)
         if self.episode > 0:
             self.rec.log(self._trail_root, rr.Clear(recursive=True))
@@ -529,6 +531,7 @@ class FlightLogger:
         self.frame += 1
         self.episode_steps += 1
         self.episode_return += float(reward)
+        self._last_time = self.time_offset + self.sim.time
         state = self._capture_pose_and_arrows(float(info.get("thrust", 0.0)))
         self._capture_scalars(state, info, float(reward))
         if terminated or truncated or self.episode_steps % self.trail_every == 0:

@@ -48,7 +48,7 @@ class FlightVideo:
         quality: imageio-ffmpeg's 0-10 quality; shadows, antialias: see :class:`.render.OffscreenRenderer`.
     """
 
-    def __init__(self, env, path: str | Path, *, width: int = 640, height: int = 360, max_fps: float = 30.0,
+    def __init__(self, env, path: str | Path, *, width: int = 640, height: int = 360, max_fps: float = 25.0,
                  frame_skip: int | None = None, camera: str = "chase", chase: ChaseCamera | None = None,
                  decorations: bool = True, policy: Any = None, mode_fn: Callable[[], str | None] | None = None,
                  force_scale: float | None = None, velocity_scale: float | None = None,

@@ -1,7 +1,7 @@
 """``make demo``: the baseline transition flight, as a Rerun recording and a video.
 
 Flies ``TailSitter/Transition-v0`` with the pucci airframe and Pucci's controller (through the
-policy registry) from hover to wing-borne flight, writes ``out/demo/transition.rrd`` and
+policy registry, at a 4 ms control period) from hover to wing-borne flight, writes ``out/demo/transition.rrd`` and
 ``out/demo/transition.mp4`` and prints a summary. Open the recording with
 ``rerun out/demo/transition.rrd``.
 """
@@ -19,6 +19,7 @@ import tailsitter  # noqa: F401  (registers the ids, selects EGL when headless)
 ENV_ID = "TailSitter/Transition-v0"
 AIRFRAME = "pucci"
 POLICY = "pucci"
+CONTROL_DT = 0.004  # [s] Pucci's Section V gains need <= 5 ms (PucciConfig.max_control_dt)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     rrd, mp4 = out / "transition.rrd", out / "transition.mp4"
     t0 = time.perf_counter()
-    env = gym.make(ENV_ID, airframe=AIRFRAME)
+    env = gym.make(ENV_ID, airframe=AIRFRAME, control_dt=CONTROL_DT)
     policy_name = POLICY
     try:
         policy = make_policy(POLICY, env)
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         env.close()
     wall = time.perf_counter() - t0
 
-    print(f"{ENV_ID}, airframe {AIRFRAME}, policy {policy_name}, seed {args.seed}")
+    print(f"{ENV_ID}, airframe {AIRFRAME}, policy {policy_name}, control period {CONTROL_DT * 1e3:g} ms, seed {args.seed}")
     print(f"  flight time          {summary.time:.2f} s ({summary.steps} steps), {summary.reason}")
     print(f"  success              {summary.is_success}")
     print(f"  final speed          {summary.final_speed:.2f} m/s")

@@ -156,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stream to a running Rerun viewer (default rerun+http://127.0.0.1:9876/proxy)")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=360)
-    p.add_argument("--max-fps", type=float, default=30.0, help="video frame rate bound; playback stays real time")
+    p.add_argument("--max-fps", type=float, default=25.0, help="video frame rate bound; playback stays real time")
     p.add_argument("--camera", default="chase", help="chase (tracking) or a model camera (side)")
     p.add_argument("--no-progress", action="store_true")
     return p

@@ -1,0 +1,228 @@
+"""Rerun recording: written .rrd files read back with Rerun's own reader (rerun.chunk.RrdReader)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import tailsitter  # noqa: F401
+from tailsitter.controllers.base import Policy
+from tailsitter.controllers.registry import make_policy
+from tailsitter.envs.recording import (
+    FlightLogger,
+    RerunRecorder,
+    maybe_record_rerun,
+    mujoco_to_rerun_quaternion,
+    pitch_quaternion_wxyz,
+    record_rerun,
+)
+
+rerun_chunk = pytest.importorskip("rerun.chunk")
+
+
+def read_rrd(path):
+    """entity path -> {"static": [record batches], "rows": {column: list of values sorted by step}}."""
+    reader = rerun_chunk.RrdReader(path)
+    assert len(reader.recordings()) == 1
+    out: dict[str, dict] = {}
+    for chunk in reader.stream().collect().stream():
+        entry = out.setdefault(chunk.entity_path, {"static": [], "batches": []})
+        (entry["static"] if chunk.is_static else entry["batches"]).append(chunk.to_record_batch())
+    for entry in out.values():
+        rows: dict[str, list] = {}
+        batches = entry.pop("batches")
+        if batches:
+            keyed = []
+            for rb in batches:
+                cols = {name: rb.column(name).to_pylist() for name in rb.column_names if not name.startswith("rerun.")}
+                for i in range(rb.num_rows):
+                    keyed.append({k: v[i] for k, v in cols.items()})
+            keyed.sort(key=lambda r: (r.get("step", 0), r.get("sim_time") or 0))
+            for r in keyed:
+                for k, v in r.items():
+                    rows.setdefault(k, []).append(v)
+        entry["rows"] = rows
+    return out, reader
+
+
+def fly(env, actions_fn, episodes, seed=0):
+    """Fly open loop; returns the true states after each reset/step and the step count per episode."""
+    states, counts = [], []
+    for ep in range(episodes):
+        env.reset(seed=seed + ep)
+        states.append(env.unwrapped.state)
+        n, done = 0, False
+        while not done:
+            _, _, terminated, truncated, _ = env.step(actions_fn(env, n))
+            states.append(env.unwrapped.state)
+            n += 1
+            done = terminated or truncated
+        counts.append(n)
+    return states, counts
+
+
+def hover_thrust(env, n):
+    af = env.unwrapped.airframe
+    return np.array([af.mass * af.gravity, 0.0])
+
+
+def test_quaternion_conversion_matches_mujoco():
+    env = gym.make("TailSitter/Hover-v0")
+    env.reset(seed=0)
+    sim = env.unwrapped.sim
+    body = sim.model.body("aircraft").id
+    for theta in (-3.0, -1.2, 0.0, 0.4, math.pi / 2, 2.9):
+        sim.data.qpos[2] = theta
+        mujoco.mj_forward(sim.model, sim.data)
+        q = np.array(pitch_quaternion_wxyz(theta))
+        assert np.allclose(q, sim.data.xquat[body], atol=1e-12) or np.allclose(-q, sim.data.xquat[body], atol=1e-12)
+    assert mujoco_to_rerun_quaternion((1.0, 2.0, 3.0, 4.0)) == (2.0, 3.0, 4.0, 1.0)
+
+
+def test_transition_recording_round_trip(tmp_path):
+    path = tmp_path / "flight.rrd"
+    env = RerunRecorder(gym.make("TailSitter/Transition-v0", duration=0.5), path, flush_every=7)
+    states, counts = fly(env, hover_thrust, episodes=2)
+    env.close()
+    assert counts == [25, 25]
+    total_steps, episodes = sum(counts), len(counts)
+
+    data, reader = read_rrd(path)
+    assert reader.blueprints(), "the recording carries its default blueprint"
+    expected = {
+        "/world/aircraft", "/world/forces/thrust", "/world/forces/weight", "/world/forces/lift", "/world/forces/drag",
+        "/world/wind", "/world/velocity", "/world/reference/velocity", "/world/reference/altitude", "/events",
+        *(f"/plots/{g}" for g in ("angles_deg", "speed", "altitude", "thrust", "torque", "aero", "wind", "reward",
+                                  "tracking_error")),
+    }
+    assert expected <= set(data), sorted(expected - set(data))
+    model = env.unwrapped.sim.model
+    body = model.body("aircraft").id
+    geoms = {model.geom(i).name for i in range(model.ngeom) if model.geom_bodyid[i] == body}
+    assert {f"/world/aircraft/geometry/{g}" for g in geoms} <= set(data)
+    assert "/plots/mode" not in data  # no policy with modes was given
+
+    # one pose per reset and per step; one scalar row per step
+    pose = data["/world/aircraft"]["rows"]
+    assert len(pose["Transform3D:translation"]) == total_steps + episodes
+    assert pose["step"] == list(range(total_steps + episodes))
+    for group in ("reward", "angles_deg", "thrust", "tracking_error"):
+        assert len(data[f"/plots/{group}"]["rows"]["Scalars:scalars"]) == total_steps
+    # poses are the flown states (float32 in the file)
+    translations = np.array([t[0] for t in pose["Transform3D:translation"]])
+    flown = np.array([[s["x"], 0.0, s["z"]] for s in states])
+    assert np.allclose(translations, flown, atol=1e-4)
+    quats = np.array([q[0] for q in pose["Transform3D:quaternion"]])
+    expect_q = np.array([mujoco_to_rerun_quaternion(pitch_quaternion_wxyz(s["theta"])) for s in states])
+    assert np.allclose(quats, expect_q, atol=1e-6)
+    # sim_time: control steps of 20 ms, the second episode after the first one
+    times = np.array([t.total_seconds() if hasattr(t, "total_seconds") else t / 1e9 for t in pose["sim_time"]])
+    assert np.all(np.diff(times) > 0)
+    assert times[counts[0]] == pytest.approx(0.5, abs=1e-9)
+    assert times[counts[0] + 1] == pytest.approx(0.52, abs=1e-9)  # reset of episode 1, one control period later
+    # thrust arrow: along the nose with length thrust x force_scale (thrust = weight here)
+    thrust = data["/world/forces/thrust"]["rows"]["Arrows3D:vectors"]
+    logger = env.logger
+    th = states[5]["theta"]
+    assert np.allclose(thrust[5][0], [logger.force_scale * logger.weight * math.cos(th), 0.0,
+                                      logger.force_scale * logger.weight * math.sin(th)], rtol=1e-5)
+    # events: a start and an end per episode
+    texts = [t[0] for t in data["/events"]["rows"]["TextLog:text"]]
+    assert len(texts) == 2 * episodes
+    assert texts[0].startswith("episode 0 starts") and "truncated" in texts[1] and texts[2].startswith("episode 1 starts")
+    # the trail of episode 0 holds every position it flew
+    chunks = [k for k in data if k.startswith("/world/trail/episode000/chunk")]
+    points = np.array([p for k in sorted(chunks) for p in data[k]["rows"]["LineStrips3D:strips"][0][0]])
+    assert len(chunks) == math.ceil(counts[0] / 7)  # one chunk per flush (every 7 steps and at the end)
+    for s in states[: counts[0] + 1]:
+        assert np.min(np.linalg.norm(points - [s["x"], 0.0, s["z"]], axis=1)) < 1e-4
+
+
+class TwoModePolicy(Policy):
+    """Hover thrust; ``mode`` switches from "a" to "b" at step 10."""
+
+    MODES = ("a", "b")
+
+    def __init__(self, env):
+        af = env.unwrapped.airframe
+        self.action = np.array([af.mass * af.gravity, 0.0])
+        self.reset()
+
+    def reset(self):
+        self.n = 0
+        self.mode = None
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.mode = "a" if self.n < 10 else "b"
+        self.n += 1
+        return self.action, state
+
+
+def test_mode_and_path_reference(tmp_path):
+    path = tmp_path / "path.rrd"
+    env = gym.make("TailSitter/PathFollowing-v0", duration=0.4)
+    policy = TwoModePolicy(env)
+    summaries = record_rerun(env, policy, path, episodes=1, seed=3)
+    assert summaries[0]["steps"] == 20
+    data, _ = read_rrd(path)
+    modes = [row[0] for row in data["/plots/mode"]["rows"]["Scalars:scalars"]]
+    assert modes == [0.0] * 10 + [1.0] * 10
+    texts = [t[0] for t in data["/events/mode"]["rows"]["TextLog:text"]]
+    assert len(texts) == 2 and "-> a" in texts[0] and "-> b" in texts[1]
+    strip = np.array(data["/world/reference/path"]["rows"]["LineStrips3D:strips"][0][0])
+    task = env.unwrapped.task
+    ox, oz = task.origin
+    px, pz = task.path.point(0.0)
+    assert np.allclose(strip[0], [px + ox, 0.0, pz + oz], atol=1e-5)
+    assert np.allclose(strip[0], strip[-1], atol=1e-4)  # a closed path
+
+
+def test_hover_target_and_casau_mode(tmp_path):
+    path = tmp_path / "hover.rrd"
+    env = gym.make("TailSitter/Hover-v0", duration=0.2)
+    policy = make_policy("casau", env)
+    record_rerun(env, policy, path, episodes=1, seed=0)
+    data, _ = read_rrd(path)
+    target = data["/world/reference/target"]["rows"]["Points3D:positions"][0][0]
+    tx, tz = env.unwrapped.task.target
+    assert np.allclose(target, [tx, 0.0, tz], atol=1e-5)
+    assert len(data["/plots/mode"]["rows"]["Scalars:scalars"]) == 10
+    assert any("hover" in t[0] for t in data["/events/mode"]["rows"]["TextLog:text"])
+
+
+def test_disabled_is_a_pass_through(tmp_path):
+    inner = gym.make("TailSitter/Hover-v0")
+    env = RerunRecorder(inner, tmp_path / "never.rrd", enabled=False)
+    assert env.logger is None and env.step == inner.step and env.reset == inner.reset
+    env.reset(seed=0)
+    env.step(inner.action_space.sample())
+    env.close()
+    assert not (tmp_path / "never.rrd").exists()
+    assert maybe_record_rerun(inner) is inner
+
+
+def test_bad_arguments():
+    env = gym.make("TailSitter/Hover-v0")
+    with pytest.raises(ValueError, match="sink"):
+        FlightLogger(env)
+    with pytest.raises(ValueError, match="flush_every"):
+        RerunRecorder(env, "x.rrd", flush_every=0)
+    with pytest.raises(ValueError, match="episodes"):
+        record_rerun(env, make_policy("random", env), "x.rrd", episodes=0)
+
+
+def test_registry_names_and_errors(tmp_path):
+    env = gym.make("TailSitter/Hover-v0")
+    a = make_policy("random", env, seed=4).predict(None)[0]
+    b = make_policy("random", env, seed=4).predict(None)[0]
+    assert np.array_equal(a, b) and env.action_space.contains(a)
+    with pytest.raises(ValueError, match="random.*pucci.*casau.*consolini"):
+        make_policy("nope", env)
+    with pytest.raises(ValueError, match="no saved model"):
+        make_policy(str(tmp_path / "missing.zip"), env)
+    with pytest.raises(ValueError, match="path"):
+        make_policy("consolini", env)
