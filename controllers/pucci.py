@@ -12,8 +12,9 @@ c0..c3, ᾱ, k_L, k_D), F̄ = RᵀF. As in the paper's Section V the feed-forwar
 
 Our additions (not in the paper), each stated in :class:`PucciConfig`:
 - Pucci's ω is a pitch-*rate* command (a backstepping assumption). The torque comes from an inner
-  rate loop ``τ = Î_yy (k_ω (ω_cmd - q) + ω̇_ff)``, clipped to ±torque_max; ω̇_ff (a backward
-  difference of ω_cmd over one control period) is off by default.
+  rate loop ``τ = Î_yy (k_ω (ω_cmd - q) + ω̇_ff)``, clipped to ±torque_max; by default ω̇_ff is
+  dω_cmd/dt along the motion the controller's model predicts (see ``PucciConfig.rate_feedforward``).
+- It needs a fast control loop: ``control_dt <= 5 ms`` (``PucciConfig.max_control_dt``, measured).
 - An optional outer altitude loop adds ``-k_z (z - z_ref)`` to the vertical reference velocity
   and ``-k_z (vz - vz_ref)`` to its acceleration (off by default: Pucci controls velocity only).
 - No wind estimate: the air velocity is taken equal to the ground velocity (Section V has no wind).
@@ -70,8 +71,8 @@ class PucciConfig:
     (ζ ≈ 0.07), because |F_p| ≈ 1000 N in cruise makes k2 |F_p| ≈ 24 rad/s per m/s. A 0.02 s
     sample-and-hold destabilises it even with perfect rate tracking; 0.005 s and below work.
     The ~12 rad/s burst near t ≈ 8 s needs about ±300 N·m with I_yy = 1 (±200 fails).
-        inertia_yy: Î_yy [kg·m²] of the rate loop; None takes the airframe's.
-        altitude_gain: k_z [1/s] of the optional outer altitude loop (0 = off, Pucci's law).
+        max_control_dt: the controller refuses an env whose control period is longer than this
+            [s] (default 5 ms, from the measurement above); ``math.inf`` to fly it anyway.
     """
 
     mass: float = 9.0
@@ -93,6 +94,7 @@ class PucciConfig:
     rate_feedforward: str = "model"
     inertia_yy: float | None = None
     altitude_gain: float = 0.0
+    max_control_dt: float = 0.005
 
     def __post_init__(self) -> None:
         if self.rate_feedforward not in ("model", "difference", "none"):
@@ -148,10 +150,17 @@ class PucciController(Policy):
             layout.index(name)  # ValueError naming what is missing
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"control period dt must be positive [s], got {dt}")
+        config = config or PucciConfig()
+        if dt > config.max_control_dt:
+            raise ValueError(
+                f"Pucci's Section V gains need a control period <= {config.max_control_dt} s (the cruise loop has "
+                f"poles near -3.8 ± 53.6j rad/s); this env steps every {dt} s. Make it with e.g. "
+                "gymnasium.make('TailSitter/Transition-v0', control_dt=0.004), or set PucciConfig.max_control_dt"
+            )
         self.layout = layout
         self.airframe = airframe
         self.dt = float(dt)
-        self.config = config or PucciConfig()
+        self.config = config
         self._model = self.config.model()
         self._inertia = self.config.inertia_yy if self.config.inertia_yy is not None else airframe.inertia_yy
         self._rate_gain = self.config.rate_gain if self.config.rate_gain is not None else 0.5 / self.dt

@@ -126,15 +126,16 @@ PUCCI = Airframe(
     surfaces=(LiftingSurface("wing", area=1.0, x_ac=0.0, coefficients=NACA0021_RE160K),),
     thrust_min=0.0,
     thrust_max=3.0 * 10.0 * 9.81,
-    torque_max=200.0,
+    torque_max=500.0,
     geometry=Geometry(
         fuselage_length=1.6, fuselage_radius=0.09, wing_span=2.2, wing_chord=0.455,
         tail_span=0.8, tail_chord=0.2, tail_x=-0.7, propeller_radius=0.35, nose_x=0.8,
     ),
     touchdown_speed=2.0,
     notes="Pucci gives no inertia, thrust or torque limits: I_yy = 1 kg·m² (a 10 kg, 2.2 m span airframe), "
-    "thrust up to 3 m g, and ±200 N·m so that an inner rate loop can follow the ~12 rad/s pitch-rate burst "
-    "the thrust-direction controller commands when the equilibrium orientation jumps.",
+    "thrust up to 3 m g, and ±500 N·m: the inner rate loop following the ~12 rad/s pitch-rate burst that the "
+    "thrust-direction controller commands when the equilibrium orientation jumps needs ~300 N·m (measured; "
+    "±200 never settles).",
 )
 
 CASAU = Airframe(

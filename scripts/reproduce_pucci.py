@@ -30,7 +30,7 @@ PAPER = {
 """Numbers read from Pucci Section V / Fig. 5 (and the project's reading notes)."""
 
 DEFAULT_CONTROL_DT = 0.004
-DEFAULT_TORQUE_MAX = 300.0
+DEFAULT_TORQUE_MAX: float | None = None  # the preset's ±500 N·m (±300 suffices, ±200 does not)
 
 
 def fly_section_v(

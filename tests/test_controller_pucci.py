@@ -1,6 +1,6 @@
 """Pucci et al.'s controller (34) on TailSitter/Transition-v0 (Section V-A, Fig. 5) + bad input.
 
-The scenario is flown at a 0.004 s control period with ±300 N·m of pitch torque (see
+The scenario is flown at a 0.004 s control period with the preset's ±500 N·m of pitch torque (see
 :mod:`tailsitter.controllers.pucci` for why 0.02 s / ±200 N·m cannot work with the paper's gains;
 both failures are asserted below so that the limitation stays documented).
 """
@@ -28,7 +28,7 @@ MG = PUCCI.mass * PUCCI.gravity
 
 @pytest.fixture(scope="module")
 def flight():
-    return fly_section_v(control_dt=0.004, torque_max=300.0)
+    return fly_section_v(control_dt=0.004, torque_max=None)  # the pucci preset as users get it
 
 
 def test_no_crash_and_success(flight):
@@ -100,7 +100,7 @@ def test_altitude_loop_holds_altitude():
 
 def test_sampling_at_0_02_s_is_unstable():
     """Documented limitation: the ~54 rad/s cruise mode of (34) does not survive a 0.02 s hold."""
-    d = fly_section_v(control_dt=0.02, torque_max=300.0)
+    d = fly_section_v(control_dt=0.02, torque_max=300.0, config=PucciConfig(max_control_dt=math.inf))
     late = d["t"] > 15
     assert np.ptp(np.degrees(d["theta_p"][late])) > 20  # sustained pitch oscillation (measured ≈ 150°)
     assert not d["success"]
@@ -151,7 +151,7 @@ def test_env_matches_independent_integration_of_pucci_1_2():
 
 @pytest.fixture(scope="module")
 def env():
-    e = gym.make("TailSitter/Transition-v0", airframe="pucci")
+    e = gym.make("TailSitter/Transition-v0", airframe="pucci", control_dt=0.004)
     yield e
     e.close()
 
@@ -210,4 +210,7 @@ def test_rejects_bad_dt_and_unstable_rate_gain(env):
     with pytest.raises(ValueError):
         PucciController(layout, PUCCI, 0.0)
     with pytest.raises(ValueError, match="unstable"):
-        PucciController(layout, PUCCI, 0.02, PucciConfig(rate_gain=100.0))
+        PucciController(layout, PUCCI, 0.004, PucciConfig(rate_gain=600.0))
+    # the default 0.02 s env is too slow for the paper's gains: a clear error, not a silent failure
+    with pytest.raises(ValueError, match="control period <= 0.005"):
+        PucciController.from_env(gym.make("TailSitter/Transition-v0", airframe="pucci"))
