@@ -149,12 +149,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("out/pucci"), help="output folder for PNGs")
     parser.add_argument("--control-dt", type=float, default=DEFAULT_CONTROL_DT, help="control period [s]")
-    parser.add_argument("--torque-max", type=float, default=DEFAULT_TORQUE_MAX, help="pitch torque bound [N·m]")
+    parser.add_argument("--torque-max", type=float, default=DEFAULT_TORQUE_MAX, help="pitch torque bound [N·m] (default: the pucci preset's)")
     parser.add_argument("--altitude-gain", type=float, default=0.0, help="outer altitude loop k_z [1/s] (0 = off)")
     args = parser.parse_args(argv)
     from tailsitter.controllers.pucci import PucciConfig
 
-    if not (args.control_dt > 0 and args.torque_max > 0 and args.altitude_gain >= 0):
+    if not (args.control_dt > 0 and (args.torque_max is None or args.torque_max > 0) and args.altitude_gain >= 0):
         parser.error("--control-dt and --torque-max must be positive, --altitude-gain >= 0")
     d = fly_section_v(args.control_dt, args.torque_max, PucciConfig(altitude_gain=args.altitude_gain))
     args.out.mkdir(parents=True, exist_ok=True)
