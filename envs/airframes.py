@@ -66,7 +66,8 @@ class Airframe:
         mass [kg], inertia_yy [kg·m²]: compiled into the MuJoCo body exactly.
         gravity [m/s²], air_density [kg/m³].
         surfaces: lifting surfaces (empty: no aerodynamics).
-        thrust_min, thrust_max [N]; torque_max [N·m] (torque bounds are ±torque_max).
+        thrust_min, thrust_max [N]; torque_max [N·m] (torque bounds are ±torque_max). A negative
+            thrust_min is reversible thrust (Hauser's u1 is signed); real presets have 0.
         propeller_disk_area [m²]: for the slipstream speed ``u_p = sqrt(T / (ρ A_p))`` (Casau (5)).
         torque_force_coupling [1/m]: Hauser's ε; a pitch torque τ also pushes the body with
             ``ε τ`` along ``-b`` (body z), as in Consolini et al. (1). Zero for real aircraft.
@@ -96,9 +97,9 @@ class Airframe:
                 raise ValueError(f"airframe {self.name!r}: {name} must be positive and finite, got {value}")
         if not (math.isfinite(self.air_density) and self.air_density >= 0):
             raise ValueError(f"airframe {self.name!r}: air_density must be >= 0, got {self.air_density}")
-        if not (0 <= self.thrust_min < self.thrust_max):
+        if not (math.isfinite(self.thrust_min) and self.thrust_min < self.thrust_max):
             raise ValueError(
-                f"airframe {self.name!r}: need 0 <= thrust_min < thrust_max, got {self.thrust_min}, {self.thrust_max}"
+                f"airframe {self.name!r}: need a finite thrust_min < thrust_max, got {self.thrust_min}, {self.thrust_max}"
             )
         if any(s.slipstream_area > 0 for s in self.surfaces) and not self.propeller_disk_area:
             raise ValueError(f"airframe {self.name!r}: a slipstream area needs propeller_disk_area > 0")
@@ -178,16 +179,18 @@ PVTOL = Airframe(
     gravity=1.0,
     air_density=0.0,
     surfaces=(),
-    thrust_min=0.0,
-    thrust_max=4.0,
-    torque_max=4.0,
+    thrust_min=-40.0,
+    thrust_max=120.0,
+    torque_max=120.0,
     torque_force_coupling=1.0,
     geometry=Geometry(
         fuselage_length=0.25, fuselage_radius=0.05, wing_span=0.8, wing_chord=0.12,
         tail_span=0.0, tail_chord=0.0, tail_x=0.0, propeller_radius=0.12, nose_x=0.12,
     ),
     touchdown_speed=0.5,
-    notes="Normalised units throughout (g = 1). The thrust and torque bounds are our choices.",
+    notes="Normalised units throughout (g = 1). Thrust is reversible: Consolini's virtual constraint needs "
+    "u1 down to about -24 on the Cassini oval (roll up to 143°) and up to 86 on the spline, torque up to "
+    "~99 (measured); the bounds [-40, 120] and ±120 leave margin.",
 )
 
 AIRFRAMES: dict[str, Airframe] = {a.name: a for a in (PUCCI, CASAU, PVTOL)}

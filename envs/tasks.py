@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -334,15 +334,27 @@ class PathFollowingConfig:
     """Follow a closed planar path (Consolini et al.): ``circle``, ``spline`` or ``cassini``.
 
     The path is centred at ``(0, altitude)``. The aircraft starts at the path point
-    ``start_progress`` (fraction of the length), offset along the normal by ``start_offset`` [m],
-    hovering at rest. Success: within ``success_distance`` of the path after one full lap.
+    ``start_progress`` (fraction of the length; None: the path's θ0, its lowest point on the
+    symmetry axis), offset along the normal by ``start_offset`` [m] (positive: left of travel,
+    i.e. inside these counter-clockwise paths), and
+
+    - ``start="manifold"`` (default when the airframe has Hauser's torque-force coupling, i.e.
+      the PVTOL): flying on the roll-dynamics manifold with the energy ``start_energy_margin``
+      above the separatrix (:func:`tailsitter.envs.roll_manifold.manifold_start_state`), the
+      paper's setting, from which the whole path can be traversed;
+    - ``start="rest"``: hovering at rest (below the separatrix: Consolini's controller then
+      oscillates about the lowest point instead of traversing, Remark 3.11).
+
+    Success: within ``success_distance`` of the path after one full lap.
     """
 
     path: str = "circle"
     altitude: float = 10.0
     duration: float = 40.0
-    start_progress: float = 0.0
-    start_offset: float = 0.02
+    start: str | None = None
+    start_progress: float | None = None
+    start_offset: float = -0.05
+    start_energy_margin: float = 0.1
     reset_noise: dict = field(default_factory=lambda: {"offset": 0.02})
     success_distance: float = 0.1
     weights: RewardWeights = RewardWeights(position=1.0, velocity=0.2)
@@ -372,19 +384,37 @@ class PathFollowingTask(Task):
     def __init__(self, airframe: Airframe, config: PathFollowingConfig | None = None):
         from .paths import make_path
 
-        super().__init__(airframe, config or PathFollowingConfig())
+        config = config or PathFollowingConfig()
+        start = config.start or ("manifold" if airframe.torque_force_coupling > 0 else "rest")
+        if start not in ("manifold", "rest"):
+            raise ValueError(f"PathFollowingConfig.start must be 'manifold' or 'rest', got {config.start!r}")
+        if start == "manifold" and not airframe.torque_force_coupling > 0:
+            raise ValueError(
+                f"start='manifold' needs Hauser's torque-force coupling (airframe 'pvtol'); {airframe.name!r} has none"
+            )
+        super().__init__(airframe, replace(config, start=start))
         self.path = make_path(self.config.path)
         self.origin = (0.0, self.config.altitude)
+        self._manifold = None
+        if start == "manifold":
+            from .roll_manifold import RollDynamicsManifold
+
+            mu_over_eps = (1.0 / airframe.inertia_yy) / (airframe.torque_force_coupling / airframe.mass)
+            self._manifold = RollDynamicsManifold(self.path, mu_over_eps, airframe.gravity)
         self._s_guess: float | None = None
         self._laps = 0.0
         self._last_s: float | None = None
 
     def default_state(self):
-        c = self.config
-        return self._start_state(c.start_offset)
+        return self._start_state(self.config.start_offset)
 
     def _start_state(self, offset: float) -> dict[str, float]:
-        s0 = self.config.start_progress * self.path.length
+        c = self.config
+        s0 = self.path.theta0 if c.start_progress is None else c.start_progress * self.path.length
+        if self._manifold is not None:
+            from .roll_manifold import manifold_start_state
+
+            return manifold_start_state(self._manifold, s0, offset, c.start_energy_margin, self.origin)
         px, pz = self.path.point(s0)
         nx, nz = self.path.normal(s0)
         return {

@@ -33,23 +33,7 @@ PAPER = {
 
 DURATION = {"circle": 12.0, "spline": 20.0, "cassini": 30.0}
 CONTROL_DT = 0.002
-THRUST_BOUNDS = (-40.0, 120.0)
-TORQUE_MAX = 120.0
 TRANSIENT = 4.0
-
-
-def pvtol_with_bounds(thrust_min: float = THRUST_BOUNDS[0], thrust_max: float = THRUST_BOUNDS[1],
-                      torque_max: float = TORQUE_MAX):
-    """The pvtol preset with wider (and reversible-thrust) bounds."""
-    from tailsitter.envs.airframes import get_airframe
-
-    af = get_airframe("pvtol")
-    try:
-        return af.with_changes(thrust_min=thrust_min, thrust_max=thrust_max, torque_max=torque_max)
-    except ValueError:  # Airframe requires thrust_min >= 0; Hauser's u1 is signed
-        af = af.with_changes(thrust_max=thrust_max, torque_max=torque_max)
-        object.__setattr__(af, "thrust_min", float(thrust_min))
-        return af
 
 
 def fly_env(name: str, duration: float, offset: float, margin: float, k1: float, k2: float,
@@ -60,7 +44,7 @@ def fly_env(name: str, duration: float, offset: float, margin: float, k1: float,
     import tailsitter  # noqa: F401
     from tailsitter.controllers.consolini import ConsoliniController, manifold_start_state
 
-    env = gym.make("TailSitter/PathFollowing-v0", airframe=pvtol_with_bounds(), path=name,
+    env = gym.make("TailSitter/PathFollowing-v0", airframe="pvtol", path=name,
                    control_dt=control_dt, duration=duration)
     ctl = ConsoliniController.from_env(env, k1=k1, k2=k2)
     st = manifold_start_state(ctl.manifold, offset=offset, energy_margin=margin, origin=ctl.config.origin)

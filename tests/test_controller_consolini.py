@@ -33,21 +33,12 @@ from tailsitter.envs.paths import PATH_NAMES, make_path
 START_OFFSET = -0.05
 ENERGY_MARGIN = 0.1
 CONTROL_DT = 0.002
-THRUST_BOUNDS = (-40.0, 120.0)
-TORQUE_MAX = 120.0
 
 
-def _pvtol_wide():
-    """pvtol preset with bounds wide enough for controller (23) on all three paths."""
+def test_pvtol_preset_bounds_fit_the_controller():
+    """Measured need on the three paths: thrust -23.8 .. 86.1, |torque| <= 98.5 (see the flights below)."""
     af = get_airframe("pvtol")
-    try:
-        return af.with_changes(thrust_min=THRUST_BOUNDS[0], thrust_max=THRUST_BOUNDS[1], torque_max=TORQUE_MAX)
-    except ValueError:
-        # Airframe still requires thrust_min >= 0, but Hauser's u1 is signed (reversible thrust):
-        # set the field on the frozen copy until the preset allows it.
-        af = af.with_changes(thrust_max=THRUST_BOUNDS[1], torque_max=TORQUE_MAX)
-        object.__setattr__(af, "thrust_min", THRUST_BOUNDS[0])
-        return af
+    assert af.thrust_min <= -30.0 and af.thrust_max >= 100.0 and af.torque_max >= 110.0
 
 
 # --- the design in its own terms ------------------------------------------------------------------
@@ -183,7 +174,7 @@ TRANSIENT = 4.0
 
 
 def _fly(name):
-    env = gym.make("TailSitter/PathFollowing-v0", airframe=_pvtol_wide(), path=name, control_dt=CONTROL_DT,
+    env = gym.make("TailSitter/PathFollowing-v0", airframe="pvtol", path=name, control_dt=CONTROL_DT,
                    duration=DURATION[name])
     ctl = ConsoliniController.from_env(env)
     st = manifold_start_state(ctl.manifold, offset=START_OFFSET, energy_margin=ENERGY_MARGIN,
@@ -257,3 +248,28 @@ def test_flight_inputs_within_wide_bounds(flight):
     thrust, torque = r[:, 5], r[:, 6]
     # ... and far outside the preset's (thrust in [0, 4], |torque| <= 4) on every path
     assert np.max(np.abs(torque)) > 4.0 and (np.min(thrust) < 0.0 or np.max(thrust) > 4.0)
+
+
+def test_refuses_a_slow_control_period():
+    env = gym.make("TailSitter/PathFollowing-v0", path="circle")  # default control_dt = 0.02
+    with pytest.raises(ValueError, match="control period <= 0.002"):
+        ConsoliniController.from_env(env)
+
+
+def test_task_default_start_is_traversed_from_a_seeded_reset():
+    """The PathFollowing task's default start (on the roll-dynamics manifold, 3-7 cm outside the
+    circle) is what the benchmark flies: the controller completes a lap and stays on the path."""
+    env = gym.make("TailSitter/PathFollowing-v0", path="circle", control_dt=0.002, duration=9.0)
+    ctl = ConsoliniController.from_env(env)
+    obs, info = env.reset(seed=5)
+    first, distances = True, []
+    while True:
+        action, _ = ctl.predict(obs, episode_start=first)
+        first = False
+        obs, _, terminated, truncated, info = env.step(action)
+        distances.append(abs(info["tracking_error"]))
+        if terminated or truncated:
+            break
+    assert not terminated and info["is_success"]
+    assert env.unwrapped.task.laps > 1.0
+    assert max(distances[len(distances) // 2:]) < 0.01
