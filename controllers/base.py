@@ -13,7 +13,7 @@ observations only, decoded through the env's :class:`~tailsitter.envs.layout.Obs
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -23,6 +23,10 @@ class Policy(ABC):
 
     #: Current mode of a hybrid controller (e.g. Casau's automaton), or None.
     mode: str | None = None
+
+    #: Environment keyword arguments this policy needs (e.g. a shorter control period for a
+    #: continuous-time law from a paper). Recorders and benchmarks create the env with them.
+    env_kwargs: ClassVar[dict[str, Any]] = {}
 
     @abstractmethod
     def predict(

@@ -143,6 +143,9 @@ class ConsoliniController(Policy):
     ``[thrust, torque]`` unclipped (the env clips and reports it).
     """
 
+    #: the finite-time laws need a 2 ms control period (see ConsoliniConfig.max_control_dt)
+    env_kwargs = {"control_dt": 0.002}
+
     def __init__(self, config: ConsoliniConfig | None = None, layout: ObservationLayout | None = None) -> None:
         self.config = config or ConsoliniConfig()
         self.layout = layout or ObservationLayout.with_task(PATH_FOLLOWING_TASK_NAMES)

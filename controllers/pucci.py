@@ -145,6 +145,9 @@ class PucciController(Policy):
         config: :class:`PucciConfig` (default: Pucci Section V).
     """
 
+    #: Section V's gains need <= 5 ms (see PucciConfig); 4 ms is two physics steps of 2 ms.
+    env_kwargs = {"control_dt": 0.004}
+
     def __init__(self, layout: ObservationLayout, airframe: Airframe, dt: float, config: PucciConfig | None = None):
         for name in REQUIRED_ENTRIES:
             layout.index(name)  # ValueError naming what is missing
