@@ -554,7 +554,12 @@ class FlightLogger:
             return
         self._closed = True
         self.flush()
-        self.rec.flush()
+        try:
+            self.rec.flush()
+        except RuntimeError as e:  # e.g. no viewer at the gRPC URL; a file sink is still completed
+            import warnings
+
+            warnings.warn(f"Rerun could not deliver the recording to every sink: {e}", RuntimeWarning, stacklevel=2)
         self.rec.disconnect()
 
 

@@ -130,7 +130,17 @@ class OffscreenRenderer:
             model.vis.quality.offsamples = 0
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
-        self._renderer = mujoco.Renderer(model, height=height, width=width)
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except mujoco.FatalError as e:
+            import os
+
+            raise RuntimeError(
+                f"MuJoCo could not create an OpenGL context (MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}): {e}. "
+                "On a machine without display use MUJOCO_GL=egl (or osmesa), set before mujoco is first "
+                "imported; `import tailsitter` before `import mujoco` does that. EGL needs the Debian "
+                "packages of .ci/system-deps.sh."
+            ) from e
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
         self._camera = camera
         self._qpos_adr = model.jnt_qposadr[model.joint("x").id], model.jnt_qposadr[model.joint("z").id]

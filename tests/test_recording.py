@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import math
 
+import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
+
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-
-import tailsitter  # noqa: F401
 from tailsitter.controllers.base import Policy
 from tailsitter.controllers.registry import make_policy
 from tailsitter.envs.recording import (
@@ -38,7 +38,7 @@ def read_rrd(path):
         if batches:
             keyed = []
             for rb in batches:
-                cols = {name: rb.column(name).to_pylist() for name in rb.column_names if not name.startswith("rerun.")}
+                cols = {name: _values(rb.column(name)) for name in rb.column_names if not name.startswith("rerun.")}
                 for i in range(rb.num_rows):
                     keyed.append({k: v[i] for k, v in cols.items()})
             keyed.sort(key=lambda r: (r.get("step", 0), r.get("sim_time") or 0))
@@ -47,6 +47,15 @@ def read_rrd(path):
                     rows.setdefault(k, []).append(v)
         entry["rows"] = rows
     return out, reader
+
+
+def _values(column) -> list:
+    """Python values of an Arrow column; durations (sim_time) as seconds."""
+    import pyarrow as pa
+
+    if pa.types.is_duration(column.type):
+        return [None if v is None else v / 1e9 for v in column.cast(pa.int64()).to_pylist()]
+    return column.to_pylist()
 
 
 def fly(env, actions_fn, episodes, seed=0):
@@ -120,7 +129,7 @@ def test_transition_recording_round_trip(tmp_path):
     expect_q = np.array([mujoco_to_rerun_quaternion(pitch_quaternion_wxyz(s["theta"])) for s in states])
     assert np.allclose(quats, expect_q, atol=1e-6)
     # sim_time: control steps of 20 ms, the second episode after the first one
-    times = np.array([t.total_seconds() if hasattr(t, "total_seconds") else t / 1e9 for t in pose["sim_time"]])
+    times = np.array(pose["sim_time"])
     assert np.all(np.diff(times) > 0)
     assert times[counts[0]] == pytest.approx(0.5, abs=1e-9)
     assert times[counts[0] + 1] == pytest.approx(0.52, abs=1e-9)  # reset of episode 1, one control period later
@@ -226,3 +235,28 @@ def test_registry_names_and_errors(tmp_path):
         make_policy(str(tmp_path / "missing.zip"), env)
     with pytest.raises(ValueError, match="path"):
         make_policy("consolini", env)
+
+
+def test_record_script_end_to_end(tmp_path, capsys):
+    from tailsitter.scripts.record import main
+
+    rrd, mp4 = tmp_path / "r.rrd", tmp_path / "r.mp4"
+    rc = main(["TailSitter/Hover-v0", "--policy", "random", "--episodes", "2", "--env-kwarg", "duration=0.2",
+               "--wind", "calm", "--rrd", str(rrd), "--mp4", str(mp4), "--width", "160", "--height", "96", "--no-progress"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "episode 0 (seed 0): 10 steps" in out and "episode 1 (seed 1): 10 steps" in out
+    data, _ = read_rrd(rrd)
+    assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 20
+    assert mp4.stat().st_size > 0
+    assert main(["TailSitter/Hover-v0", "--env-kwarg", "duration", "--no-progress"]) == 2
+    assert main(["TailSitter/Hover-v0", "--policy", "nope", "--rrd", str(tmp_path / "x.rrd"), "--no-progress"]) == 2
+
+
+def test_demo_flies_the_transition(tmp_path, capsys):
+    from tailsitter.scripts.demo import main
+
+    assert main(["--out", str(tmp_path), "--no-video", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "policy pucci" in out and "success              True" in out
+    data, _ = read_rrd(tmp_path / "transition.rrd")
+    assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 5000  # 20 s at 4 ms
