@@ -166,27 +166,38 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
     return callbacks
 
 
+def read_monitor(directory: Path) -> np.ndarray:
+    """Episodes of every worker's ``*.monitor.csv`` as rows ``(return, length, wall time)``, by wall time."""
+    rows = []
+    for path in sorted(Path(directory).glob("*.monitor.csv")):
+        with path.open() as f:
+            f.readline()  # '#{"t_start": ...}'
+            header = f.readline().strip().split(",")
+            i_r, i_l, i_t = header.index("r"), header.index("l"), header.index("t")
+            for line in f:
+                cells = line.strip().split(",")
+                if len(cells) == len(header):
+                    rows.append((float(cells[i_r]), float(cells[i_l]), float(cells[i_t])))
+    rows.sort(key=lambda r: r[2])
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+
+
 def plot_training_curve(out: Path, title: str) -> Path:
     """``training_curve.png``: episode return of the workers and the deterministic evaluations."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from stable_baselines3.common.monitor import load_results
 
     fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    try:
-        monitor = load_results(str(out / "monitor"))
-    except Exception:  # no finished episode yet
-        monitor = None
-    if monitor is not None and len(monitor):
-        steps = np.cumsum(monitor["l"].to_numpy())
-        ret = monitor["r"].to_numpy()
+    episodes = read_monitor(out / "monitor")
+    if len(episodes):
+        steps = np.cumsum(episodes[:, 1])
+        ret = episodes[:, 0]
         ax_r.plot(steps, ret, ".", ms=2, alpha=0.3, color="tab:gray", label="training episodes")
         w = max(1, len(ret) // 50)
-        if len(ret) >= w:
-            smooth = np.convolve(ret, np.ones(w) / w, mode="valid")
-            ax_r.plot(steps[w - 1:], smooth, color="tab:blue", label=f"training, mean of {w}")
+        smooth = np.convolve(ret, np.ones(w) / w, mode="valid")
+        ax_r.plot(steps[w - 1:], smooth, color="tab:blue", label=f"training, mean of {w}")
     evaluations = out / "eval" / "evaluations.npz"
     if evaluations.is_file():
         data = np.load(evaluations)
