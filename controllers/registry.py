@@ -67,6 +67,26 @@ def _random(env, seed: int | None = None):
 _FACTORIES = {"random": _random, "pucci": _pucci, "casau": _casau, "consolini": _consolini}
 
 
+_CLASSES = {
+    "pucci": ("tailsitter.controllers.pucci", "PucciController"),
+    "casau": ("tailsitter.controllers.casau", "CasauController"),
+    "consolini": ("tailsitter.controllers.consolini", "ConsoliniController"),
+}
+
+
+def policy_env_kwargs(name_or_path: str | Path) -> dict[str, Any]:
+    """The env keyword arguments the named policy needs (:attr:`Policy.env_kwargs`), e.g.
+    ``{"control_dt": 0.004}`` for ``pucci``; ``{}`` for ``random`` and saved agents (an agent is
+    flown on the env it is given)."""
+    key = str(name_or_path)
+    if key not in _CLASSES:
+        return {}
+    import importlib
+
+    module, cls = _CLASSES[key]
+    return dict(getattr(importlib.import_module(module), cls).env_kwargs)
+
+
 def is_model_path(name_or_path: str | Path) -> bool:
     """Whether the argument names a saved agent (an existing path, or anything ending in ``.zip``)."""
     text = str(name_or_path)

@@ -119,11 +119,12 @@ def record(env_id: str, policy_name: str, *, episodes: int = 1, seed: int | None
     """Make ``env_id``, the policy, the recorders; fly; close. Returns the episode summaries."""
     import gymnasium as gym
 
-    from tailsitter.controllers.registry import make_policy
+    from tailsitter.controllers.registry import make_policy, policy_env_kwargs
     from tailsitter.envs.recording import RerunRecorder, has_modes
     from tailsitter.envs.video import VideoRecorder
 
-    env = gym.make(env_id, **(env_kwargs or {}))
+    # what the policy needs (e.g. Pucci's 4 ms control period), overridden by what the user gave
+    env = gym.make(env_id, **{**policy_env_kwargs(policy_name), **(env_kwargs or {})})
     try:
         policy = make_policy(policy_name, env, **(policy_kwargs or {}))
         mode = {"policy": policy} if has_modes(policy) else {}
