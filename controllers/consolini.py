@@ -40,17 +40,11 @@ from ..envs.airframes import Airframe, get_airframe
 from ..envs.frames import pitch_to_pvtol_roll, wrap_angle
 from ..envs.layout import STATE_NAMES, ObservationLayout
 from ..envs.paths import Path, make_path
+from ..envs.tasks import PathFollowingTask
 from ..envs.roll_manifold import RollDynamicsManifold, manifold_start_state  # noqa: F401 (re-exported)
 from .base import Policy
 
-PATH_FOLLOWING_TASK_NAMES = (
-    "path_distance",
-    "path_distance_rate",
-    "path_progress",
-    "path_speed",
-    "path_tangent_cos",
-    "path_tangent_sin",
-)
+PATH_FOLLOWING_TASK_NAMES = PathFollowingTask.observation_names
 """Task block of ``TailSitter/PathFollowing-v0`` (used only to build a default layout)."""
 
 
