@@ -96,8 +96,9 @@ class SB3Policy(Policy):
 def load_sb3_policy(path: str | Path, env) -> SB3Policy:
     """Load a saved agent (its directory or its ``model.zip``) to act in ``env``.
 
-    ``env`` is the env the policy will fly (any wrapper of :class:`TailSitterEnv`); its layout and
-    action bounds are used, and they must match what the agent was trained on.
+    ``env`` is the env the policy will fly (any wrapper of :class:`TailSitterEnv`). Its observation
+    layout must be the one the agent was trained on. The agent's normalised action is mapped onto
+    the action bounds it was trained with (``meta.json``); the env's bounds must contain them.
     """
     directory = _resolve(path)
     meta_path = directory / META_FILE
@@ -115,11 +116,21 @@ def load_sb3_policy(path: str | Path, env) -> SB3Policy:
     kept = kept_observation_indices(names, tuple(meta.get("drop_observations", ())))
     if model.observation_space.shape != (len(kept),):
         raise ValueError(f"agent expects {model.observation_space.shape} observations, the env gives {len(kept)} after selection")
+    # The agent's [-1, 1] maps onto the bounds it was TRAINED with. An env with wider bounds (a
+    # stronger actuator) is fine: the agent uses the authority it learned with. Narrower is not.
+    action_space = base.action_space
     bounds = meta.get("action_bounds")
-    if bounds is not None and not (
-        np.allclose(bounds[0], base.action_space.low) and np.allclose(bounds[1], base.action_space.high)
-    ):
-        raise ValueError(f"agent trained with action bounds {bounds}, env has {base.action_space.low}, {base.action_space.high}")
+    if bounds is not None:
+        low, high = np.asarray(bounds[0], dtype=np.float32), np.asarray(bounds[1], dtype=np.float32)
+        env_low, env_high = base.action_space.low, base.action_space.high
+        if np.any(low < env_low - 1e-6 * np.abs(env_low)) or np.any(high > env_high + 1e-6 * np.abs(env_high)):
+            raise ValueError(
+                f"agent trained with action bounds {bounds}, wider than the env's {env_low.tolist()}, {env_high.tolist()}"
+            )
+        import gymnasium as gym
+
+        action_space = gym.spaces.Box(low, high, dtype=np.float32)
+        meta = {**meta, "narrower_than_env": bool(np.any(low > env_low) or np.any(high < env_high))}
 
     normalizer = None
     stats = directory / VECNORMALIZE_FILE
@@ -130,4 +141,4 @@ def load_sb3_policy(path: str | Path, env) -> SB3Policy:
         if not normalizer.norm_obs:
             normalizer = None
     meta = {**meta, "name": meta.get("name", directory.name)}
-    return SB3Policy(model, normalizer, kept, base.action_space, meta, len(names))
+    return SB3Policy(model, normalizer, kept, action_space, meta, len(names))

@@ -150,13 +150,14 @@ def sweep_conditions(sweep: str, gust_direction: tuple[float, float] = (0.0, 1.0
     return out
 
 
-def make_env(task: str, condition: Condition = Condition()):
+def make_env(task: str, condition: Condition = Condition(), **policy_env_kwargs):
     """The env of ``task`` flown under ``condition`` (true airframe perturbed as it says).
 
     A swept gust blows on top of the task's default wind (Hover: light Dryden turbulence).
+    ``policy_env_kwargs``: what the policy needs of the env (e.g. Pucci's ``control_dt``).
     """
     env_id = TASK_IDS[task]
-    kwargs = dict(condition.env_kwargs)
+    kwargs = {**policy_env_kwargs, **condition.env_kwargs}
     if kwargs.get("wind") is not None:
         default = getattr(gym.make(env_id).unwrapped.task, "default_wind", None)
         if default is not None:
@@ -172,38 +173,28 @@ def make_env(task: str, condition: Condition = Condition()):
 # --- policies --------------------------------------------------------------------------------
 
 
-def _fallback_baseline(name: str, env) -> Policy:
-    """The baselines' own constructors, for when ``controllers/registry.py`` has not landed."""
-    if name == "pucci":
-        from tailsitter.controllers.pucci import PucciController
-
-        return PucciController.from_env(env)
-    if name == "casau":
-        from tailsitter.controllers.casau import CasauController
-
-        return CasauController.from_env(env)
-    if name == "consolini":
-        from tailsitter.controllers.consolini import ConsoliniController
-
-        if env.unwrapped.task.name != "path_following":
-            raise ValueError("Consolini's controller follows paths only (PathFollowing-v0)")
-
-        return ConsoliniController.from_env(env)
-    raise ValueError(f"unknown baseline {name!r}")
+def baseline_env_kwargs(name: str) -> dict[str, Any]:
+    """What a baseline needs of the env (``registry.policy_env_kwargs``; e.g. Pucci: ``control_dt``)."""
+    try:
+        from tailsitter.controllers.registry import policy_env_kwargs
+    except ImportError:
+        return {}
+    try:
+        return dict(policy_env_kwargs(name))
+    except (ImportError, AttributeError, ValueError):
+        return {}
 
 
 def make_baseline(name: str, env) -> tuple[Policy | None, str]:
-    """(policy, note): the policy, or None and why it was skipped."""
+    """(policy, note): the policy from ``controllers/registry.py``, or None and why it was skipped."""
     try:
         from tailsitter.controllers.registry import make_policy
-    except ImportError:
-        make_policy = None
+    except ImportError as error:
+        return None, f"controllers/registry.py not available: {error}"
     try:
-        policy = make_policy(name, env) if make_policy is not None else _fallback_baseline(name, env)
+        return make_policy(name, env), "registry"
     except (ImportError, ValueError, TypeError, NotImplementedError, KeyError, AttributeError) as error:
         return None, f"{type(error).__name__}: {error}"
-    source = "registry" if make_policy is not None else "from_env (registry not found)"
-    return policy, source
 
 
 def agent_env_id(path: str | Path) -> str | None:
@@ -213,18 +204,31 @@ def agent_env_id(path: str | Path) -> str | None:
     return json.loads(meta.read_text()).get("env_id") if meta.is_file() else None
 
 
-def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, Policy]:
+@dataclass
+class Entry:
+    """A policy and the env keyword arguments it flies with (its control period, if it needs one)."""
+
+    policy: Policy
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, Entry]:
     """Policies that apply to ``task``, built from its nominal env; skipped ones get a note."""
     from tailsitter.controllers.sb3_policy import load_sb3_policy
 
-    env = make_env(task)
-    policies: dict[str, Policy] = {}
+    entries: dict[str, Entry] = {}
     for name in baselines:
+        kwargs = baseline_env_kwargs(name)
+        env = make_env(task, **kwargs)
         policy, note = make_baseline(name, env)
+        env.close()
         if policy is None:
             notes.append(f"{task}: skipped baseline {name!r} ({note})")
         else:
-            policies[name] = policy
+            entries[name] = Entry(policy, kwargs)
+            if kwargs:
+                notes.append(f"{task}: {name} flies with {kwargs} (what the controller needs)")
+    env = make_env(task)
     for path in agents:
         env_id = agent_env_id(path)
         if env_id != TASK_IDS[task]:
@@ -234,10 +238,10 @@ def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, 
         except (ValueError, ImportError) as error:
             notes.append(f"{task}: skipped agent {path} ({error})")
             continue
-        policies[Path(path).stem if Path(path).suffix == ".zip" else Path(path).name] = policy
-    policies["random"] = RandomPolicy(env.unwrapped.action_space)
+        entries[Path(path).stem if Path(path).suffix == ".zip" else Path(path).name] = Entry(policy)
+    entries["random"] = Entry(RandomPolicy(env.unwrapped.action_space))
     env.close()
-    return policies
+    return entries
 
 
 # --- one episode -----------------------------------------------------------------------------
@@ -532,11 +536,11 @@ def run_benchmark(tasks, baselines=BASELINES, agents=(), episodes: int = 20, see
         total = len(policies) * sum(k for _, k in conditions)
         bar = tqdm(total=total, desc=f"benchmark {task}", unit="ep", disable=not progress, dynamic_ncols=True)
         for condition, k in conditions:
-            env = make_env(task, condition)
-            for name, policy in policies.items():
+            for name, entry in policies.items():
+                env = make_env(task, condition, **entry.env_kwargs)
                 for i in range(k):
                     try:
-                        metrics, _ = run_episode(env, policy, seed + i)
+                        metrics, _ = run_episode(env, entry.policy, seed + i)
                     except (ValueError, RuntimeError) as error:
                         notes.append(f"{task}/{name}/{condition.sweep}={condition.value:g}: episode {seed + i} "
                                      f"stopped: {type(error).__name__}: {error}")
@@ -544,7 +548,7 @@ def run_benchmark(tasks, baselines=BASELINES, agents=(), episodes: int = 20, see
                     records.append({"task": task, "policy": name, "sweep": condition.sweep,
                                     "value": condition.value, "seed": seed + i, **metrics})
                     bar.update(1)
-            env.close()
+                env.close()
         bar.close()
     return records
 

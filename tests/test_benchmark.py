@@ -62,8 +62,8 @@ def _policies(task, agent_dir):
 def test_identical_seeds_give_identical_episodes_for_every_policy(task, agent_dir):
     policies = _policies(task, agent_dir)
     assert "random" in policies
-    env = bench.make_env(task)
-    for name, policy in policies.items():
+    for name, entry in policies.items():
+        env, policy = bench.make_env(task, **entry.env_kwargs), entry.policy
         _, first = bench.run_episode(env, policy, seed=5, record=True)
         _, again = bench.run_episode(env, policy, seed=5, record=True)
         _, other = bench.run_episode(env, policy, seed=6, record=True)
@@ -77,8 +77,8 @@ def test_every_policy_meets_the_same_initial_state_and_wind(agent_dir):
     policies = _policies("hover", agent_dir)
     env = bench.make_env("hover")  # Hover flies in seeded Dryden turbulence
     starts = set()
-    for i, policy in enumerate(policies.values()):
-        bench.run_episode(env, policy, seed=100 + i)  # a different history before each reset
+    for i, entry in enumerate(policies.values()):
+        bench.run_episode(env, entry.policy, seed=100 + i)  # a different history before each reset
         env.reset(seed=9)
         starts.add((tuple(env.unwrapped.state.values()), env.unwrapped.sim.wind_velocity()))
     assert len(starts) == 1

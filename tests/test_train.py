@@ -124,3 +124,19 @@ def test_every_env_id_has_ppo_and_sac_configs():
         get_config("cruise", "ppo")
     with pytest.raises(ValueError, match="unknown algorithm"):
         get_config("hover", "dqn")
+
+
+def test_agent_keeps_its_trained_action_bounds_in_a_stronger_airframe(hover_run):
+    out, _ = hover_run
+    casau = gym.make("TailSitter/Hover-v0").unwrapped.airframe
+    stronger = gym.make("TailSitter/Hover-v0", airframe=casau.with_changes(torque_max=2 * casau.torque_max))
+    policy = load_sb3_policy(out / "final", stronger)
+    assert policy.meta["narrower_than_env"]
+    obs, _ = stronger.reset(seed=0)
+    for _ in range(30):
+        action, _ = policy.predict(obs)
+        assert abs(action[1]) <= casau.torque_max + 1e-6
+        obs, *_ = stronger.step(action)
+    weaker = gym.make("TailSitter/Hover-v0", airframe=casau.with_changes(torque_max=0.5 * casau.torque_max))
+    with pytest.raises(ValueError, match="wider than the env"):
+        load_sb3_policy(out / "final", weaker)
