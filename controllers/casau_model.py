@@ -27,6 +27,7 @@ import numpy as np
 
 from ..envs.airframes import Airframe
 from ..envs.frames import casau_body_to_world_velocity, world_to_casau, world_velocity_to_casau_body
+from ..envs.wrench import aerodynamic_wrench_at
 
 # Indices of Casau's state vector ξ.
 U, W, Q, TH, XC, ZC = range(6)
@@ -85,23 +86,7 @@ class NominalModel:
 
     def aero_wrench(self, theta: float, vx: float, vz: float, q: float, wind=(0.0, 0.0)) -> tuple[float, float, float]:
         """World aerodynamic force (F_x, F_z) [N] and nose-up moment [N·m] of all surfaces (no slipstream)."""
-        c, s = math.cos(theta), math.sin(theta)
-        rho = self.airframe.air_density
-        fx = fz = moment = 0.0
-        for surf in self.airframe.surfaces:
-            ax = vx - q * surf.x_ac * s - wind[0]
-            az = vz + q * surf.x_ac * c - wind[1]
-            speed = math.hypot(ax, az)
-            if speed <= 1e-12:
-                continue
-            cl, cd = surf.coefficients.coefficients(theta - math.atan2(az, ax))
-            k = 0.5 * rho * surf.area * speed
-            sfx = k * (-cl * az - cd * ax)
-            sfz = k * (cl * ax - cd * az)
-            fx += sfx
-            fz += sfz
-            moment += surf.x_ac * (c * sfz - s * sfx)
-        return fx, fz, moment
+        return aerodynamic_wrench_at(self.airframe, theta, vx, vz, q, wind)  # slipstream: thrust_efficiency
 
     def world_derivatives(self, state, thrust: float, torque: float, wind=(0.0, 0.0)) -> np.ndarray:
         """d/dt of the project-frame state ``(x, z, theta, vx, vz, q)`` for thrust [N], torque [N·m]."""

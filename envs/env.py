@@ -354,9 +354,12 @@ class TailSitterEnv(gym.Env):
         return info
 
     def _diverged_step(self, command, applied, clipped):
+        """The step in which the simulation diverged: last finite observation, every info key
+        (physical quantities NaN), terminated with ``info["diverged"] = True``."""
         self._diverged = True
         obs = self._last_obs.copy()
         terms = {"crash": -self.crash_penalty}
+        nan = math.nan
         info = {
             "time": self.sim.time,
             "thrust_cmd": command[0],
@@ -364,10 +367,16 @@ class TailSitterEnv(gym.Env):
             "thrust": applied[0],
             "torque": applied[1],
             "action_clipped": clipped,
+            "wind": (nan, nan),
             "reward_terms": terms,
+            "tracking_error": nan,
             "crashed": False,
             "out_of_envelope": False,
             "diverged": True,
             "is_success": False,
+            "alpha": nan,
+            "airspeed": nan,
+            "lift": nan,
+            "drag": nan,
         }
         return obs, float(sum(terms.values())), True, False, info

@@ -46,6 +46,9 @@ def build_spec(airframe: Airframe, physics_dt: float) -> mujoco.MjSpec:
         raise ValueError(f"physics_dt must be a positive number of seconds, got {physics_dt}")
     spec = mujoco.MjSpec.from_string(template_xml())
     spec.option.timestep = physics_dt
+    # No silent reset to qpos0 on a bad state: the simulator detects the divergence itself (from
+    # MuJoCo's warning counters) and the env ends the episode, with time and state untouched.
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
     spec.option.gravity = [0.0, 0.0, -airframe.gravity]
     body = spec.body("aircraft")
     body.mass = airframe.mass

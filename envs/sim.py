@@ -127,7 +127,8 @@ class Simulator:
         """Advance one control period with ``thrust`` [N] and ``torque`` [N·m] held.
 
         Returns False when MuJoCo reported a non-finite or huge state or acceleration (the
-        simulation diverged); the state is then not meaningful.
+        simulation diverged); the state is then not meaningful (MuJoCo's auto-reset is disabled,
+        so time keeps running and the state is whatever diverged).
         """
         model, data = self.model, self.data
         self._thrust, self._torque = thrust, torque
@@ -141,7 +142,7 @@ class Simulator:
         constant_wind = wind.is_constant
         if constant_wind:
             wx, wz = wind.velocity(data.time, 0.0, 0.0)
-        sqrt, atan2, cos, sin = math.sqrt, math.atan2, math.cos, math.sin
+        sqrt, atan2, cos, sin, pi, two_pi = math.sqrt, math.atan2, math.cos, math.sin, math.pi, 2.0 * math.pi
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
         for _ in range(self.frame_skip):
             step1(model, data)
@@ -157,7 +158,7 @@ class Simulator:
                 az = vz + q * x_ac * c - wz
                 speed = sqrt(ax * ax + az * az)
                 if speed > 1e-12:
-                    cl, cd = coefficients(th - atan2(az, ax))
+                    cl, cd = coefficients((th - atan2(az, ax) + pi) % two_pi - pi)  # α in [-π, π)
                     k = half_rho_area * speed
                     sfx = k * (-cl * az - cd * ax)
                     sfz = k * (cl * ax - cd * az)

@@ -10,9 +10,41 @@ States are arrays ``(..., 6)`` of ``(x, z, theta, vx, vz, q)`` in the project fr
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .airframes import Airframe
+
+
+def aerodynamic_wrench_at(
+    airframe: Airframe, theta: float, vx: float, vz: float, q: float, wind=(0.0, 0.0), thrust: float = 0.0
+) -> tuple[float, float, float]:
+    """Scalar :func:`aerodynamic_wrench` for one state (floats, :mod:`math`): ``(F_x, F_z, M)``."""
+    c, s = math.cos(theta), math.sin(theta)
+    rho = airframe.air_density
+    fx = fz = moment = 0.0
+    for surface in airframe.surfaces:
+        x_ac = surface.x_ac
+        ax = vx - q * x_ac * s - wind[0]
+        az = vz + q * x_ac * c - wind[1]
+        speed = math.hypot(ax, az)
+        if speed > 1e-12:
+            alpha = (theta - math.atan2(az, ax) + math.pi) % (2 * math.pi) - math.pi
+            cl, cd = surface.coefficients.coefficients(alpha)
+            k = 0.5 * rho * surface.area * speed
+            sfx = k * (-cl * az - cd * ax)
+            sfz = k * (cl * ax - cd * az)
+            fx += sfx
+            fz += sfz
+            moment += x_ac * (c * sfz - s * sfx)
+        if surface.slipstream_area > 0 and thrust:
+            slip = thrust * surface.slipstream_area * surface.coefficients.coefficients(0.0)[1] / (
+                2.0 * airframe.propeller_disk_area
+            )
+            fx -= slip * c
+            fz -= slip * s
+    return fx, fz, moment
 
 
 def aerodynamic_wrench(airframe: Airframe, states, wind=(0.0, 0.0), thrust=0.0):
@@ -42,7 +74,7 @@ def aerodynamic_wrench(airframe: Airframe, states, wind=(0.0, 0.0), thrust=0.0):
         ax = vx - q * surface.x_ac * sn - w[..., 0]
         az = vz + q * surface.x_ac * c - w[..., 1]
         speed = np.hypot(ax, az)
-        cl, cd = surface.coefficients.coefficients_array(th - np.arctan2(az, ax))
+        cl, cd = surface.coefficients.coefficients_array(np.mod(th - np.arctan2(az, ax) + np.pi, 2 * np.pi) - np.pi)
         k = 0.5 * rho * surface.area * speed
         sfx = k * (-cl * az - cd * ax)
         sfz = k * (cl * ax - cd * az)

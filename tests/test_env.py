@@ -208,18 +208,31 @@ def test_divergence_ends_the_episode_with_a_flag_and_finite_observation():
     env.step(np.array([absurd.weight, 0.0]))
 
 
+def test_divergence_mid_episode_in_turbulence_keeps_time_and_every_info_key():
+    absurd = PUCCI.with_changes(name="absurd", inertia_yy=1e-9, torque_max=1e6)  # no aerodynamic moment
+    env = gym.make("TailSitter/Hover-v0", airframe=absurd)  # default wind: Dryden turbulence
+    env.reset(seed=0)
+    for _ in range(10):
+        _, _, terminated, _, info_ok = env.step(np.array([absurd.weight, 0.0]))
+        assert not terminated
+    obs, reward, terminated, truncated, info = env.step(np.array([absurd.weight, 1e6]))
+    assert terminated and not truncated and info["diverged"]
+    assert info["time"] > 0.2  # MuJoCo's auto-reset is off: time did not jump back to 0
+    assert set(info_ok) <= set(info)
+    assert np.all(np.isfinite(obs)) and math.isfinite(reward)
+
+
 def test_episode_truncates_at_the_task_duration():
     env = gym.make("TailSitter/Hover-v0", duration=0.5)
     env.reset(seed=0)
     steps = 0
     while True:
-        state = env.unwrapped.state
-        _, _, terminated, truncated, _ = env.step(np.array([CASAU.weight, 0.0]))
+        _, _, terminated, truncated, info = env.step(np.array([CASAU.weight, 0.0]))
         steps += 1
         if terminated or truncated:
             break
     assert truncated and steps == 25 and not terminated
-    assert state["z"] > 0
+    assert info["time"] == pytest.approx(0.5)
 
 
 def test_frame_skip_sets_the_control_period():

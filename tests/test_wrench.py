@@ -9,7 +9,7 @@ import pytest
 from tailsitter.envs.airframes import AIRFRAMES
 from tailsitter.envs.sim import Simulator
 from tailsitter.envs.wind import ConstantWind
-from tailsitter.envs.wrench import aerodynamic_wrench, state_derivative
+from tailsitter.envs.wrench import aerodynamic_wrench, aerodynamic_wrench_at, state_derivative
 
 
 def _random_states(rng, n):
@@ -35,6 +35,8 @@ def test_vectorised_wrench_and_accelerations_match_the_simulator(name):
         sim.step(thrust, torque)  # one substep: writes the wrench of the initial state
         xfrc = sim.data.xfrc_applied[body]
         np.testing.assert_allclose([xfrc[0], xfrc[2], -xfrc[4]], [fx[i], fz[i], moment[i]], rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(aerodynamic_wrench_at(airframe, *state[2:], wind, thrust), [fx[i], fz[i], moment[i]],
+                                   rtol=1e-12, atol=1e-9)
         # MuJoCo's accelerations for that wrench and those actuators
         sim.reset(dict(zip(("x", "z", "theta", "vx", "vz", "q"), state)), np.random.default_rng(0))
         sim.data.ctrl[:] = (thrust, torque)
