@@ -246,7 +246,10 @@ class CasauConfig:
     ``dt`` [s]: control period (the controller's clock); ``level_pitch`` [rad]: θ of the level
     trim (paper: 10°); ``target``: the mode the automaton drives to (``"level"`` or ``"hover"``,
     changeable in flight with :meth:`CasauController.set_target`); ``back_maneuver``: the level ->
-    hover maneuver (None: ours, see :class:`CasauController`).
+    hover maneuver (None: ours, see :class:`CasauController`); ``position_error_limit`` [m]: on
+    the Hover task the hover regulator tracks the task's hover point (from ``x_error``,
+    ``z_error``) with the error limited to this (our addition; elsewhere, as in the paper, the
+    regulators hold the position where their mode was entered).
     """
 
     airframe: Airframe
@@ -261,8 +264,11 @@ class CasauConfig:
     hover_weights: RegulatorWeights = HOVER_WEIGHTS
     level_weights: RegulatorWeights = LEVEL_WEIGHTS
     initial_mode: str | None = None  # None: chosen from the first observation
+    position_error_limit: float = 2.0
 
     def __post_init__(self) -> None:
+        if not (self.position_error_limit > 0 and math.isfinite(self.position_error_limit)):
+            raise ValueError(f"position_error_limit must be a positive number of metres, got {self.position_error_limit}")
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise ValueError(f"dt must be a positive number of seconds, got {self.dt}")
         if self.target not in (LEVEL, HOVER):
@@ -280,6 +286,9 @@ class CasauController(Policy):
     ``mode`` is the current mode (``hover``, ``transition``, ``level``, ``recovery``);
     ``mode_history`` lists ``(time [s], mode)`` at every switch (the first entry at t = 0).
     """
+
+    #: the controller's trims, guards and gains are designed for the casau airframe
+    env_kwargs = {"airframe": "casau"}
 
     def __init__(self, config: CasauConfig, layout: ObservationLayout):
         for name in ("x", "z", "cos_theta", "sin_theta", "vx", "vz", "q"):
@@ -312,8 +321,14 @@ class CasauController(Policy):
 
     @classmethod
     def from_env(cls, env, **overrides) -> "CasauController":
-        """Build from a tailsitter env (reads its airframe, control period and observation layout)."""
+        """Build from a tailsitter env (reads its airframe, control period and observation layout).
+
+        The automaton drives to hover on the Hover and Recovery tasks and to level flight
+        otherwise, unless ``target`` is given (Casau's run 1 recovers and goes on to level).
+        """
         base = getattr(env, "unwrapped", env)
+        task = getattr(getattr(base, "task", None), "name", None)
+        overrides.setdefault("target", HOVER if task in ("hover", "recovery") else LEVEL)
         config = CasauConfig(airframe=get_airframe(base.airframe), dt=float(base.dt), **overrides)
         return cls(config, base.observation_layout)
 
@@ -334,6 +349,8 @@ class CasauController(Policy):
         self._reference: ReferenceTrajectory | None = None
         self._last_torque = 0.0
         self.last_tracking_error = 0.0
+        self._task_x_ref: float | None = None
+        self._task_z_ref: float | None = None
 
     def _switch(self, mode: str, xi: np.ndarray) -> None:
         if self.mode is not None and (self.mode, mode) not in EDGES:
@@ -446,10 +463,19 @@ class CasauController(Policy):
         mu = lqr.trim.mu - lqr.gain @ x_tilde
         return float(mu[0]), float(mu[1])
 
+    def _position_reference(self, xi: np.ndarray, index: int, task_ref: float | None) -> float:
+        """The task's reference where there is one, else the position at mode entry; the error
+        is limited to ``position_error_limit`` so that a far reference is approached at the LQR's
+        design point instead of saturating it (our addition: the paper holds the entry point)."""
+        if task_ref is None:
+            return float(self._mode_entry_xi[index])
+        limit = self.config.position_error_limit
+        return float(xi[index] + min(max(task_ref - xi[index], -limit), limit))
+
     def _hover(self, xi: np.ndarray) -> tuple[float, float]:
         ref = self.hover_trim.xi.copy()
-        ref[XC] = self._mode_entry_xi[XC]
-        ref[ZC] = self._mode_entry_xi[ZC]
+        ref[XC] = self._position_reference(xi, XC, self._task_x_ref)
+        ref[ZC] = self._position_reference(xi, ZC, self._task_z_ref)
         return self._regulator(xi, self.hover_lqr, self.config.hover_weights, ref)
 
     def _level(self, xi: np.ndarray) -> tuple[float, float]:
@@ -539,4 +565,10 @@ class CasauController(Policy):
             self.reset()
         obs = self.layout.decode(observation)  # ValueError on wrong shape / non-finite entries
         xi = world_to_casau_state(obs["x"], obs["z"], obs["theta"], obs["vx"], obs["vz"], obs["q"])
+        # The Hover task's hover point, in Casau's NED coordinates (x_c = x, z_c = -z). Elsewhere
+        # (Transition, Recovery) the regulators hold the point where their mode was entered, as in
+        # the paper: its run 2 hovers wherever the recovery ended before retrying the transition.
+        hover_task = "x_error" in obs and "z_error" in obs
+        self._task_x_ref = obs["x"] - obs["x_error"] if hover_task else None
+        self._task_z_ref = -(obs["z"] - obs["z_error"]) if hover_task else None
         return self.control(xi), state

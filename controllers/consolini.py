@@ -138,7 +138,7 @@ class ConsoliniController(Policy):
     """
 
     #: the finite-time laws need a 2 ms control period (see ConsoliniConfig.max_control_dt)
-    env_kwargs = {"control_dt": 0.002}
+    env_kwargs = {"control_dt": 0.002, "airframe": "pvtol"}
 
     def __init__(self, config: ConsoliniConfig | None = None, layout: ObservationLayout | None = None) -> None:
         self.config = config or ConsoliniConfig()

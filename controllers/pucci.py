@@ -146,13 +146,18 @@ class PucciController(Policy):
     """
 
     #: Section V's gains need <= 5 ms (see PucciConfig); 4 ms is two physics steps of 2 ms.
-    env_kwargs = {"control_dt": 0.004}
+    env_kwargs = {"control_dt": 0.004, "airframe": "pucci"}
 
     def __init__(self, layout: ObservationLayout, airframe: Airframe, dt: float, config: PucciConfig | None = None):
         for name in REQUIRED_ENTRIES:
             layout.index(name)  # ValueError naming what is missing
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"control period dt must be positive [s], got {dt}")
+        if config is None and airframe.name != "pucci":
+            raise ValueError(
+                f"the default PucciConfig is Pucci Section V's model of the 10 kg 'pucci' airframe; for airframe "
+                f"{airframe.name!r} pass a PucciConfig with its mass, k_a and coefficients"
+            )
         config = config or PucciConfig()
         if dt > config.max_control_dt:
             raise ValueError(

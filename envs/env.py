@@ -20,6 +20,7 @@ task's duration.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -155,11 +156,18 @@ class TailSitterEnv(gym.Env):
             control_dt = 0.02
         self.airframe = get_airframe(airframe if airframe is not None else DEFAULT_AIRFRAME[task])
         self.task = make_task(task, self.airframe, **task_options)
-        self.wind = make_wind(self.task.default_wind if isinstance(wind, str) and wind == "default" else wind, dt=physics_dt)
+        # a private copy: one wind model instance given to several envs (vector envs) must not be shared
+        self.wind = copy.deepcopy(
+            make_wind(self.task.default_wind if isinstance(wind, str) and wind == "default" else wind, dt=physics_dt)
+        )
         self.sensor_noise = make_sensor_noise(sensor_noise)
         self.sim = Simulator(self.airframe, self.wind, physics_dt, control_dt)
+        if envelope is not None and not isinstance(envelope, FlightEnvelope):
+            raise ValueError(f"envelope must be a FlightEnvelope, got {envelope!r}")
         self.envelope = envelope or _ENVELOPES.get(self.airframe.name, _ENVELOPES["pucci"])
         self.crash_penalty = float(crash_penalty)
+        if not (math.isfinite(self.crash_penalty) and self.crash_penalty >= 0):
+            raise ValueError(f"crash_penalty must be a finite number >= 0, got {crash_penalty!r}")
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.sim.control_dt)}
         self._render_size = (int(width), int(height))
@@ -171,7 +179,12 @@ class TailSitterEnv(gym.Env):
         a = self.airframe
         self._action_low = np.array([a.thrust_min, -a.torque_max])
         self._action_high = np.array([a.thrust_max, a.torque_max])
-        self.action_space = gym.spaces.Box(self._action_low.astype(np.float32), self._action_high.astype(np.float32), dtype=np.float32)
+        # float32 bounds rounded inwards, so that every action in the space is within the airframe's bounds
+        low32 = self._action_low.astype(np.float32)
+        high32 = self._action_high.astype(np.float32)
+        low32 = np.where(low32 < self._action_low, np.nextafter(low32, np.float32(np.inf)), low32)
+        high32 = np.where(high32 > self._action_high, np.nextafter(high32, np.float32(-np.inf)), high32)
+        self.action_space = gym.spaces.Box(low32, high32, dtype=np.float32)
         self._thrust_bounds = (float(a.thrust_min), float(a.thrust_max))
         self._torque_max = float(a.torque_max)
         self._speed = 0.0
@@ -212,6 +225,8 @@ class TailSitterEnv(gym.Env):
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; expected 'state'")
         state = self.task.sample_initial_state(self.np_random)
         if "state" in options:
+            if not isinstance(options["state"], dict):
+                raise ValueError(f"options['state'] must be a dict with some of {STATE_KEYS}, got {options['state']!r}")
             given = dict(options["state"])
             bad = set(given) - set(STATE_KEYS)
             if bad:

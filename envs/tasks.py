@@ -23,11 +23,24 @@ from .frames import HOVER_PITCH, wrap_angle
 State = tuple[float, float, float, float, float, float]
 
 
-def _check_config(config) -> None:
+def _check_config(config, noise_keys: tuple[str, ...]) -> None:
+    name = type(config).__name__
     for f in fields(config):
         value = getattr(config, f.name)
         if isinstance(value, float | int) and not isinstance(value, bool) and not math.isfinite(value):
-            raise ValueError(f"{type(config).__name__}.{f.name} must be finite, got {value}")
+            raise ValueError(f"{name}.{f.name} must be finite, got {value}")
+    if getattr(config, "duration", 1.0) is not None and not getattr(config, "duration", 1.0) > 0:
+        raise ValueError(f"{name}.duration must be a positive number of seconds, got {config.duration}")
+    if getattr(config, "altitude", 0.0) is not None and getattr(config, "altitude", 0.0) < 0:
+        raise ValueError(f"{name}.altitude must be >= 0 m (the ground is z = 0), got {config.altitude}")
+    noise = getattr(config, "reset_noise", {})
+    if not isinstance(noise, dict):
+        raise ValueError(f"{name}.reset_noise must be a dict of uniform half-widths, got {noise!r}")
+    for key, scale in noise.items():
+        if key not in noise_keys:
+            raise ValueError(f"{name}.reset_noise: unknown key {key!r}; expected some of {noise_keys}")
+        if not (math.isfinite(scale) and scale >= 0):
+            raise ValueError(f"{name}.reset_noise[{key!r}] must be a finite half-width >= 0, got {scale}")
 
 
 @dataclass(frozen=True)
@@ -48,9 +61,11 @@ class Task(ABC):
     observation_names: tuple[str, ...]
     default_wind: object = None
     """Wind spec used when the env is made without ``wind`` (see :func:`tailsitter.envs.wind.make_wind`)."""
+    reset_noise_keys: tuple[str, ...] = ("x", "z", "theta", "vx", "vz", "q")
+    """Keys the config's ``reset_noise`` may have (uniform half-widths, SI)."""
 
     def __init__(self, airframe: Airframe, config):
-        _check_config(config)
+        _check_config(config, self.reset_noise_keys)
         self.airframe = airframe
         self.config = config
 
@@ -95,7 +110,8 @@ class Task(ABC):
 
 @dataclass(frozen=True)
 class HoverConfig:
-    """Hold a hover point. ``target`` defaults to the initial position.
+    """Hold a hover point. ``target`` (x, z) [m] defaults to ``(0, altitude)``; the initial state
+    is that point, hovering, plus uniform ``reset_noise``.
 
     Success: within ``success_radius`` [m] of the target, pitch within ``success_pitch`` [rad]
     of vertical and speed below ``success_speed`` [m/s].
@@ -131,7 +147,8 @@ class HoverTask(Task):
         return {"x": target[0], "z": target[1], "theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0, "q": 0.0}
 
     def reset(self, state):
-        self.target = self.config.target or (state[0], state[1])
+        # the nominal hover point: the reset noise displaces the start from it
+        self.target = self.config.target or (0.0, self.config.altitude)
 
     def observation(self, t, state):
         return [state[0] - self.target[0], state[1] - self.target[1], wrap_angle(state[2] - HOVER_PITCH)]
@@ -164,8 +181,8 @@ class HoverTask(Task):
 _TRANSITION_DEFAULTS = {
     # Pucci Section V-A (35): a horizontal ramp of 2 m/s² to 20 m/s, then cruise.
     "pucci": {"target_speed": 20.0, "ramp_acceleration": 2.0, "duration": 20.0, "altitude": 100.0},
-    # Casau: to the level trim speed of our casau model (~14 m/s), about the paper's maneuver time.
-    "casau": {"target_speed": 14.0, "ramp_acceleration": 3.0, "duration": 15.0, "altitude": 50.0},
+    # Casau: to the level trim speed of our casau model at θ = 10° (13.2 m/s: u = 13.02, w = 2.30).
+    "casau": {"target_speed": 13.2, "ramp_acceleration": 3.0, "duration": 15.0, "altitude": 50.0},
 }
 
 
@@ -268,10 +285,9 @@ class RecoveryConfig:
     """
 
     altitude: float = 80.0
-    duration: float = 10.0
+    duration: float = 30.0
     max_initial_speed: float = 5.0
     max_initial_rate: float = 1.0
-    reset_noise: dict = field(default_factory=dict)
     success_pitch: float = math.radians(10.0)
     success_speed: float = 1.0
     success_rate: float = 0.5
@@ -372,6 +388,7 @@ class PathFollowingTask(Task):
     """
 
     name = "path_following"
+    reset_noise_keys = ("offset",)
     observation_names = (
         "path_distance",
         "path_distance_rate",
@@ -404,6 +421,8 @@ class PathFollowingTask(Task):
         self._s_guess: float | None = None
         self._laps = 0.0
         self._last_s: float | None = None
+        self._projection = None
+        self._projected_state = None
 
     def default_state(self):
         return self._start_state(self.config.start_offset)
@@ -447,10 +466,13 @@ class PathFollowingTask(Task):
             self._laps += ds / self.path.length
         self._last_s = p.s
         self._projection = p
+        self._projected_state = state
         return p
 
     def observation(self, t, state):
         p = self._projection
+        if state is not self._projected_state:  # a measured (noisy) state: project its own position
+            p = self.path.project(state[0] - self.origin[0], state[1] - self.origin[1], p.s)
         tx, tz = p.tangent
         nx, nz = p.normal
         vx, vz = state[3], state[4]

@@ -75,7 +75,7 @@ def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noi
     kwargs = {"altitude": spec.initial_state["z"], "duration": spec.duration}
     env = gym.make(spec.env_id, airframe=casau_airframe(torque_max), sensor_noise=sensor_noise, wind=wind, **kwargs)
     try:
-        policy = CasauController.from_env(env)
+        policy = CasauController.from_env(env, target="level")  # both runs end in level flight
         obs, info = env.reset(seed=seed, options={"state": spec.initial_state})
         rows, modes, refs = [], [], []
         start = True

@@ -265,3 +265,32 @@ def test_level_to_hover_branch_of_the_automaton():
     with pytest.raises(ValueError):
         ctrl.set_target("cruise")
     env.close()
+
+
+def _fly_registry(env_id, seed, **env_kwargs):
+    from tailsitter.controllers.registry import make_policy, policy_env_kwargs
+
+    env = gym.make(env_id, **{**policy_env_kwargs("casau"), **env_kwargs})
+    policy = make_policy("casau", env)
+    obs, info = env.reset(seed=seed)
+    start, terminated, truncated = True, False, False
+    while not (terminated or truncated):
+        action, _ = policy.predict(obs, episode_start=start)
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+    return policy, info, terminated
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_registry_casau_holds_the_hover_point_of_hover_v0_in_turbulence(seed):
+    """On Hover-v0 (light Dryden turbulence) the automaton stays in hover at the task's point
+    (measured end errors 0.19 and 0.09 m from starts up to 1.4 m away)."""
+    policy, info, terminated = _fly_registry("TailSitter/Hover-v0", seed)
+    assert not terminated and policy.mode == "hover" and [m for _, m in policy.mode_history] == ["hover"]
+    assert info["is_success"] and info["tracking_error"] < 0.5
+
+
+def test_registry_casau_recovers_on_recovery_v0_and_stays_in_hover():
+    policy, info, terminated = _fly_registry("TailSitter/Recovery-v0", 3)
+    assert not terminated and info["is_success"]
+    assert policy.mode == "hover" and policy.mode_history[0][1] == "recovery"

@@ -73,10 +73,16 @@ def test_virtual_constraint_properties(name):
         assert abs(m.M_defect) < 1e-9 and abs(m.V_defect) < 1e-9 * (m.H_max - m.H_min)
     # Remark 3.7: the denominator of (19) on Γ2* is φ' - δ0 < 0.
     assert path.max_abs_curvature() < m.delta0
-    # the top of the symmetry axis is a maximum of V (unstable equilibrium, Lemma 3.10)
-    assert float(m.V(m.theta0 + L / 2)) == pytest.approx(m.H_max, abs=1e-3 * (m.H_max - m.H_min)) or \
-        float(m.V(m.theta0)) == pytest.approx(m.H_max, abs=1e-3 * (m.H_max - m.H_min))
-    assert float(m.separatrix_speed(m.theta0 + L / 2)) < float(m.separatrix_speed(m.theta0)) + 1e-9 or name == "cassini"
+    # The separatrix H = H̄ touches ds/dt = 0 at the maximum of V (an unstable equilibrium, Lemma
+    # 3.10): the top of the symmetry axis for the circle and the spline; for the Cassini oval the
+    # lowest point θ0 (the oval's dimple), with the top a lower local maximum (measured V = 10.72
+    # against H̄ = 13.50).
+    top, bottom = m.theta0 + L / 2, m.theta0
+    peak, other = (bottom, top) if name == "cassini" else (top, bottom)
+    tol = 1e-3 * (m.H_max - m.H_min)
+    assert float(m.V(peak)) == pytest.approx(m.H_max, abs=tol)
+    assert float(m.V(other)) < m.H_max - 100 * tol
+    assert float(m.separatrix_speed(peak)) < 0.01 < float(m.separatrix_speed(other))
 
 
 def test_config_from_airframe_and_bad_input():

@@ -252,3 +252,69 @@ def test_action_space_is_in_physical_units():
     np.testing.assert_allclose(env.action_space.low, [PUCCI.thrust_min, -PUCCI.torque_max], rtol=1e-6)
     np.testing.assert_allclose(env.action_space.high, [PUCCI.thrust_max, PUCCI.torque_max], rtol=1e-6)
     assert env.unwrapped.dt == pytest.approx(0.02)
+
+
+def test_action_space_bounds_are_never_clipped():
+    for env_id in ENV_IDS:
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        for action in (env.action_space.low, env.action_space.high):
+            _, _, _, _, info = env.step(action)
+            assert not info["action_clipped"], (env_id, action)
+
+
+def test_hover_target_is_the_nominal_point_and_reset_noise_displaces_the_start():
+    env = gym.make("TailSitter/Hover-v0", wind="calm", altitude=15.0)
+    errors = []
+    for seed in range(5):
+        obs, info = env.reset(seed=seed)
+        assert env.unwrapped.task.target == (0.0, 15.0)
+        d = env.unwrapped.observation_layout.decode(obs)
+        errors.append(math.hypot(d["x_error"], d["z_error"]))
+        assert d["x_error"] == pytest.approx(env.unwrapped.state["x"]) and d["z_error"] == pytest.approx(env.unwrapped.state["z"] - 15.0)
+    assert min(errors) > 0.0 and max(errors) <= math.sqrt(2.0)
+
+
+def test_path_following_observation_is_computed_from_the_measured_state():
+    env = gym.make("TailSitter/PathFollowing-v0", sensor_noise={"position": 0.3})
+    obs, _ = env.reset(seed=2)
+    layout = env.unwrapped.observation_layout
+    task = env.unwrapped.task
+    d = layout.decode(obs)
+    measured = task.path.project(d["x"] - task.origin[0], d["z"] - task.origin[1])
+    true = task.path.project(env.unwrapped.state["x"] - task.origin[0], env.unwrapped.state["z"] - task.origin[1])
+    assert d["path_distance"] == pytest.approx(measured.signed_distance, abs=1e-9)
+    assert abs(measured.signed_distance - true.signed_distance) > 1e-3  # the noise is really there
+
+
+def test_one_wind_model_instance_serves_several_envs():
+    from tailsitter.envs.wind import DrydenTurbulence
+
+    wind = DrydenTurbulence(sigma_u=1.0, sigma_w=0.5, length_u=100.0, length_w=20.0, airspeed=5.0, dt=0.002)
+    envs = gym.vector.SyncVectorEnv([lambda: gym.make("TailSitter/Hover-v0", wind=wind) for _ in range(2)])
+    envs.reset(seed=0)
+    for _ in range(5):
+        envs.step(np.tile(np.array([CASAU.weight, 0.0], dtype=np.float32), (2, 1)))
+    envs.close()
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"duration": 0.0}, "duration"),
+        ({"altitude": -1.0}, "altitude"),
+        ({"reset_noise": {"speed": 1.0}}, "unknown key"),
+        ({"reset_noise": {"x": -1.0}}, "half-width"),
+        ({"envelope": {"max_speed": 3}}, "FlightEnvelope"),
+        ({"crash_penalty": float("nan")}, "crash_penalty"),
+    ],
+)
+def test_impossible_task_and_env_parameters_are_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("TailSitter/Hover-v0", **kwargs)
+
+
+def test_reset_state_must_be_a_dict():
+    env = gym.make("TailSitter/Hover-v0")
+    with pytest.raises(ValueError, match="must be a dict"):
+        env.reset(options={"state": None})

@@ -133,7 +133,9 @@ def test_forces_are_recomputed_every_substep():
     for _ in range(int(round(duration / 0.04))):
         sim.step(thrust, torque)
     s = sim.state
-    assert abs(s["theta"] - ref[2]) < 2e-3 and abs(s["z"] - ref[1]) < 0.05
+    # measured: per-substep forces 3.9e-5 rad and 0.018 m; forces held over the 40 ms control
+    # period (what do_simulation does) 1.3e-3 rad and 0.080 m
+    assert abs(s["theta"] - ref[2]) < 3e-4 and abs(s["z"] - ref[1]) < 0.035
 
 
 def test_control_dt_must_be_a_multiple_of_physics_dt():
