@@ -228,7 +228,11 @@ def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, 
     entries: dict[str, Entry] = {}
     for name in baselines:
         kwargs = baseline_env_kwargs(name)
-        env = make_env(task, **kwargs)
+        try:
+            env = make_env(task, **kwargs)
+        except ValueError as error:  # e.g. consolini's pvtol airframe has no wing for the transition task
+            notes.append(f"{task}: skipped baseline {name!r} ({error})")
+            continue
         policy, note = make_baseline(name, env)
         env.close()
         if policy is None:
