@@ -165,7 +165,7 @@ def make_env(task: str, condition: Condition = Condition(), **policy_env_kwargs)
     elif "wind" in kwargs:
         del kwargs["wind"]  # amplitude 0: the task's default wind
     if condition.mass_scale != 1.0 or condition.aero_scale != 1.0:
-        nominal = gym.make(env_id).unwrapped.airframe
+        nominal = gym.make(env_id, **policy_env_kwargs).unwrapped.airframe
         kwargs["airframe"] = scaled_airframe(nominal, condition.mass_scale, condition.aero_scale)
     return gym.make(env_id, **kwargs)
 
@@ -238,7 +238,12 @@ def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, 
         if policy is None:
             notes.append(f"{task}: skipped baseline {name!r} ({note})")
         else:
-            entries[name] = Entry(policy, kwargs)
+            default_airframe = gym.make(TASK_IDS[task]).unwrapped.airframe.name
+            own = kwargs.get("airframe")
+            label = name
+            if own is not None and getattr(own, "name", own) != default_airframe:
+                label = f"{name} [{getattr(own, 'name', own)} airframe]"  # not the task's default aircraft
+            entries[label] = Entry(policy, kwargs)
             if kwargs:
                 notes.append(f"{task}: {name} flies with {kwargs} (what the controller needs)")
             if (name, task) in BASELINE_TASK_KWARGS:
