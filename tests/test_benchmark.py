@@ -128,3 +128,11 @@ def test_wind_sweep_adds_the_gust_to_the_task_wind():
     assert (wx, wz) == pytest.approx((0.0, 10.0))
     with pytest.raises(ValueError, match="unknown sweep"):
         bench.sweep_conditions("temperature")
+
+
+def test_mismatch_sweeps_scale_the_airframe_the_policy_flies():
+    """A baseline that brings its own airframe (registry env kwargs) gets THAT airframe perturbed."""
+    casau = gym.make("TailSitter/Hover-v0").unwrapped.airframe
+    env = bench.make_env("transition", bench.Condition("mass", 1.2, mass_scale=1.2), airframe="casau")
+    assert env.unwrapped.airframe.mass == pytest.approx(1.2 * casau.mass)
+    assert env.unwrapped.airframe.torque_max == casau.torque_max
