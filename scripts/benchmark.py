@@ -185,13 +185,6 @@ def baseline_env_kwargs(name: str) -> dict[str, Any]:
         return {}
 
 
-BASELINE_TASK_KWARGS: dict[tuple[str, str], dict[str, Any]] = {
-    # Casau's automaton drives to level flight unless told otherwise; hover and recovery end in hover.
-    ("casau", "hover"): {"target": "hover"},
-    ("casau", "recovery"): {"target": "hover"},
-}
-"""Controller options a task implies (passed to ``registry.make_policy``)."""
-
 
 def make_baseline(name: str, env) -> tuple[Policy | None, str]:
     """(policy, note): the policy from ``controllers/registry.py``, or None and why it was skipped."""
@@ -199,9 +192,10 @@ def make_baseline(name: str, env) -> tuple[Policy | None, str]:
         from tailsitter.controllers.registry import make_policy
     except ImportError as error:
         return None, f"controllers/registry.py not available: {error}"
-    kwargs = BASELINE_TASK_KWARGS.get((name, env.unwrapped.task.name), {})
     try:
-        return make_policy(name, env, **kwargs), "registry"
+        # task-specific choices are the controller's own (e.g. Casau's automaton drives to hover on
+        # the hover and recovery tasks: CasauController.from_env)
+        return make_policy(name, env), "registry"
     except (ImportError, ValueError, TypeError, NotImplementedError, KeyError, AttributeError) as error:
         return None, f"{type(error).__name__}: {error}"
 
@@ -246,8 +240,6 @@ def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, 
             entries[label] = Entry(policy, kwargs)
             if kwargs:
                 notes.append(f"{task}: {name} flies with {kwargs} (what the controller needs)")
-            if (name, task) in BASELINE_TASK_KWARGS:
-                notes.append(f"{task}: {name} built with {BASELINE_TASK_KWARGS[(name, task)]}")
     env = make_env(task)
     for path in agents:
         env_id = agent_env_id(path)
