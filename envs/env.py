@@ -187,7 +187,6 @@ class TailSitterEnv(gym.Env):
         self.action_space = gym.spaces.Box(low32, high32, dtype=np.float32)
         self._thrust_bounds = (float(a.thrust_min), float(a.thrust_max))
         self._torque_max = float(a.torque_max)
-        self._speed = 0.0
         self._action_mid = 0.5 * (self._action_low + self._action_high)
         self._action_half = 0.5 * (self._action_high - self._action_low)
         # normalised action of the hover thrust (zero torque), the reference of the effort term
@@ -235,7 +234,6 @@ class TailSitterEnv(gym.Env):
         self.sim.reset(state, np.random.default_rng(int(wind_seed)))
         self._noise_rng = np.random.default_rng(int(noise_seed))
         true_state = self.sim.state_tuple()
-        self._speed = math.hypot(true_state[3], true_state[4])
         self.task.reset(true_state)
         self._steps = 0
         self._diverged = False
@@ -251,7 +249,6 @@ class TailSitterEnv(gym.Env):
         torque = min(max(torque_cmd, -self._torque_max), self._torque_max)
         clipped = thrust != thrust_cmd or torque != torque_cmd
         command, applied = (thrust_cmd, torque_cmd), (thrust, torque)
-        speed_before = self._speed
 
         ok = self.sim.step(thrust, torque)
         self._steps += 1
@@ -262,8 +259,8 @@ class TailSitterEnv(gym.Env):
             self.task.advance(state)
 
         t = self.sim.time
-        self._speed = speed = math.hypot(state[3], state[4])
-        crashed = self.sim.in_contact and max(speed_before, speed) > self.airframe.touchdown_speed
+        # a crash: ground contact, at any substep of this step, faster than the touch-down speed
+        crashed = self.sim.contact_speed > self.airframe.touchdown_speed
         out_of_envelope = self._out_of_envelope(state)
         terminated = crashed or out_of_envelope
         truncated = (not terminated) and self._steps >= self._max_steps

@@ -85,6 +85,8 @@ class Simulator:
         self._thrust = 0.0
         self._torque = 0.0
         self._warnings = tuple(self.data.warning[w] for w in _BAD_WARNINGS)
+        #: highest CoM speed [m/s] at a substep in ground contact during the last step (0: none)
+        self.contact_speed = 0.0
 
     # --- state -----------------------------------------------------------------------------
 
@@ -117,6 +119,7 @@ class Simulator:
         self._qvel[:] = (vx, vz, q)
         self.wind.reset(rng)
         self._thrust = self._torque = 0.0
+        self.contact_speed = 0.0
         self.data.ctrl[:] = 0.0
         self._xfrc[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
@@ -144,10 +147,13 @@ class Simulator:
             wx, wz = wind.velocity(data.time, 0.0, 0.0)
         sqrt, atan2, cos, sin, pi, two_pi = math.sqrt, math.atan2, math.cos, math.sin, math.pi, 2.0 * math.pi
         step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+        contact_speed = 0.0
         for _ in range(self.frame_skip):
             step1(model, data)
             x, z, th = qpos.tolist()
             vx, vz, q = qvel.tolist()
+            if data.ncon:  # ground contact found by this substep's collision detection
+                contact_speed = max(contact_speed, sqrt(vx * vx + vz * vz))
             c, s = cos(th), sin(th)
             if not constant_wind:
                 wx, wz = wind.velocity(data.time, x, z)
@@ -169,6 +175,7 @@ class Simulator:
             xfrc[2] = fz
             xfrc[4] = -moment  # nose-up is about world -y
             step2(model, data)
+        self.contact_speed = contact_speed
         return self._warning_count() == warnings_before
 
     def _warning_count(self) -> int:

@@ -318,3 +318,15 @@ def test_reset_state_must_be_a_dict():
     env = gym.make("TailSitter/Hover-v0")
     with pytest.raises(ValueError, match="must be a dict"):
         env.reset(options={"state": None})
+
+
+def test_impact_speed_is_measured_at_the_substep_of_contact():
+    """A 40 ms control step (20 substeps) in which the tail hits the ground at ~3 m/s: the contact
+    has stopped the body by the step's end (measured 0.13 m/s), but the crash test uses the speed
+    at the substeps in contact (measured 3.18 m/s), so it is a crash."""
+    env = gym.make("TailSitter/Hover-v0", wind="calm", control_dt=0.04)
+    env.reset(seed=0, options={"state": {"z": 0.75, "theta": math.pi / 2, "vz": -3.0}})
+    _, _, terminated, _, info = env.step(np.array([0.0, 0.0]))
+    state = env.unwrapped.state
+    assert math.hypot(state["vx"], state["vz"]) < CASAU.touchdown_speed < 2.5 < env.unwrapped.sim.contact_speed
+    assert terminated and info["crashed"]
