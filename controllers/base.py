@@ -40,3 +40,8 @@ class Policy(ABC):
 
     def reset(self) -> None:
         """Forget everything from the previous episode."""
+
+    def reset_if_episode_start(self, episode_start) -> None:
+        """``reset()`` when SB3's ``episode_start`` flag (bool or array of bools) is set."""
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()

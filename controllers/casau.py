@@ -561,8 +561,7 @@ class CasauController(Policy):
 
     def predict(self, observation, state: Any = None, episode_start=None, deterministic: bool = True):
         """``[thrust (N), elevator moment (N·m)]`` for one observation (shape ``(layout.size,)``)."""
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
+        self.reset_if_episode_start(episode_start)
         obs = self.layout.decode(observation)  # ValueError on wrong shape / non-finite entries
         xi = world_to_casau_state(obs["x"], obs["z"], obs["theta"], obs["vx"], obs["vz"], obs["q"])
         # The Hover task's hover point, in Casau's NED coordinates (x_c = x, z_c = -z). Elsewhere

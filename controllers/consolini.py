@@ -229,8 +229,7 @@ class ConsoliniController(Policy):
 
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
+        self.reset_if_episode_start(episode_start)
         o = self.layout.decode(observation)  # ValueError on wrong shape / non-finite entries
         c = self.config
         # The ONE conversion to Hauser's PVTOL (Consolini (1)), see envs/frames.py:

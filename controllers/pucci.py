@@ -249,8 +249,7 @@ class PucciController(Policy):
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
+        self.reset_if_episode_start(episode_start)
         cmd = self.command(observation)
         self.last = cmd
         self._prev_omega = cmd.omega_cmd
