@@ -10,6 +10,8 @@ name           policy                                                           
 ``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol)
 a path         a saved SB3 agent (its directory or ``model.zip``) through
                :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
+an agent name  a shipped agent (``hover_ppo``, ``hover_sac``, ``transition_ppo``:   the env it was
+               package data, found from any working directory)                      trained on
 =============  ===================================================================  =====================
 
 Controllers are imported only when asked for. Keyword arguments go to the controller's
@@ -76,36 +78,57 @@ _CLASSES = {
 
 def policy_env_kwargs(name_or_path: str | Path) -> dict[str, Any]:
     """The env keyword arguments the named policy needs (:attr:`Policy.env_kwargs`), e.g.
-    ``{"control_dt": 0.004}`` for ``pucci``; ``{}`` for ``random`` and saved agents (an agent is
-    flown on the env it is given)."""
+    ``{"control_dt": 0.004}`` for ``pucci``; ``{}`` for ``random``; for a saved or shipped agent,
+    the ``env_kwargs`` it was trained with (its ``meta.json``; ``{}`` if that cannot be read: the
+    loader then says why)."""
     key = str(name_or_path)
-    if key not in _CLASSES:
-        return {}
-    import importlib
+    if key in _FACTORIES:
+        if key not in _CLASSES:
+            return {}
+        import importlib
 
-    module, cls = _CLASSES[key]
-    return dict(getattr(importlib.import_module(module), cls).env_kwargs)
+        module, cls = _CLASSES[key]
+        return dict(getattr(importlib.import_module(module), cls).env_kwargs)
+    from .sb3_policy import AgentLoadError, _read_meta, agent_directory
+
+    try:
+        return dict(_read_meta(agent_directory(key)).get("env_kwargs", {}))
+    except AgentLoadError:
+        return {}
 
 
 def is_model_path(name_or_path: str | Path) -> bool:
-    """Whether the argument names a saved agent (an existing path, or anything ending in ``.zip``)."""
+    """Whether the argument names a saved agent (an existing path, anything ending in ``.zip`` or
+    with a path separator, or the name of a shipped agent)."""
+    from .sb3_policy import shipped_agents
+
     text = str(name_or_path)
-    return text.endswith(".zip") or Path(text).exists() or "/" in text
+    return text.endswith(".zip") or Path(text).exists() or "/" in text or text in shipped_agents()
+
+
+def policy_names() -> list[str]:
+    """Every name :func:`make_policy` accepts without a path: baselines, random, shipped agents."""
+    from .sb3_policy import shipped_agents
+
+    return [*POLICY_NAMES, *shipped_agents()]
 
 
 def make_policy(name_or_path: str | Path, env, **kwargs: Any) -> Policy:
-    """The policy called ``name_or_path`` (see the module table), built for ``env``."""
+    """The policy called ``name_or_path`` (see the module table), built for ``env``.
+
+    Raises ``ValueError`` for an unknown name, and
+    :class:`~tailsitter.controllers.sb3_policy.AgentLoadError` (a ``ValueError``) naming the file
+    of an agent that cannot be loaded or was trained for another env.
+    """
     if not isinstance(name_or_path, (str, Path)):
         raise ValueError(f"policy must be a name {POLICY_NAMES} or a model path, got {name_or_path!r}")
     key = str(name_or_path)
     if key in _FACTORIES:
         return _FACTORIES[key](env, **kwargs)
     if is_model_path(key):
-        if not Path(key).exists():
-            raise ValueError(f"no saved model at {key!r} (expected an SB3 agent's directory or model.zip)")
         if kwargs:
             raise ValueError(f"a saved model takes no keyword arguments, got {sorted(kwargs)}")
         from .sb3_policy import load_sb3_policy
 
         return load_sb3_policy(key, env)
-    raise ValueError(f"unknown policy {key!r}; expected one of {list(POLICY_NAMES)} or a saved SB3 model path (*.zip)")
+    raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or a saved agent's folder or model.zip")

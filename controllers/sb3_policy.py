@@ -11,12 +11,21 @@ The agent was trained on ``RescaleAction(env, -1, 1)`` with the observation entr
 raw observation and returns the action in the env's PHYSICAL units ``[thrust (N), torque (N·m)]``
 by applying exactly those steps: select -> normalise -> ``model.predict`` -> clip to [-1, 1] ->
 Gymnasium's own inverse rescaling (:func:`gymnasium.wrappers.utils.rescale_box`).
+
+Loading checks every file and names the one that is missing, truncated or does not fit
+(:class:`AgentLoadError`, a ``ValueError``), and refuses an env of another task, airframe or
+control period than the agent was trained on. The agents shipped in ``tailsitter/models/``
+(package data) are found by name (``"hover_ppo"``) from any working directory:
+:func:`shipped_agents`, :func:`agent_directory`. ``model.zip`` and ``vecnormalize.pkl`` are
+unpickled: load only agents you trust, as with any SB3 model.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +36,15 @@ from .base import Policy
 MODEL_FILE = "model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"
 META_FILE = "meta.json"
+ALGORITHMS = ("ppo", "sac", "td3", "a2c", "ddpg")
+
+
+class AgentLoadError(ValueError):
+    """A saved agent that cannot be used; the message starts with the file at fault."""
+
+    def __init__(self, path: str | Path, problem: str):
+        super().__init__(f"{path}: {problem}")
+        self.path = Path(path)
 
 
 def kept_observation_indices(layout_names: tuple[str, ...], drop: tuple[str, ...] | list[str]) -> np.ndarray:
@@ -45,23 +63,139 @@ def action_from_normalised(action_space) -> Any:
     return backward
 
 
-def _resolve(path: str | Path) -> Path:
-    path = Path(path)
-    if path.is_file() and path.name.endswith(".zip"):
-        path = path.parent
-    if not (path / MODEL_FILE).is_file():
-        raise ValueError(f"{path} is not a saved agent: expected a directory with {MODEL_FILE} (written by tailsitter-train)")
-    return path
+def shipped_agents() -> dict[str, Path]:
+    """The agents shipped with the package (``tailsitter/models/<name>/``), by name."""
+    import importlib.resources
+
+    root = Path(str(importlib.resources.files("tailsitter") / "models"))
+    if not root.is_dir():
+        return {}
+    return {p.name: p for p in sorted(root.iterdir()) if (p / META_FILE).is_file() or (p / MODEL_FILE).is_file()}
+
+
+def agent_directory(name_or_path: str | Path) -> Path:
+    """The folder of a saved agent: an existing folder, the folder of a ``model.zip``, or the name
+    of a shipped agent (a name without a path separator that is not a folder in the working
+    directory)."""
+    path = Path(name_or_path)
+    if path.is_dir():
+        return path
+    if path.is_file():
+        if path.name != MODEL_FILE:
+            raise AgentLoadError(path, f"expected an agent folder or its {MODEL_FILE} (written by tailsitter-train)")
+        return path.parent
+    text = str(name_or_path)
+    shipped = shipped_agents()
+    if "/" not in text and "\\" not in text and text in shipped:
+        return shipped[text]
+    raise AgentLoadError(path, "no such agent folder or file; shipped agents: " + (", ".join(shipped) or "none"))
+
+
+def _read_meta(directory: Path) -> dict[str, Any]:
+    """``meta.json``, checked: the keys a loader needs, with the right types."""
+    path = directory / META_FILE
+    if not path.is_file():
+        raise AgentLoadError(path, "missing: a saved agent needs its meta.json (written by tailsitter-train)")
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise AgentLoadError(path, f"not readable JSON ({error})") from None
+    if not isinstance(meta, dict):
+        raise AgentLoadError(path, f"expected a JSON object, got {type(meta).__name__}")
+
+    def need(key: str, ok: bool, expected: str) -> None:
+        if not ok:
+            raise AgentLoadError(path, f"'{key}' must be {expected}, got {meta.get(key)!r}")
+
+    from tailsitter.envs import ENV_TASKS
+
+    need("algo", meta.get("algo") in ALGORITHMS, f"one of {ALGORITHMS}")
+    need("env_id", meta.get("env_id") in ENV_TASKS, f"one of {tuple(ENV_TASKS)}")
+    need("env_kwargs", isinstance(meta.get("env_kwargs", {}), dict), "an object")
+    need("airframe", isinstance(meta.get("airframe"), str), "the airframe's name")
+    names = meta.get("observation_names")
+    need("observation_names", isinstance(names, list) and all(isinstance(n, str) for n in names) and names,
+         "a list of observation names")
+    drop = meta.get("drop_observations", [])
+    need("drop_observations", isinstance(drop, list) and set(drop) <= set(names), "a list of observation names")
+    bounds = meta.get("action_bounds")
+    try:
+        ok = np.asarray(bounds, dtype=np.float64).shape == (2, 2) and np.all(np.isfinite(bounds))
+    except (TypeError, ValueError):
+        ok = False
+    need("action_bounds", bool(ok), "[[thrust_min, torque_min], [thrust_max, torque_max]]")
+    dt = meta.get("control_dt")
+    need("control_dt", dt is None or (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0),
+         "a positive number of seconds")
+    return meta
+
+
+def _trained_control_dt(meta: dict[str, Any]) -> float:
+    """The agent's control period [s]: ``meta["control_dt"]``, or (agents saved before it was
+    recorded) that of the env made as training made it, ``gym.make(env_id, **env_kwargs)``."""
+    if meta.get("control_dt") is not None:
+        return float(meta["control_dt"])
+    import gymnasium as gym
+
+    probe = gym.make(meta["env_id"], **meta.get("env_kwargs", {}))
+    try:
+        return float(probe.unwrapped.dt)
+    finally:
+        probe.close()
 
 
 def _algorithm_class(name: str):
     import stable_baselines3 as sb3
 
-    classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C, "ddpg": sb3.DDPG}
-    if name not in classes:
-        raise ValueError(f"unknown algorithm {name!r} in {META_FILE}; expected one of {sorted(classes)}")
-    return classes[name]
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C, "ddpg": sb3.DDPG}[name]
 
+
+def load_agent_files(name_or_path: str | Path) -> tuple[Any, Any, dict[str, Any], Path]:
+    """(model, observation normaliser or None, meta, folder) of a saved agent, every file checked
+    against the others (no env needed). Raises :class:`AgentLoadError` naming the bad file."""
+    directory = agent_directory(name_or_path)
+    if not (directory / MODEL_FILE).exists() and not (directory / META_FILE).exists():
+        raise AgentLoadError(directory, f"not a saved agent: no {MODEL_FILE} or {META_FILE} "
+                                        "(an agent folder is written by tailsitter-train)")
+    meta = _read_meta(directory)
+    n_seen = len(meta["observation_names"]) - len(set(meta.get("drop_observations", [])))
+
+    model_path = directory / MODEL_FILE
+    if not model_path.is_file():
+        raise AgentLoadError(model_path, "missing: a saved agent needs its SB3 model")
+    if not zipfile.is_zipfile(model_path):
+        raise AgentLoadError(model_path, "not a zip archive (truncated or not an SB3 model)")
+    try:
+        model = _algorithm_class(meta["algo"]).load(model_path, device="cpu")
+    except Exception as error:  # SB3 raises whatever its unpickling meets (AssertionError, KeyError, ...)
+        raise AgentLoadError(model_path, f"cannot be loaded as {meta['algo'].upper()} as {META_FILE} says "
+                                         f"({type(error).__name__}: {error})") from None
+    if model.observation_space.shape != (n_seen,):
+        raise AgentLoadError(model_path, f"the model takes {model.observation_space.shape} observations; "
+                                         f"{META_FILE} says the agent sees {n_seen}")
+    if getattr(model.action_space, "shape", None) != (2,):
+        raise AgentLoadError(model_path, f"the model acts in {model.action_space}, expected 2 actions")
+
+    normalizer = None
+    stats = directory / VECNORMALIZE_FILE
+    config = meta.get("config", {}) if isinstance(meta.get("config"), dict) else {}
+    if stats.is_file():
+        try:
+            with stats.open("rb") as f:
+                normalizer = pickle.load(f)  # a VecNormalize pickled without its venv
+        except Exception as error:  # truncated or foreign pickles raise many types
+            raise AgentLoadError(stats, f"cannot be unpickled ({type(error).__name__}: {error})") from None
+        mean = getattr(getattr(normalizer, "obs_rms", None), "mean", None)
+        if not hasattr(normalizer, "normalize_obs") or mean is None:
+            raise AgentLoadError(stats, f"not VecNormalize statistics (a {type(normalizer).__name__})")
+        if normalizer.norm_obs and np.shape(mean) != (n_seen,):
+            raise AgentLoadError(stats, f"statistics of {np.shape(mean)} observations; the agent sees {n_seen}")
+        normalizer.training = False
+        if not normalizer.norm_obs:
+            normalizer = None
+    elif config.get("norm_obs", False):
+        raise AgentLoadError(stats, f"missing: the agent was trained with observation normalisation ({META_FILE})")
+    return model, normalizer, meta, directory
 
 class SB3Policy(Policy):
     """A loaded SB3 agent acting in physical units. Build it with :func:`load_sb3_policy`."""
@@ -94,51 +228,48 @@ class SB3Policy(Policy):
 
 
 def load_sb3_policy(path: str | Path, env) -> SB3Policy:
-    """Load a saved agent (its directory or its ``model.zip``) to act in ``env``.
+    """Load a saved agent (its folder, its ``model.zip`` or a shipped agent's name) to act in ``env``.
 
-    ``env`` is the env the policy will fly (any wrapper of :class:`TailSitterEnv`). Its observation
-    layout must be the one the agent was trained on. The agent's normalised action is mapped onto
-    the action bounds it was trained with (``meta.json``); the env's bounds must contain them.
+    ``env`` is the env the policy will fly (any wrapper of :class:`TailSitterEnv`). It must be of
+    the task, airframe (by name; a perturbed copy of it is fine), control period and observation
+    layout the agent was trained on. The agent's normalised action is mapped onto the action
+    bounds it was trained with (``meta.json``); the env's bounds must contain them.
+    Raises :class:`AgentLoadError` (a ``ValueError``) naming the file at fault.
     """
-    directory = _resolve(path)
-    meta_path = directory / META_FILE
-    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-    algo = meta.get("algo")
-    if algo is None:
-        raise ValueError(f"{meta_path} is missing or has no 'algo'; cannot tell which SB3 algorithm to load")
-    model = _algorithm_class(algo).load(directory / MODEL_FILE, device="cpu")
+    from tailsitter.envs import ENV_TASKS
 
+    model, normalizer, meta, directory = load_agent_files(path)
+    meta_path = directory / META_FILE
     base = env.unwrapped
+    trained_task = ENV_TASKS[meta["env_id"]]
+    task = getattr(getattr(base, "task", None), "name", None)
+    if task != trained_task:
+        raise AgentLoadError(meta_path, f"agent trained for the {trained_task!r} task ({meta['env_id']}); "
+                                        f"this env's task is {task!r}")
+    airframe = getattr(base.airframe, "name", None)
+    if airframe != meta["airframe"]:
+        raise AgentLoadError(meta_path, f"agent trained on the {meta['airframe']!r} airframe; this env flies {airframe!r}")
+    trained_dt = _trained_control_dt(meta)
+    if not math.isclose(float(base.dt), trained_dt, rel_tol=1e-9, abs_tol=0.0):
+        raise AgentLoadError(meta_path, f"agent trained at a control period of {trained_dt:g} s; this env steps "
+                                        f"every {float(base.dt):g} s (make it with control_dt={trained_dt:g})")
     names = tuple(base.observation_layout.names)
-    trained_names = tuple(meta.get("observation_names", names))
+    trained_names = tuple(meta["observation_names"])
     if trained_names != names:
-        raise ValueError(f"agent trained on observation {trained_names}, env has {names}")
+        raise AgentLoadError(meta_path, f"agent trained on the observation {trained_names}; this env gives {names}")
     kept = kept_observation_indices(names, tuple(meta.get("drop_observations", ())))
-    if model.observation_space.shape != (len(kept),):
-        raise ValueError(f"agent expects {model.observation_space.shape} observations, the env gives {len(kept)} after selection")
     # The agent's [-1, 1] maps onto the bounds it was TRAINED with. An env with wider bounds (a
     # stronger actuator) is fine: the agent uses the authority it learned with. Narrower is not.
-    action_space = base.action_space
-    bounds = meta.get("action_bounds")
-    if bounds is not None:
-        low, high = np.asarray(bounds[0], dtype=np.float32), np.asarray(bounds[1], dtype=np.float32)
-        env_low, env_high = base.action_space.low, base.action_space.high
-        if np.any(low < env_low - 1e-6 * np.abs(env_low)) or np.any(high > env_high + 1e-6 * np.abs(env_high)):
-            raise ValueError(
-                f"agent trained with action bounds {bounds}, wider than the env's {env_low.tolist()}, {env_high.tolist()}"
-            )
-        import gymnasium as gym
+    import gymnasium as gym
 
-        action_space = gym.spaces.Box(low, high, dtype=np.float32)
-        meta = {**meta, "narrower_than_env": bool(np.any(low > env_low) or np.any(high < env_high))}
-
-    normalizer = None
-    stats = directory / VECNORMALIZE_FILE
-    if stats.is_file():
-        with stats.open("rb") as f:
-            normalizer = pickle.load(f)  # a VecNormalize pickled without its venv
-        normalizer.training = False
-        if not normalizer.norm_obs:
-            normalizer = None
-    meta = {**meta, "name": meta.get("name", directory.name)}
+    bounds = meta["action_bounds"]
+    low, high = np.asarray(bounds[0], dtype=np.float32), np.asarray(bounds[1], dtype=np.float32)
+    env_low, env_high = base.action_space.low, base.action_space.high
+    if np.any(low < env_low - 1e-6 * np.abs(env_low)) or np.any(high > env_high + 1e-6 * np.abs(env_high)):
+        raise AgentLoadError(meta_path, f"agent trained with action bounds {bounds}, wider than the env's "
+                                        f"{env_low.tolist()}, {env_high.tolist()}")
+    action_space = gym.spaces.Box(low, high, dtype=np.float32)
+    meta = {**meta, "narrower_than_env": bool(np.any(low > env_low) or np.any(high < env_high)),
+            "name": meta.get("name", directory.name), "path": str(directory)}
     return SB3Policy(model, normalizer, kept, action_space, meta, len(names))
+

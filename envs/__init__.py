@@ -9,6 +9,35 @@ ENV_IDS = (
     "TailSitter/PathFollowing-v0",
 )
 
+ENV_TASKS = {
+    "TailSitter/Hover-v0": "hover",
+    "TailSitter/Transition-v0": "transition",
+    "TailSitter/Recovery-v0": "recovery",
+    "TailSitter/PathFollowing-v0": "path_following",
+}
+"""The task (``env.unwrapped.task.name``) of each id."""
+
+ENV_ALIASES = {
+    **{task: env_id for env_id, task in ENV_TASKS.items()},
+    "pathfollowing": "TailSitter/PathFollowing-v0",
+}
+"""Short names the command-line tools accept for each id (the one table every CLI uses)."""
+
+
+def resolve_env_id(name: str) -> str:
+    """``"hover"`` (any case) -> ``"TailSitter/Hover-v0"``; a full id passes through.
+
+    Raises ``ValueError`` listing the ids and aliases for anything else.
+    """
+    if isinstance(name, str):
+        if name in ENV_TASKS:
+            return name
+        key = name.strip().lower().replace("-", "_")
+        if key in ENV_ALIASES:
+            return ENV_ALIASES[key]
+    raise ValueError(f"unknown env {name!r}; expected an id ({', '.join(ENV_IDS)}) "
+                     f"or an alias ({', '.join(ENV_ALIASES)})")
+
 
 def register_envs() -> None:
     """Register every tailsitter id with Gymnasium (idempotent)."""
@@ -17,9 +46,8 @@ def register_envs() -> None:
     for env_id in ENV_IDS:
         if env_id in gymnasium.registry:
             continue
-        task = env_id.split("/")[1].split("-")[0].lower()
         gymnasium.register(
             id=env_id,
             entry_point="tailsitter.envs.env:TailSitterEnv",
-            kwargs={"task": {"hover": "hover", "transition": "transition", "recovery": "recovery", "pathfollowing": "path_following"}[task]},
+            kwargs={"task": ENV_TASKS[env_id]},
         )

@@ -17,13 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-ENV_ALIASES = {
-    "hover": "TailSitter/Hover-v0",
-    "transition": "TailSitter/Transition-v0",
-    "recovery": "TailSitter/Recovery-v0",
-    "path_following": "TailSitter/PathFollowing-v0",
-    "pathfollowing": "TailSitter/PathFollowing-v0",
-}
+from tailsitter.envs import ENV_ALIASES, ENV_IDS  # noqa: F401  (the one table of ids and aliases)
+from tailsitter.envs import resolve_env_id as _resolve_env_id
 
 ALGORITHMS = ("ppo", "sac", "td3")
 
@@ -151,12 +146,11 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
 
 
 def resolve_env_id(name: str) -> str:
-    """``"hover"`` -> ``"TailSitter/Hover-v0"``; full ids pass through."""
-    if name in ENV_ALIASES:
-        return ENV_ALIASES[name]
-    if name in {c.env_id for c in CONFIGS.values()}:
-        return name
-    raise ValueError(f"unknown env {name!r}; expected an id {sorted({c.env_id for c in CONFIGS.values()})} or an alias {sorted(ENV_ALIASES)}")
+    """``"hover"`` -> ``"TailSitter/Hover-v0"``; full ids pass through (:func:`tailsitter.envs.resolve_env_id`)."""
+    env_id = _resolve_env_id(name)
+    if env_id not in {c.env_id for c in CONFIGS.values()}:
+        raise ValueError(f"no training configuration for {env_id!r}")
+    return env_id
 
 
 def get_config(env: str, algo: str) -> TrainConfig:

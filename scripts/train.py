@@ -22,6 +22,7 @@ import argparse
 import json
 import os
 import shutil
+import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -37,6 +38,9 @@ from tailsitter.controllers.sb3_policy import (
     VECNORMALIZE_FILE,
     kept_observation_indices,
 )
+from tailsitter.envs import ENV_ALIASES, ENV_TASKS
+from tailsitter.scripts import cli
+from tailsitter.scripts.cli import HelpFormatter
 from tailsitter.scripts.rl_configs import ALGORITHMS, TrainConfig, get_config
 
 
@@ -249,7 +253,9 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         "algo": config.algo,
         "env_id": config.env_id,
         "env_kwargs": config.env_kwargs,
+        "task": base.task.name,
         "airframe": base.airframe.name,
+        "control_dt": base.dt,
         "observation_names": list(base.observation_layout.names),
         "drop_observations": list(config.drop_observations),
         "action_bounds": [base.action_space.low.tolist(), base.action_space.high.tolist()],
@@ -280,38 +286,67 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
 
 
 def export_agent(source: Path, destination: Path) -> Path:
-    """Copy a saved agent directory (model, statistics, meta) to ``destination``."""
+    """Copy a saved agent directory (model, statistics, meta) to ``destination``, replacing the
+    agent files there (a stale ``vecnormalize.pkl`` must not survive next to a new model)."""
     destination.mkdir(parents=True, exist_ok=True)
+    for name in (MODEL_FILE, VECNORMALIZE_FILE, META_FILE):
+        (destination / name).unlink(missing_ok=True)
     for name in (MODEL_FILE, VECNORMALIZE_FILE, META_FILE):
         if (source / name).is_file():
             shutil.copy2(source / name, destination / name)
     return destination
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(prog="tailsitter-train", description=__doc__.split("\n")[0])
-    parser.add_argument("--env", default="hover", help="env id or alias (hover, transition, recovery, path_following)")
-    parser.add_argument("--algo", default="ppo", choices=ALGORITHMS)
-    parser.add_argument("--timesteps", type=int, help="override the config's total_timesteps")
-    parser.add_argument("--n-envs", type=int, help="override the number of workers")
-    parser.add_argument("--vec-env", choices=("dummy", "subproc"), help="override the vectorisation")
-    parser.add_argument("--eval-freq", type=int, help="override eval_freq (env steps)")
-    parser.add_argument("--eval-episodes", type=int, help="override eval_episodes")
-    parser.add_argument("--checkpoint-freq", type=int, help="override checkpoint_freq (env steps)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", help="output directory (default runs/<env>_<algo>)")
-    parser.add_argument("--export", help="copy the chosen agent here (e.g. models/hover_ppo)")
-    parser.add_argument("--export-which", choices=("best", "final"), default="best")
-    parser.add_argument("--no-progress", action="store_true")
-    parser.add_argument("--verbose", type=int, default=0)
-    args = parser.parse_args(argv)
+def build_parser() -> argparse.ArgumentParser:
+    """The ``tailsitter-train`` argument parser (every option with its meaning and default)."""
+    p = argparse.ArgumentParser(prog="tailsitter-train", description=__doc__.split("\n\n")[0], formatter_class=HelpFormatter,
+                                epilog="Exit status: 0 trained, 2 bad arguments, 130 interrupted (Ctrl-C; the "
+                                       "checkpoints and best agent so far stay in --out).")
+    p.add_argument("--env", type=cli.env_id, default="TailSitter/Hover-v0",
+                   help="env id or alias: " + ", ".join(ENV_ALIASES))
+    p.add_argument("--algo", default="ppo", choices=ALGORITHMS, help="stable-baselines3 algorithm")
+    p.add_argument("--timesteps", type=cli.positive_int, help="environment steps in total (default: the config's, "
+                   "scripts/rl_configs.py)")
+    p.add_argument("--n-envs", type=cli.positive_int, help="parallel workers (default: the config's)")
+    p.add_argument("--vec-env", choices=("dummy", "subproc"), help="vectorisation (default: the config's)")
+    p.add_argument("--eval-freq", type=cli.positive_int, help="evaluate every this many env steps (default: the config's)")
+    p.add_argument("--eval-episodes", type=cli.positive_int, help="episodes per evaluation (default: the config's)")
+    p.add_argument("--checkpoint-freq", type=cli.positive_int, help="checkpoint every this many env steps "
+                   "(default: the config's)")
+    p.add_argument("--seed", type=cli.non_negative_int, default=0, help="seed of the model and of worker i (seed + i)")
+    p.add_argument("--out", help="output folder (default: runs/<task>_<algo>)")
+    p.add_argument("--export", help="also copy the chosen agent to this folder (e.g. models/hover_ppo)")
+    p.add_argument("--export-which", choices=("best", "final"), default="best",
+                   help="which agent --export copies (best evaluation, or the last)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out run and --export agent")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--verbose", type=int, default=0, choices=(0, 1, 2), help="SB3 verbosity")
+    return p
 
-    config = get_config(args.env, args.algo)
-    overrides = {"total_timesteps": args.timesteps, "n_envs": args.n_envs, "vec_env": args.vec_env,
-                 "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes, "checkpoint_freq": args.checkpoint_freq}
-    config = config.with_changes(**{k: v for k, v in overrides.items() if v is not None})
-    short = config.env_id.split("/")[1].split("-")[0].lower()
+
+def run(argv: list[str] | None = None) -> dict[str, Any]:
+    """``tailsitter-train`` as a Python call: returns the training record (``final/meta.json``).
+
+    Bad arguments exit through argparse (status 2) before anything is trained.
+    """
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        config = get_config(args.env, args.algo)
+        overrides = {"total_timesteps": args.timesteps, "n_envs": args.n_envs, "vec_env": args.vec_env,
+                     "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes,
+                     "checkpoint_freq": args.checkpoint_freq}
+        config = config.with_changes(**{k: v for k, v in overrides.items() if v is not None})
+    except ValueError as error:
+        parser.error(str(error))
+    short = ENV_TASKS[config.env_id]
     out = Path(args.out or os.path.join("runs", f"{short}_{config.algo}"))
+    problems = [cli.output_dir_problem(out, args.overwrite, "--out")]
+    if args.export:
+        problems.append(cli.output_dir_problem(args.export, args.overwrite, "--export"))
+    for problem in problems:
+        if problem:
+            parser.error(problem)
     record = train(config, out, seed=args.seed, progress=not args.no_progress, verbose=args.verbose)
     print(f"trained {config.algo} on {config.env_id}: {record['timesteps']} steps in {record['wall_time_s']} s "
           f"({record['steps_per_s']} steps/s); agent in {out / 'final'}; curve {record['curve']}")
@@ -326,5 +361,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     return record
 
 
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: the exit status (0 trained, 2 bad arguments, 130 interrupted)."""
+    try:
+        run(argv)
+    except KeyboardInterrupt:
+        return cli.report_interrupted("training stopped; the checkpoints and the best agent so far are in the "
+                                      "run's --out folder")
+    return 0
+
+
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

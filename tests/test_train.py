@@ -19,11 +19,12 @@ from tailsitter.scripts.rl_configs import CONFIGS, get_config  # noqa: E402
 @pytest.fixture(scope="module")
 def hover_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("hover_ppo")
-    record = train_script.main([
+    code = train_script.main([
         "--env", "hover", "--algo", "ppo", "--timesteps", "2048", "--eval-freq", "1024", "--eval-episodes", "1",
         "--checkpoint-freq", "1024", "--no-progress", "--out", str(out), "--export", str(out / "exported"),
     ])
-    return out, record
+    assert code == 0  # the console script's exit status: sys.exit(main())
+    return out, json.loads((out / "final" / "meta.json").read_text())
 
 
 def test_short_run_writes_agent_curve_and_checkpoints(hover_run):
@@ -90,7 +91,7 @@ def test_policy_applies_the_training_pipeline_exactly(hover_run):
 
 def test_loader_refuses_an_agent_for_another_env(hover_run):
     out, _ = hover_run
-    with pytest.raises(ValueError, match="observation"):
+    with pytest.raises(ValueError, match="task"):
         load_sb3_policy(out / "final", gym.make("TailSitter/Transition-v0"))
     with pytest.raises(ValueError, match="not a saved agent"):
         load_sb3_policy(out / "eval", gym.make("TailSitter/Hover-v0"))
@@ -140,3 +141,28 @@ def test_agent_keeps_its_trained_action_bounds_in_a_stronger_airframe(hover_run)
     weaker = gym.make("TailSitter/Hover-v0", airframe=casau.with_changes(torque_max=0.5 * casau.torque_max))
     with pytest.raises(ValueError, match="wider than the env"):
         load_sb3_policy(out / "final", weaker)
+
+
+def test_meta_records_task_and_control_period(hover_run):
+    out, record = hover_run
+    assert record["task"] == "hover" and record["control_dt"] == pytest.approx(0.02)
+    assert record["airframe"] == "casau"
+
+
+def test_run_returns_the_record_and_refuses_to_overwrite(hover_run, capsys):
+    out, _ = hover_run
+    with pytest.raises(SystemExit) as info:
+        train_script.run(["--env", "hover", "--out", str(out), "--no-progress"])
+    assert info.value.code == 2 and "--overwrite" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # the export folder is checked as well
+        train_script.run(["--env", "hover", "--out", str(out / "new"), "--export", str(out / "exported")])
+
+
+def test_interrupted_training_exits_130_without_traceback(tmp_path, monkeypatch, capsys):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(train_script, "train", interrupted)
+    assert train_script.main(["--env", "hover", "--out", str(tmp_path / "run"), "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err
