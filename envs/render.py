@@ -14,9 +14,9 @@ costs ~4x the rest of a frame, and at cruise altitude the shadow is out of frame
 ``antialias=False`` drops the model's 4x multisampling (``offsamples``, set on the model before
 the GL context is made), which makes a 640x360 frame ~3x cheaper in software (measured 32 vs 12 ms).
 
-:func:`flight_vectors` gives the arrows both this renderer and the Rerun logger draw (thrust,
-weight, lift, drag, wind, velocity), in world coordinates; :class:`Overlay` carries them, the
-trail and the reference into a frame.
+:class:`Overlay` carries what a frame shows on top of the model: arrows, polylines and points
+(what :mod:`.flight_scene` and :mod:`.reference_geometry` describe), the status line and the
+colour legend (drawn by :mod:`.frame_text`). This module draws what it is given and knows no task.
 """
 
 from __future__ import annotations
@@ -27,19 +27,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-Vec2 = tuple[float, float]
-RGBA = tuple[float, float, float, float]
-
-COLORS: dict[str, RGBA] = {
-    "thrust": (1.0, 0.55, 0.0, 1.0),
-    "weight": (0.25, 0.25, 0.25, 1.0),
-    "lift": (0.12, 0.67, 0.24, 1.0),
-    "drag": (0.82, 0.16, 0.16, 1.0),
-    "wind": (0.0, 0.7, 0.86, 1.0),
-    "velocity": (0.16, 0.31, 0.9, 1.0),
-    "reference": (0.78, 0.0, 0.78, 1.0),
-    "trail": (0.35, 0.35, 0.78, 1.0),
-}
+from .flight_scene import RGBA, Vec2
+from .frame_text import draw_legend, draw_status
 
 
 @dataclass(frozen=True)
@@ -59,19 +48,33 @@ class ChaseCamera:
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"ChaseCamera.{name} must be finite")
 
+    def distance_for(self, model: mujoco.MjModel) -> float:
+        """The camera's distance [m] from the centre of mass for ``model``'s aircraft."""
+        return self.distance if self.distance is not None else 8.0 * aircraft_radius(model)
+
+    def eye_offset(self, distance: float) -> tuple[float, float, float]:
+        """Camera position minus the point looked at, world (x, y, z) [m], for MuJoCo's free
+        camera convention: it looks along (cos el cos az, cos el sin az, sin el)."""
+        az, el = math.radians(self.azimuth_deg), math.radians(self.elevation_deg)
+        forward = (math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el))
+        return tuple(-distance * f for f in forward)  # type: ignore[return-value]
+
 
 @dataclass
 class Overlay:
     """Decorations of one frame, world (x, z) [m] in the flight plane y = 0.
 
     ``arrows``: (origin, vector, rgba); ``polylines``: (points, rgba); ``points``: (point, rgba);
-    ``text``: a line of text drawn in the top-left corner (needs Pillow).
+    ``text``: the status line, top left; ``legend``: (label, rgba) rows and ``legend_footer``
+    lines, top right under the status line.
     """
 
     arrows: list[tuple[Vec2, Vec2, RGBA]] = field(default_factory=list)
     polylines: list[tuple[list[Vec2], RGBA]] = field(default_factory=list)
     points: list[tuple[Vec2, RGBA]] = field(default_factory=list)
     text: str | None = None
+    legend: list[tuple[str, RGBA]] = field(default_factory=list)
+    legend_footer: tuple[str, ...] = ()
 
 
 def aircraft_radius(model: mujoco.MjModel) -> float:
@@ -80,32 +83,6 @@ def aircraft_radius(model: mujoco.MjModel) -> float:
     radii = [float(np.linalg.norm(model.geom_pos[i]) + model.geom_rbound[i])
              for i in range(model.ngeom) if model.geom_bodyid[i] == body]
     return max(radii) if radii else 1.0
-
-
-def flight_vectors(sim, force_scale: float, velocity_scale: float) -> dict[str, list[tuple[Vec2, Vec2]]]:
-    """Arrows at their points of application, world (x, z): name -> [(origin [m], vector [m])].
-
-    Forces (``thrust`` at the propeller along the nose, ``weight`` at the centre of mass,
-    ``lift`` and ``drag`` of each surface at its aerodynamic centre) are scaled by
-    ``force_scale`` [m/N]; ``wind`` and ``velocity`` at the centre of mass by ``velocity_scale`` [s].
-    """
-    x, z, th, vx, vz, _ = sim.state_tuple()
-    c, s = math.cos(th), math.sin(th)
-    af = sim.airframe
-    thrust = sim.applied_thrust
-    fs, vs = force_scale, velocity_scale
-    nose = af.geometry.nose_x
-    out = {
-        "thrust": [((x + nose * c, z + nose * s), (fs * thrust * c, fs * thrust * s))],
-        "weight": [((x, z), (0.0, -fs * af.mass * af.gravity))],
-    }
-    forces = sim.surface_forces() if af.surfaces else []
-    out["lift"] = [(f.point, (fs * f.lift[0], fs * f.lift[1])) for f in forces]
-    out["drag"] = [(f.point, (fs * f.drag[0], fs * f.drag[1])) for f in forces]
-    wx, wz = sim.wind_velocity()
-    out["wind"] = [((x, z), (vs * wx, vs * wz))]
-    out["velocity"] = [((x, z), (vs * vx, vs * vz))]
-    return out
 
 
 class OffscreenRenderer:
@@ -120,7 +97,7 @@ class OffscreenRenderer:
             chase = chase or ChaseCamera()
             self._free = mujoco.MjvCamera()
             self._free.type = mujoco.mjtCamera.mjCAMERA_FREE
-            self._free.distance = chase.distance if chase.distance is not None else 8.0 * aircraft_radius(model)
+            self._free.distance = chase.distance_for(model)
             self._free.azimuth = chase.azimuth_deg
             self._free.elevation = chase.elevation_deg
         elif mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
@@ -157,7 +134,9 @@ class OffscreenRenderer:
             self._decorate(overlay)
         frame = self._renderer.render().copy()
         if overlay is not None and overlay.text:
-            frame = _draw_text(frame, overlay.text)
+            frame = draw_status(frame, overlay.text)
+        if overlay is not None and (overlay.legend or overlay.legend_footer):
+            frame = draw_legend(frame, overlay.legend, overlay.legend_footer)
         return frame
 
     def _decorate(self, overlay: Overlay) -> None:
@@ -188,16 +167,3 @@ class OffscreenRenderer:
 
     def close(self) -> None:
         self._renderer.close()
-
-
-def _draw_text(frame: np.ndarray, text: str) -> np.ndarray:
-    try:
-        from PIL import Image, ImageDraw
-    except ImportError:  # Pillow comes with imageio; without it, frames carry no text
-        return frame
-    image = Image.fromarray(frame)
-    draw = ImageDraw.Draw(image)
-    box = draw.textbbox((6, 4), text)
-    draw.rectangle((box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2), fill=(255, 255, 255))
-    draw.text((6, 4), text, fill=(0, 0, 0))
-    return np.asarray(image)

@@ -5,8 +5,10 @@
 control steps, and the file's frame rate is ``1 / (frame_skip · control_dt)``, so playback is
 exactly real time; ``frame_skip`` defaults to the smallest that keeps the rate at or below
 ``max_fps``. The chase camera (:mod:`.render`) keeps the aircraft centred over any distance.
-Each frame shows the trail, the force arrows of :func:`.render.flight_vectors`, the task's
-reference and a line of text (time, speed, pitch, α, thrust/weight, mode).
+Each frame shows the trail, the arrows of :func:`.flight_scene.flight_vectors` (the same as the
+Rerun recording's), the task's reference (:mod:`.reference_geometry`), a status line (time,
+speed, pitch, α, thrust/weight, mode) and a legend of the colours with the arrow scales, in the
+airframe's units (:mod:`.units`: normalised for ``pvtol``).
 
 The env's own ``render()`` (``render_mode="rgb_array"``) gives plain frames from the same
 camera, which is what Gymnasium's ``RecordVideo`` records (it needs ``moviepy``).
@@ -20,9 +22,12 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 
-from .render import COLORS, ChaseCamera, OffscreenRenderer, Overlay, flight_vectors
+from .flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors
+from .reference_geometry import ReferenceGeometry, reference_geometry, reference_values
+from .render import ChaseCamera, OffscreenRenderer, Overlay
+from .units import unit_labels
+from .viewer_rollout import check_episodes, fly_episodes, has_modes, mode_reader
 
 
 def real_time_frame_skip(control_dt: float, max_fps: float) -> int:
@@ -41,24 +46,26 @@ class FlightVideo:
         width, height: frame size [px], even numbers (H.264 with yuv420p).
         max_fps: upper bound of the frame rate; ``frame_skip`` overrides it.
         camera: ``"chase"`` or a model camera name; chase: :class:`ChaseCamera` settings.
-        decorations: draw trail, arrows, reference and text.
+        decorations: draw trail, arrows, reference and text; legend: the colour legend with
+            the arrow scales (with decorations only).
         mode_fn / policy: the controller's mode for the text line (like the Rerun logger).
-        force_scale [m/N], velocity_scale [s]: arrow lengths (defaults as the Rerun logger's).
+        force_scale [m/N], velocity_scale [s]: arrow lengths (default :meth:`.ArrowScales.for_airframe`,
+            as the Rerun logger's).
         trail_points: at most this many segments of the trail are drawn.
         quality: imageio-ffmpeg's 0-10 quality; shadows, antialias: see :class:`.render.OffscreenRenderer`.
     """
 
     def __init__(self, env, path: str | Path, *, width: int = 640, height: int = 360, max_fps: float = 25.0,
                  frame_skip: int | None = None, camera: str = "chase", chase: ChaseCamera | None = None,
-                 decorations: bool = True, policy: Any = None, mode_fn: Callable[[], str | None] | None = None,
+                 decorations: bool = True, legend: bool = True, policy: Any = None,
+                 mode_fn: Callable[[], str | None] | None = None,
                  force_scale: float | None = None, velocity_scale: float | None = None,
                  trail_points: int = 300, quality: float = 7.0, shadows: bool = False, antialias: bool = True):
         import imageio.v2 as imageio
 
         if width <= 0 or height <= 0 or width % 2 or height % 2:
             raise ValueError(f"video size must be positive even numbers of pixels, got {width}x{height}")
-        if mode_fn is not None and policy is not None:
-            raise ValueError("give either policy or mode_fn, not both")
+        self.mode_fn = mode_reader(policy, mode_fn)
         self.base = env.unwrapped
         self.sim = self.base.sim
         self.task = self.base.task
@@ -68,14 +75,11 @@ class FlightVideo:
             raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
         self.fps = 1.0 / (self.frame_skip * dt)
         af = self.base.airframe
-        self.weight = af.mass * af.gravity
-        length = max(af.geometry.fuselage_length, af.geometry.wing_span, 0.1)
-        self.force_scale = float(force_scale) if force_scale is not None else length / self.weight
-        self.velocity_scale = float(velocity_scale) if velocity_scale is not None else length / 10.0
-        if policy is not None:
-            mode_fn = lambda: getattr(policy, "mode", None)  # noqa: E731
-        self.mode_fn = mode_fn
+        self.weight = af.weight
+        self.scales = ArrowScales.for_airframe(af, force_scale, velocity_scale)
+        self.units = unit_labels(af)
         self.decorations = bool(decorations)
+        self.legend = bool(legend)
         self.trail_points = int(trail_points)
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -86,7 +90,7 @@ class FlightVideo:
         self.frames = 0
         self._steps = 0
         self._trail: list[tuple[float, float]] = []
-        self._reference_line: list[tuple[float, float]] = []
+        self._reference = ReferenceGeometry()  # the task's, from each reset on
         self._closed = False
 
     # --- frames -----------------------------------------------------------------------------
@@ -95,7 +99,7 @@ class FlightVideo:
         self._steps = 0
         x, z = self.sim.state_tuple()[:2]
         self._trail = [(x, z)]
-        self._reference_line = self._reference_polyline()
+        self._reference = reference_geometry(self.task, (x, z), self.sim.control_dt)
         self._capture()
 
     def on_step(self, terminated: bool = False, truncated: bool = False) -> None:
@@ -105,22 +109,27 @@ class FlightVideo:
         if self._steps % self.frame_skip == 0:
             self._capture()
 
-    def _reference_polyline(self) -> list[tuple[float, float]]:
-        task = self.task
-        if task.name == "path_following":
-            s = np.linspace(0.0, task.path.length, 201)
-            pts = np.asarray(task.path.point(s), dtype=float)
-            if pts.shape[0] == 2 and pts.shape[1] != 2:
-                pts = pts.T
-            ox, oz = task.origin
-            return [(float(px + ox), float(pz + oz)) for px, pz in pts]
-        return []
+    def legend_entries(self) -> tuple[list[tuple[str, tuple]], tuple[str, ...]]:
+        """The legend's (label, colour) rows for what this airframe and task draw, and its
+        footer: the arrow scales in the airframe's units."""
+        kinds = arrow_kinds(self.base.airframe, reference_values(self.task, self.sim.time))
+        if "reference" not in kinds and (self._reference.points or self._reference.polylines):
+            kinds.append("reference")
+        kinds.append("trail")
+        u = self.units
+        force, speed = 1.0 / self.scales.force, 1.0 / self.scales.velocity
+        if u.normalised:
+            footer = ("arrow of length 1 =", f"{force:.3g} force or", f"{speed:.3g} speed", "(normalised units)")
+        else:
+            footer = (f"arrow of 1 {u.length} =", f"{force:.3g} {u.force} or", f"{speed:.3g} {u.speed}")
+        return [(LEGEND[k], COLORS[k]) for k in kinds], footer
 
     def _overlay(self) -> Overlay:
-        sim, task = self.sim, self.task
+        sim = self.sim
         x, z, th, vx, vz, _ = sim.state_tuple()
         overlay = Overlay()
-        for name, arrows in flight_vectors(sim, self.force_scale, self.velocity_scale).items():
+        vectors = flight_vectors(sim, self.scales, reference_values(self.task, sim.time))
+        for name, arrows in vectors.items():
             overlay.arrows.extend((o, v, COLORS[name]) for o, v in arrows)
         stride = max(1, math.ceil(len(self._trail) / self.trail_points))
         trail = self._trail[::stride]
@@ -128,15 +137,11 @@ class FlightVideo:
             trail.append(self._trail[-1])
         overlay.polylines.append((trail, COLORS["trail"]))
         ref = COLORS["reference"]
-        if task.name == "hover":
-            overlay.points.append((tuple(task.target), ref))
-        elif task.name == "transition":
-            vx_ref, vz_ref, _, _ = task.reference(sim.time)
-            overlay.arrows.append(((x, z), (self.velocity_scale * vx_ref, self.velocity_scale * vz_ref), ref))
-            overlay.polylines.append(([(x - 30.0, task.z_ref), (x + 30.0, task.z_ref)], ref))
-        elif self._reference_line:
-            overlay.polylines.append((self._reference_line, ref))
-        info = f"t {sim.time:5.2f} s   V {math.hypot(vx, vz):5.1f} m/s   pitch {math.degrees(th):6.1f} deg"
+        overlay.points.extend((tuple(p), ref) for _, p in self._reference.points)
+        overlay.polylines.extend(([tuple(p) for p in line], ref) for _, line in self._reference.polylines)
+        u = self.units
+        info = (f"t {sim.time:5.2f} {u.time}   V {math.hypot(vx, vz):5.1f} {u.speed}   "
+                f"pitch {math.degrees(th):6.1f} deg")
         forces = sim.surface_forces() if self.base.airframe.surfaces else []
         if forces:
             info += f"   alpha {math.degrees(forces[0].alpha):6.1f} deg"
@@ -144,6 +149,8 @@ class FlightVideo:
         if self.mode_fn is not None and self.mode_fn() is not None:
             info += f"   mode {self.mode_fn()}"
         overlay.text = info
+        if self.legend:
+            overlay.legend, overlay.legend_footer = self.legend_entries()
         return overlay
 
     def _capture(self) -> None:
@@ -198,25 +205,13 @@ def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, s
 
     Returns ``{"path", "frames", "fps", "steps"}``.
     """
-    if episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {episodes}")
-    from .recording import has_modes
-
+    check_episodes(episodes)
     if "mode_fn" not in video_kwargs and has_modes(policy):
         video_kwargs["policy"] = policy
     recorder = VideoRecorder(env, path, **video_kwargs)
-    steps = 0
     try:
-        for i in range(episodes):
-            obs, _ = recorder.reset(seed=None if seed is None else seed + i)
-            if hasattr(policy, "reset"):
-                policy.reset()
-            done = False
-            while not done:
-                action, _ = policy.predict(obs, deterministic=True)
-                obs, _, terminated, truncated, _ = recorder.step(action)
-                steps += 1
-                done = terminated or truncated
+        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
     finally:
         recorder.video.close()
-    return {"path": str(path), "frames": recorder.video.frames, "fps": recorder.video.fps, "steps": steps}
+    return {"path": str(path), "frames": recorder.video.frames, "fps": recorder.video.fps,
+            "steps": sum(e["steps"] for e in episodes_flown)}

@@ -113,7 +113,7 @@ def test_transition_recording_round_trip(tmp_path):
     body = model.body("aircraft").id
     geoms = {model.geom(i).name for i in range(model.ngeom) if model.geom_bodyid[i] == body}
     assert {f"/world/aircraft/geometry/{g}" for g in geoms} <= set(data)
-    assert "/plots/mode" not in data  # no policy with modes was given
+    assert "/controller/mode" not in data  # no policy with modes was given
 
     # one pose per reset and per step; one scalar row per step
     pose = data["/world/aircraft"]["rows"]
@@ -178,8 +178,11 @@ def test_mode_and_path_reference(tmp_path):
     summaries = record_rerun(env, policy, path, episodes=1, seed=3)
     assert summaries[0]["steps"] == 20
     data, _ = read_rrd(path)
-    modes = [row[0] for row in data["/plots/mode"]["rows"]["Scalars:scalars"]]
-    assert modes == [0.0] * 10 + [1.0] * 10
+    # the mode by name, as state changes: "a" from the first step, "b" from step 11, ended with the episode
+    mode = data["/controller/mode"]["rows"]
+    assert [s[0] for s in mode["StateChange:state"]] == ["a", "b", ""]
+    assert mode["step"] == [1, 11, 20]
+    assert data["/controller/mode"]["static"], "the mode names are declared (StateConfiguration)"
     texts = [t[0] for t in data["/events/mode"]["rows"]["TextLog:text"]]
     assert len(texts) == 2 and "-> a" in texts[0] and "-> b" in texts[1]
     strip = np.array(data["/world/reference/path"]["rows"]["LineStrips3D:strips"][0][0])
@@ -199,7 +202,9 @@ def test_hover_target_and_casau_mode(tmp_path):
     target = data["/world/reference/target"]["rows"]["Points3D:positions"][0][0]
     tx, tz = env.unwrapped.task.target
     assert np.allclose(target, [tx, 0.0, tz], atol=1e-5)
-    assert len(data["/plots/mode"]["rows"]["Scalars:scalars"]) == 10
+    states = [s[0] for s in data["/controller/mode"]["rows"]["StateChange:state"]]
+    assert states[0] == "hover" and states[-1] == ""  # Casau's automaton, by name
+    assert set(states[:-1]) <= set(policy.MODES if hasattr(policy, "MODES") else states)
     assert any("hover" in t[0] for t in data["/events/mode"]["rows"]["TextLog:text"])
 
 
@@ -231,7 +236,7 @@ def test_registry_names_and_errors(tmp_path):
     assert np.array_equal(a, b) and env.action_space.contains(a)
     with pytest.raises(ValueError, match="random.*pucci.*casau.*consolini"):
         make_policy("nope", env)
-    with pytest.raises(ValueError, match="no saved model"):
+    with pytest.raises(ValueError, match="no such agent"):
         make_policy(str(tmp_path / "missing.zip"), env)
     with pytest.raises(ValueError, match="path"):
         make_policy("consolini", env)

@@ -1,0 +1,354 @@
+"""FlightLogger: one tailsitter env's resets and steps written to one Rerun recording.
+
+What it draws comes from the shared viewer modules, so it knows no task: the arrows of
+:func:`.flight_scene.flight_vectors`, the reference of :mod:`.reference_geometry`, the unit
+labels of :mod:`.units`; the entity paths are those of :mod:`.rerun_entities` and the layout is
+:func:`.rerun_blueprint.make_blueprint`, sent at the first reset (it frames the aircraft where
+it starts). Buffered frames (:mod:`.rerun_buffers`) are sent every ``flush_every`` steps, at
+every episode end, at ``close()``, and, for a logger that is never closed, when it is garbage
+collected or the interpreter exits (an ``atexit`` hook holding only a weak reference).
+"""
+
+from __future__ import annotations
+
+import atexit
+import functools
+import math
+import uuid
+import weakref
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from .flight_scene import ArrowScales, arrow_kinds, flight_vectors, rgb8
+from .reference_geometry import reference_geometry, reference_values
+from .render import ChaseCamera, aircraft_radius
+from .rerun_blueprint import make_blueprint
+from .rerun_buffers import TRAIL_RADIUS, FrameColumns
+from .rerun_entities import (
+    AIRCRAFT, ARROW_ENTITIES, EVENTS, GEOMETRY, MODE, MODE_EVENTS, PLOT_GROUPS, PLOTS, REFERENCE, TRAIL, WORLD,
+)
+from .rerun_geometry import aircraft_geometry, mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
+from .units import unit_labels
+from .viewer_rollout import default_modes, mode_reader
+
+DEFAULT_GRPC_PORT = 9876
+ARROW_RADIUS = 0.02
+"""Arrow shaft radius in the 3D views [m]."""
+_STATE_PLOTS = {"theta": ("angles_deg", "pitch_ref_deg"), "vx": ("speed", "vx_ref"), "vz": ("speed", "vz_ref"),
+                "z": ("altitude", "z_ref")}
+"""Plot group and series name of each reference value (:func:`.reference_geometry.reference_values`)."""
+
+
+def _close_at_exit(ref: weakref.ref) -> None:
+    logger = ref()
+    if logger is not None:
+        logger.close()
+
+
+class FlightLogger:
+    """Logs frames of one tailsitter env to one Rerun recording.
+
+    Args:
+        env: a tailsitter env (wrapped or not); its ``unwrapped`` gives the simulator and task.
+        path: ``.rrd`` file to write (parent folders are created), or None.
+        spawn: start a Rerun viewer (needs a display) and stream to it.
+        connect: stream to a running viewer: ``True`` for ``rerun+http://127.0.0.1:9876/proxy``
+            or a gRPC URL.
+        mode_fn: returns the controller's current mode (str) or None; ``policy`` (any object with
+            a ``mode`` attribute, e.g. :class:`~tailsitter.controllers.casau.CasauController`)
+            is the shortcut for ``mode_fn=lambda: policy.mode``. Logged by name.
+        modes: the mode names, in the order the mode timeline lists them (default: the policy's
+            module ``MODES``; otherwise the order of appearance).
+        flush_every: steps buffered before they are sent (and always at an episode's end).
+        trail_every: the growing end of the trail is updated every this many steps (its points are
+            every step); at each flush the points since the previous flush become one line strip.
+        force_scale: arrow length per unit force [m/N]; velocity_scale: per unit speed [s]
+            (defaults: :meth:`.ArrowScales.for_airframe`, the video's too).
+        chase: the chase view's eye (default :class:`.ChaseCamera`, the video's camera).
+        recording_name: shown in the viewer.
+    """
+
+    def __init__(
+        self,
+        env,
+        path: str | Path | None = None,
+        *,
+        spawn: bool = False,
+        connect: bool | str | None = None,
+        policy: Any = None,
+        mode_fn: Callable[[], str | None] | None = None,
+        modes: Sequence[str] | None = None,
+        flush_every: int = 100,
+        trail_every: int = 2,
+        force_scale: float | None = None,
+        velocity_scale: float | None = None,
+        chase: ChaseCamera | None = None,
+        application_id: str = "tailsitter",
+        recording_name: str | None = None,
+    ):
+        import rerun as rr
+
+        self._closed = True  # until the sinks exist
+        if path is None and not spawn and not connect:
+            raise ValueError("FlightLogger needs a sink: path (.rrd), spawn=True or connect=True/URL")
+        if int(flush_every) < 1 or int(trail_every) < 1:
+            raise ValueError(f"flush_every and trail_every must be >= 1, got {flush_every}, {trail_every}")
+        self.mode_fn = mode_reader(policy, mode_fn)
+        self.base = env.unwrapped
+        self.sim = self.base.sim
+        self.task = self.base.task
+        airframe = self.base.airframe
+        self.weight = airframe.weight
+        self.units = unit_labels(airframe)
+        self.scales = ArrowScales.for_airframe(airframe, force_scale, velocity_scale)
+        self.force_scale, self.velocity_scale = self.scales.force, self.scales.velocity
+        self.chase = chase or ChaseCamera()
+        self.surface_names = tuple(s.name for s in airframe.surfaces)
+        self.arrow_kinds = arrow_kinds(airframe, reference_values(self.task, 0.0))
+        self.modes: list[str] = list(modes) if modes else list(default_modes(policy) or ())
+        self.flush_every = int(flush_every)
+        self.trail_every = int(trail_every)
+        self.path = Path(path) if path is not None else None
+
+        self.rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
+        rr.set_log_time_enabled(False, recording=self.rec)  # only the simulation's timelines
+        sinks = []
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            sinks.append(rr.FileSink(str(self.path)))
+        local = f"rerun+http://127.0.0.1:{DEFAULT_GRPC_PORT}/proxy"
+        if spawn:
+            self.rec.spawn(port=DEFAULT_GRPC_PORT, connect=False)
+            sinks.append(rr.GrpcSink(local))
+        if connect:
+            url = connect if isinstance(connect, str) else local
+            if not spawn or url != local:
+                sinks.append(rr.GrpcSink(url))
+        self.rec.set_sinks(*sinks)
+        self._closed = False
+        # flush what is buffered if the program ends without close(); registered after
+        # `import rerun`, so it runs before Rerun's own exit hook (atexit is last-in first-out)
+        self._exit_hook = functools.partial(_close_at_exit, weakref.ref(self))
+        atexit.register(self._exit_hook)
+        name = recording_name or f"{self.task.name} ({airframe.name})"
+        self.rec.send_recording_name(name + (", normalised units" if self.units.normalised else ""))
+
+        self.episode = -1
+        self.frame = -1
+        self.time_offset = 0.0
+        self.episode_steps = 0
+        self.episode_return = 0.0
+        self._last_time = 0.0
+        self._last_mode: str | None = None
+        self._reward_terms: tuple[str, ...] | None = None
+        self._buffer = FrameColumns()
+        self._log_static()
+
+    # --- static -------------------------------------------------------------------------
+
+    def _log_static(self) -> None:
+        import rerun as rr
+
+        rec = self.rec
+        rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for name, arch in aircraft_geometry(self.sim.model):
+            rec.log(f"{GEOMETRY}/{name}", arch, static=True)
+        rec.log(AIRCRAFT, rr.TransformAxes3D(0.3), static=True)
+        for kind in self.arrow_kinds:
+            rec.log(ARROW_ENTITIES[kind], rr.Arrows3D.from_fields(colors=[rgb8(kind)], radii=[ARROW_RADIUS]), static=True)
+        for group, names in self.series_names().items():
+            rec.log(f"{PLOTS}/{group}", rr.SeriesLines(names=list(names)), static=True)
+        if self.modes:
+            rec.log(MODE, rr.StateConfiguration(values=self.modes), static=True)
+
+    def series_names(self) -> dict[str, tuple[str, ...]]:
+        """Names of the series of each plot group (``reward``'s come with the first step)."""
+        names = {
+            "angles_deg": ["alpha_deg", "pitch_deg"],
+            "speed": ["airspeed", "vx", "vz"],
+            "altitude": ["z"],
+            "thrust": ["thrust_cmd", "thrust", "weight"],
+            "torque": ["torque_cmd", "torque"],
+            "aero": [f"lift_{n}" for n in self.surface_names] + [f"drag_{n}" for n in self.surface_names],
+            "wind": ["wx", "wz"],
+            "tracking_error": ["tracking_error"],
+        }
+        for key in reference_values(self.task, 0.0):
+            group, series = _STATE_PLOTS[key]
+            names[group].append(series)
+        return {g: tuple(v) for g, v in names.items() if v}
+
+    # --- capture ------------------------------------------------------------------------
+
+    def _capture_frame(self, reference: dict[str, float]) -> tuple[float, ...]:
+        state = self.sim.state_tuple()
+        x, z, th = state[0], state[1], state[2]
+        t = self.time_offset + self.sim.time
+        buf = self._buffer
+        buf.add_pose(t, self.frame, (x, 0.0, z), mujoco_to_rerun_quaternion(pitch_quaternion_wxyz(th)))
+        vectors = flight_vectors(self.sim, self.scales, reference)
+        for kind in self.arrow_kinds:
+            arrows = vectors.get(kind, [])
+            buf.add_arrows(ARROW_ENTITIES[kind], [(o[0], 0.0, o[1]) for o, _ in arrows],
+                           [(v[0], 0.0, v[1]) for _, v in arrows])
+        self._forces = self.sim.surface_forces() if self.surface_names else []
+        buf.add_trail_point((x, 0.0, z))
+        return state
+
+    def _capture_scalars(self, state, info: dict, reward: float, reference: dict[str, float]) -> None:
+        _, z, th, vx, vz, _ = state
+        nan = math.nan
+        terms = info.get("reward_terms", {})
+        if self._reward_terms is None:
+            import rerun as rr
+
+            self._reward_terms = tuple(terms)
+            self.rec.log(f"{PLOTS}/reward", rr.SeriesLines(names=["reward", *self._reward_terms]), static=True)
+        wind = info.get("wind", (nan, nan))
+        forces = self._forces
+        rows = {
+            "angles_deg": [math.degrees(info.get("alpha", nan)), math.degrees(th)],
+            "speed": [info.get("airspeed", nan), vx, vz],
+            "altitude": [z],
+            "thrust": [info.get("thrust_cmd", nan), info.get("thrust", nan), self.weight],
+            "torque": [info.get("torque_cmd", nan), info.get("torque", nan)],
+            "aero": [math.hypot(*f.lift) for f in forces] + [math.hypot(*f.drag) for f in forces],
+            "wind": [float(wind[0]), float(wind[1])],
+            "reward": [reward, *(terms.get(k, nan) for k in self._reward_terms)],
+            "tracking_error": [info.get("tracking_error", nan)],
+        }
+        for key, value in reference.items():
+            rows[_STATE_PLOTS[key][0]].append(math.degrees(value) if key == "theta" else value)
+        if not forces:
+            del rows["aero"]
+        self._buffer.add_scalars(self.time_offset + self.sim.time, self.frame, rows)
+        if self.mode_fn is not None:
+            mode = self.mode_fn()
+            if mode != self._last_mode:
+                self._log_mode(mode)
+
+    def _log_mode(self, mode: str | None) -> None:
+        import rerun as rr
+
+        if mode is not None and mode not in self.modes:
+            self.modes.append(mode)
+        self._set_time(self.time_offset + self.sim.time, self.frame)
+        self.rec.log(MODE, rr.StateChange(state=[mode if mode is not None else ""]))
+        self.rec.log(MODE_EVENTS, rr.TextLog(f"mode -> {mode} at t = {self.sim.time:.2f} {self.units.time}", level="INFO"))
+        self._last_mode = mode
+
+    def _set_time(self, t: float, frame: int) -> None:
+        self.rec.set_time("sim_time", duration=t)
+        self.rec.set_time("step", sequence=frame)
+
+    def flush(self) -> None:
+        """Send the buffered frames."""
+        self._buffer.send(self.rec)
+
+    # --- episode events -----------------------------------------------------------------
+
+    def on_reset(self, seed: int | None = None) -> None:
+        """Log the initial frame of a new episode (call after ``env.reset``)."""
+        import rerun as rr
+
+        if self.episode >= 0:
+            self.flush()
+            # the next episode starts one control period after the previous one's last frame
+            self.time_offset = self._last_time + self.sim.control_dt
+        self.episode += 1
+        self.frame += 1
+        self.episode_steps = 0
+        self.episode_return = 0.0
+        self._last_mode = None
+        t = self.time_offset + self.sim.time
+        self._last_time = t
+        self._set_time(t, self.frame)
+        x, z, th = self.sim.state_tuple()[:3]
+        if self.episode == 0:
+            self._send_blueprint((x, 0.0, z))
+        else:
+            # a hole in every plotted line between the episodes, and the old trail gone
+            self.rec.log(PLOTS, rr.Clear(recursive=True))
+            self.rec.log(self._buffer.trail_root, rr.Clear(recursive=True))
+        self._buffer.start_trail(f"{TRAIL}/episode{self.episode:03d}")
+        self.rec.log(f"{self._buffer.trail_root}/head",
+                     rr.LineStrips3D.from_fields(colors=[rgb8("trail")], radii=[TRAIL_RADIUS]), static=True)
+        self._capture_frame(reference_values(self.task, self.sim.time))
+        self._buffer.add_trail_row(t, self.frame)
+        u = self.units
+        self.rec.log(EVENTS, rr.TextLog(
+            f"episode {self.episode} starts (seed {seed}) at x = {x:.2f} {u.length}, z = {z:.2f} {u.length}, "
+            f"pitch = {math.degrees(th):.1f} deg; {u.describe()}", level="INFO"))
+        self._log_reference((x, z))
+        if self.mode_fn is not None:
+            mode = self.mode_fn()
+            if mode is not None:
+                self._log_mode(mode)
+
+    def _send_blueprint(self, look_at: tuple[float, float, float]) -> None:
+        model = self.sim.model
+        groups = [g for g in PLOT_GROUPS if g in self.series_names() or g == "reward"]
+        blueprint = make_blueprint(look_at=look_at, chase_offset=self.chase.eye_offset(self.chase.distance_for(model)),
+                                   aircraft_radius=aircraft_radius(model), units=self.units,
+                                   with_mode=self.mode_fn is not None, plot_groups=groups)
+        self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def _log_reference(self, start: tuple[float, float]) -> None:
+        import rerun as rr
+
+        color = [rgb8("reference")]
+        geometry = reference_geometry(self.task, start, self.sim.control_dt)
+        for name, (px, pz) in geometry.points:
+            self.rec.log(f"{REFERENCE}/{name}", rr.Points3D([[px, 0.0, pz]], radii=[0.15], colors=color))
+        for name, line in geometry.polylines:
+            strip = [[float(px), 0.0, float(pz)] for px, pz in line]
+            self.rec.log(f"{REFERENCE}/{name}", rr.LineStrips3D([strip], colors=color, radii=[0.02]))
+
+    def on_step(self, reward: float, terminated: bool, truncated: bool, info: dict) -> None:
+        """Log the frame after one ``env.step``."""
+        import rerun as rr
+
+        self.frame += 1
+        self.episode_steps += 1
+        self.episode_return += float(reward)
+        self._last_time = self.time_offset + self.sim.time
+        reference = reference_values(self.task, self.sim.time)
+        state = self._capture_frame(reference)
+        self._capture_scalars(state, info, float(reward), reference)
+        if terminated or truncated or self.episode_steps % self.trail_every == 0:
+            self._buffer.add_trail_row(self._last_time, self.frame)
+        if terminated or truncated:
+            self._set_time(self._last_time, self.frame)
+            reasons = [k for k in ("crashed", "out_of_envelope", "diverged") if info.get(k)]
+            outcome = ("terminated: " + ", ".join(reasons or ["terminated"])) if terminated else "truncated (time limit)"
+            self.rec.log(EVENTS, rr.TextLog(
+                f"episode {self.episode} ends after {self.episode_steps} steps ({self.sim.time:.2f} {self.units.time}): "
+                f"{outcome}; success = {bool(info.get('is_success', False))}, return = {self.episode_return:.2f}",
+                level="WARN" if terminated else "INFO"))
+            if self.mode_fn is not None:
+                self.rec.log(MODE, rr.StateChange(state=[""]))  # the mode lane ends with the episode
+                self._last_mode = None
+            self.flush()
+        elif self.episode_steps % self.flush_every == 0:
+            self.flush()
+
+    def close(self) -> None:
+        """Send what is buffered and close the sinks (the .rrd is complete afterwards)."""
+        if self._closed:
+            return
+        self._closed = True
+        atexit.unregister(self._exit_hook)
+        self.flush()
+        try:
+            self.rec.flush()
+        except RuntimeError as e:  # e.g. no viewer at the gRPC URL; a file sink is still completed
+            import warnings
+
+            warnings.warn(f"Rerun could not deliver the recording to every sink: {e}", RuntimeWarning, stacklevel=2)
+        self.rec.disconnect()
+
+    def __del__(self) -> None:
+        # a logger dropped without close(): its buffered frames are still written
+        if not getattr(self, "_closed", True):
+            self.close()

@@ -1,0 +1,64 @@
+"""A policy seen by the viewers: a hybrid controller's mode, and the episode loop that
+:func:`.recording.record_rerun` and :func:`.video.record_video` fly."""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Callable
+from typing import Any
+
+
+def default_modes(policy) -> tuple[str, ...] | None:
+    """The mode names a policy lists (``modes``/``MODES`` on it or its module's ``MODES``), or None."""
+    if policy is None:
+        return None
+    modes = getattr(policy, "modes", None) or getattr(policy, "MODES", None)
+    if modes is None:
+        modes = getattr(inspect.getmodule(type(policy)), "MODES", None)
+    return tuple(modes) if modes else None
+
+
+def has_modes(policy) -> bool:
+    """Whether ``policy`` is a hybrid controller whose ``mode`` is worth logging (it lists its
+    modes, in ``modes``/``MODES`` or its module's ``MODES``, or sets ``mode`` on itself)."""
+    return policy is not None and (default_modes(policy) is not None or "mode" in vars(policy))
+
+
+def mode_reader(policy: Any = None, mode_fn: Callable[[], str | None] | None = None) -> Callable[[], str | None] | None:
+    """``mode_fn``, or a reader of ``policy.mode``, or None; giving both is an error."""
+    if mode_fn is not None and policy is not None:
+        raise ValueError("give either policy or mode_fn, not both")
+    if mode_fn is not None and not callable(mode_fn):
+        raise TypeError(f"mode_fn must be callable, got {type(mode_fn).__name__}")
+    if policy is not None:
+        return lambda: getattr(policy, "mode", None)
+    return mode_fn
+
+
+def check_episodes(episodes) -> int:
+    """``episodes`` if it is an integer >= 1, else ``ValueError``."""
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
+    return episodes
+
+
+def fly_episodes(env, policy, episodes: int, seed: int | None) -> list[dict]:
+    """Fly ``policy`` (``predict``, optional ``reset``) on ``env`` for ``episodes`` episodes;
+    episode ``i`` is reset with seed ``seed + i`` (``None``: unseeded). Returns one dict per
+    episode: ``steps``, ``return``, ``terminated``, ``truncated``, ``is_success``, ``time`` [s]."""
+    check_episodes(episodes)
+    out = []
+    for i in range(episodes):
+        obs, info = env.reset(seed=None if seed is None else seed + i)
+        if hasattr(policy, "reset"):
+            policy.reset()
+        total, steps, terminated, truncated = 0.0, 0, False, False
+        while not (terminated or truncated):
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            steps += 1
+        out.append({"steps": steps, "return": total, "terminated": terminated, "truncated": truncated,
+                    "is_success": bool(info.get("is_success", False)), "time": float(info.get("time", math.nan))})
+    return out
