@@ -1,24 +1,62 @@
 """The default layout of a tailsitter Rerun recording: two 3D views framed on the aircraft, the
 event log, the controller's mode by name, and the time-series plots titled with their units.
 
-Framing: both 3D views track ``world/aircraft`` and open with an explicit eye, so the aircraft
-fills the view from the first frame (Rerun's default eye frames the whole scene, in which a
-metre-sized aircraft over a long trail is a speck). The ``chase`` view looks from the video's
-chase camera (:class:`.render.ChaseCamera`: same azimuth, elevation and distance); the
-``side-on`` view looks along +y from ``side_factor`` times that distance, x to the right and z
-up, the flight plane as in the paper figures. A third tab frames the whole flight.
+Framing: a 3D view that tracks an entity orbits it at 1.5 times the radius of that entity's
+bounding sphere (Rerun's rule, :data:`RERUN_ORBIT_FACTOR`); the aircraft's own bounding sphere
+is so small that the eye ends up inside the wing, and without tracking the default eye frames
+the whole scene, where a metre-sized aircraft over a long trail is a speck. So each view tracks
+an invisible pair of points that rides with the aircraft (``world/aircraft/framing/*``, from
+:meth:`Framing.archetypes`) whose bounding sphere gives the wanted distance, and opens with an
+explicit eye direction: the ``chase`` view looks from the video's chase camera direction
+(:class:`.render.ChaseCamera` azimuth and elevation) at :data:`CHASE_RADII` aircraft radii, the
+``side-on`` view along +y at :data:`SIDE_RADII` radii, x to the right and z up, the flight plane
+as in the paper figures. A third tab frames the whole flight (Rerun's default eye).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 
-from .rerun_entities import AIRCRAFT, EVENTS, MODE, PLOTS, PLOT_GROUPS, WORLD
+from .rerun_entities import EVENTS, FRAMING, MODE, PLOTS, PLOT_GROUPS, WORLD
 from .units import UnitLabels
 
-SIDE_FACTOR = 3.0
-"""Side-on eye distance over the chase distance."""
+RERUN_ORBIT_FACTOR = 1.5
+"""Rerun's orbit radius of a tracked entity over its bounding-sphere radius (re_view_spatial)."""
+CHASE_RADII = 4.0
+"""Chase eye distance in aircraft radii (closer than the video's 8: the views are smaller)."""
+SIDE_RADII = 6.0
+"""Side-on eye distance in aircraft radii: the aircraft with its force and velocity arrows."""
+
+
+@dataclass(frozen=True)
+class Framing:
+    """Eye offsets (eye position minus the aircraft's centre of mass, world (x, y, z) [m]) of the
+    chase and side-on views."""
+
+    chase_offset: tuple[float, float, float]
+    side_offset: tuple[float, float, float]
+
+    @classmethod
+    def for_aircraft(cls, aircraft_radius: float, chase) -> Framing:
+        """From the aircraft's radius [m] and a :class:`.render.ChaseCamera` (its direction, and its
+        distance when it has one)."""
+        distance = chase.distance if chase.distance is not None else CHASE_RADII * aircraft_radius
+        return cls(chase_offset=tuple(chase.eye_offset(distance)), side_offset=(0.0, -SIDE_RADII * aircraft_radius, 0.0))
+
+    def archetypes(self) -> list[tuple[str, object]]:
+        """The invisible framing entities (static, children of the aircraft): two points on the
+        body y axis (the pitch axis, so the bounding sphere does not change with pitch) at
+        ± eye distance / :data:`RERUN_ORBIT_FACTOR`, of zero radius."""
+        import rerun as rr
+
+        out = []
+        for name, offset in (("chase", self.chase_offset), ("side", self.side_offset)):
+            r = math.sqrt(sum(v * v for v in offset)) / RERUN_ORBIT_FACTOR
+            out.append((f"{FRAMING}/{name}", rr.Points3D([[0.0, -r, 0.0], [0.0, r, 0.0]], radii=[0.0],
+                                                          colors=[[0, 0, 0, 0]])))
+        return out
 
 
 def plot_titles(units: UnitLabels) -> dict[str, str]:
@@ -33,7 +71,7 @@ def plot_titles(units: UnitLabels) -> dict[str, str]:
         "aero": f"lift / drag [{u.force}]",
         "wind": f"wind [{u.speed}]",
         "reward": "reward (total and terms)",
-        "tracking_error": "tracking error (normalised units)" if u.normalised else "tracking error (the task's: m or m/s)",
+        "tracking_error": "tracking error [norm.]" if u.normalised else "tracking error [m or m/s]",
     }
 
 
@@ -42,46 +80,43 @@ def grid_spacing(aircraft_radius: float) -> float:
     return 10.0 ** math.ceil(math.log10(max(2.0 * aircraft_radius, 1e-3)))
 
 
-def tracking_eye(look_at: tuple[float, float, float], offset: Iterable[float]):
-    """An orbital eye at ``look_at + offset`` [m] looking at ``look_at``, z up, following the aircraft."""
+def tracking_eye(look_at: tuple[float, float, float], offset: Iterable[float], entity: str):
+    """An orbital eye at ``look_at + offset`` [m] looking at ``look_at``, z up, following ``entity``."""
     import rerun.blueprint as rrb
 
     offset = tuple(float(v) for v in offset)
     position = tuple(a + b for a, b in zip(look_at, offset))
     return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=position, look_target=look_at,
-                             eye_up=(0.0, 0.0, 1.0), tracking_entity=AIRCRAFT)
+                             eye_up=(0.0, 0.0, 1.0), tracking_entity=entity)
 
 
-def make_blueprint(*, look_at: tuple[float, float, float], chase_offset: Iterable[float], aircraft_radius: float,
+def make_blueprint(*, look_at: tuple[float, float, float], framing: Framing, aircraft_radius: float,
                    units: UnitLabels, with_mode: bool = False, plot_groups: Iterable[str] = PLOT_GROUPS):
     """The blueprint for a recording whose aircraft starts at ``look_at`` (world x, y, z) [m].
 
-    ``chase_offset``: the chase eye's position minus ``look_at`` [m] (:meth:`.ChaseCamera.eye_offset`);
-    ``aircraft_radius`` [m] sets the grid; ``with_mode`` adds the controller-mode timeline;
-    ``plot_groups``: the ``plots/*`` groups that exist (a plot without data is left out).
+    ``framing``: the two tracking views' eyes; ``aircraft_radius`` [m] sets the grid; ``with_mode``
+    adds the controller-mode timeline; ``plot_groups``: the ``plots/*`` groups that exist.
     """
     import rerun as rr
     import rerun.blueprint as rrb
 
-    chase_offset = tuple(float(v) for v in chase_offset)
-    distance = math.sqrt(sum(v * v for v in chase_offset))
     spacing = grid_spacing(aircraft_radius)
 
     def grid():
         return rrb.LineGrid3D(visible=True, spacing=spacing, plane=rr.components.Plane3D.XY)
 
     chase = rrb.Spatial3DView(origin=WORLD, name="chase (follows the aircraft)", line_grid=grid(),
-                              eye_controls=tracking_eye(look_at, chase_offset))
+                              eye_controls=tracking_eye(look_at, framing.chase_offset, f"{FRAMING}/chase"))
     side = rrb.Spatial3DView(origin=WORLD, name="side-on (x right, z up)", line_grid=grid(),
-                             eye_controls=tracking_eye(look_at, (0.0, -SIDE_FACTOR * distance, 0.0)))
+                             eye_controls=tracking_eye(look_at, framing.side_offset, f"{FRAMING}/side"))
     whole = rrb.Spatial3DView(origin=WORLD, name="whole flight", line_grid=grid())
     titles = plot_titles(units)
     plots = [rrb.TimeSeriesView(origin=f"{PLOTS}/{g}", name=titles[g]) for g in plot_groups]
     right: list = [rrb.Grid(*plots, grid_columns=2)]
     if with_mode:
         right.append(rrb.StateTimelineView(origin=MODE, name="controller mode"))
-    left = rrb.Vertical(chase, rrb.Tabs(side, whole), rrb.TextLogView(origin=EVENTS, name="events"),
-                        row_shares=[3, 3, 1])
+    left = rrb.Vertical(rrb.Horizontal(chase, rrb.Tabs(side, whole)), rrb.TextLogView(origin=EVENTS, name="events"),
+                        row_shares=[5, 1])
     return rrb.Blueprint(
         rrb.Horizontal(left, rrb.Vertical(*right, row_shares=[6, 1][: len(right)]), column_shares=[3, 2]),
         rrb.TimePanel(timeline="sim_time"),

@@ -6,6 +6,7 @@ forces are in the airframe's units (SI; normalised for ``pvtol``, see :mod:`.uni
 =================================  ============================================================
 ``world/aircraft``                 pose (Transform3D), one row per frame
 ``world/aircraft/geometry/*``      the airframe's MuJoCo geoms (capsule, boxes, cylinder, spheres)
+``world/aircraft/framing/*``       invisible points the 3D views track (:class:`.rerun_blueprint.Framing`)
 ``world/trail/episodeNNN/*``       the path flown in episode NNN: ``chunkNNNN`` line strips, one
                                    per flush, and ``head``, the part since the last flush (cleared
                                    at the next episode's reset)
@@ -31,6 +32,7 @@ from __future__ import annotations
 WORLD = "world"
 AIRCRAFT = "world/aircraft"
 GEOMETRY = "world/aircraft/geometry"
+FRAMING = "world/aircraft/framing"
 TRAIL = "world/trail"
 FORCES = "world/forces"
 REFERENCE = "world/reference"

@@ -23,7 +23,7 @@ from typing import Any
 from .flight_scene import ArrowScales, arrow_kinds, flight_vectors, rgb8
 from .reference_geometry import reference_geometry, reference_values
 from .render import ChaseCamera, aircraft_radius
-from .rerun_blueprint import make_blueprint
+from .rerun_blueprint import Framing, make_blueprint
 from .rerun_buffers import TRAIL_RADIUS, FrameColumns
 from .rerun_entities import (
     AIRCRAFT, ARROW_ENTITIES, EVENTS, GEOMETRY, MODE, MODE_EVENTS, PLOT_GROUPS, PLOTS, REFERENCE, TRAIL, WORLD,
@@ -65,7 +65,8 @@ class FlightLogger:
             every step); at each flush the points since the previous flush become one line strip.
         force_scale: arrow length per unit force [m/N]; velocity_scale: per unit speed [s]
             (defaults: :meth:`.ArrowScales.for_airframe`, the video's too).
-        chase: the chase view's eye (default :class:`.ChaseCamera`, the video's camera).
+        chase: the chase view's eye direction, and distance if it has one (default
+            :class:`.ChaseCamera`, the video's camera; see :class:`.rerun_blueprint.Framing`).
         recording_name: shown in the viewer.
     """
 
@@ -103,7 +104,7 @@ class FlightLogger:
         self.units = unit_labels(airframe)
         self.scales = ArrowScales.for_airframe(airframe, force_scale, velocity_scale)
         self.force_scale, self.velocity_scale = self.scales.force, self.scales.velocity
-        self.chase = chase or ChaseCamera()
+        self.framing = Framing.for_aircraft(aircraft_radius(self.sim.model), chase or ChaseCamera())
         self.surface_names = tuple(s.name for s in airframe.surfaces)
         self.arrow_kinds = arrow_kinds(airframe, reference_values(self.task, 0.0))
         self.modes: list[str] = list(modes) if modes else list(default_modes(policy) or ())
@@ -155,6 +156,8 @@ class FlightLogger:
         for name, arch in aircraft_geometry(self.sim.model):
             rec.log(f"{GEOMETRY}/{name}", arch, static=True)
         rec.log(AIRCRAFT, rr.TransformAxes3D(0.3), static=True)
+        for entity, arch in self.framing.archetypes():
+            rec.log(entity, arch, static=True)
         for kind in self.arrow_kinds:
             rec.log(ARROW_ENTITIES[kind], rr.Arrows3D.from_fields(colors=[rgb8(kind)], radii=[ARROW_RADIUS]), static=True)
         for group, names in self.series_names().items():
@@ -289,8 +292,7 @@ class FlightLogger:
     def _send_blueprint(self, look_at: tuple[float, float, float]) -> None:
         model = self.sim.model
         groups = [g for g in PLOT_GROUPS if g in self.series_names() or g == "reward"]
-        blueprint = make_blueprint(look_at=look_at, chase_offset=self.chase.eye_offset(self.chase.distance_for(model)),
-                                   aircraft_radius=aircraft_radius(model), units=self.units,
+        blueprint = make_blueprint(look_at=look_at, framing=self.framing, aircraft_radius=aircraft_radius(model), units=self.units,
                                    with_mode=self.mode_fn is not None, plot_groups=groups)
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
 

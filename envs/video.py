@@ -124,7 +124,8 @@ class FlightVideo:
             footer = (f"arrow of 1 {u.length} =", f"{force:.3g} {u.force} or", f"{speed:.3g} {u.speed}")
         return [(LEGEND[k], COLORS[k]) for k in kinds], footer
 
-    def _overlay(self) -> Overlay:
+    def overlay(self) -> Overlay:
+        """The decorations of the frame at the current instant (what each written frame draws)."""
         sim = self.sim
         x, z, th, vx, vz, _ = sim.state_tuple()
         overlay = Overlay()
@@ -154,7 +155,7 @@ class FlightVideo:
         return overlay
 
     def _capture(self) -> None:
-        overlay = self._overlay() if self.decorations else None
+        overlay = self.overlay() if self.decorations else None
         self._writer.append_data(self.renderer.render(self.sim.data, overlay))
         self.frames += 1
 

@@ -253,8 +253,17 @@ def test_record_script_end_to_end(tmp_path, capsys):
     data, _ = read_rrd(rrd)
     assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 20
     assert mp4.stat().st_size > 0
-    assert main(["TailSitter/Hover-v0", "--env-kwarg", "duration", "--no-progress"]) == 2
-    assert main(["TailSitter/Hover-v0", "--policy", "nope", "--rrd", str(tmp_path / "x.rrd"), "--no-progress"]) == 2
+    assert exit_status(main, ["TailSitter/Hover-v0", "--env-kwarg", "duration", "--no-progress"]) == 2
+    assert exit_status(main, ["TailSitter/Hover-v0", "--policy", "nope", "--rrd", str(tmp_path / "x.rrd"),
+                              "--no-progress"]) == 2
+
+
+def exit_status(main, argv) -> int:
+    """A CLI's status: what ``main`` returns, or the code it exits with (argparse's ``error``)."""
+    try:
+        return main(argv)
+    except SystemExit as e:
+        return e.code
 
 
 def test_demo_flies_the_transition(tmp_path, capsys):
@@ -265,3 +274,117 @@ def test_demo_flies_the_transition(tmp_path, capsys):
     assert "policy pucci" in out and "success              True" in out
     data, _ = read_rrd(tmp_path / "transition.rrd")
     assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 5000  # 20 s at 4 ms
+
+
+# --- blueprint, episode breaks, units, flush at exit ------------------------------------------
+
+
+def blueprint_views(reader) -> dict[str, dict]:
+    """Display name -> the view's blueprint components (its own and its EyeControls3D's)."""
+    by_id: dict[str, dict] = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]).collect().stream():
+        parts = chunk.entity_path.strip("/").split("/")
+        if parts[0] != "view":
+            continue
+        rb = chunk.to_record_batch()
+        entry = by_id.setdefault(parts[1], {})
+        for name in rb.column_names:
+            if ":" in name and not name.startswith("rerun."):
+                entry[name] = rb.column(name).to_pylist()[-1][0]
+    return {v["ViewBlueprint:display_name"]: v for v in by_id.values() if "ViewBlueprint:display_name" in v}
+
+
+def test_blueprint_frames_the_aircraft_from_the_start(tmp_path):
+    from tailsitter.envs.render import aircraft_radius
+    from tailsitter.envs.rerun_blueprint import CHASE_RADII, RERUN_ORBIT_FACTOR, SIDE_RADII
+
+    path = tmp_path / "framed.rrd"
+    env = RerunRecorder(gym.make("TailSitter/Transition-v0", duration=0.1), path)
+    fly(env, hover_thrust, episodes=1)
+    env.close()
+    data, reader = read_rrd(path)
+    start = np.array(data["/world/aircraft"]["rows"]["Transform3D:translation"][0][0])
+    radius = aircraft_radius(env.unwrapped.sim.model)
+    views = blueprint_views(reader)
+    chase, side = views["chase (follows the aircraft)"], views["side-on (x right, z up)"]
+    for view, radii in ((chase, CHASE_RADII), (side, SIDE_RADII)):
+        look = np.array(view["EyeControls3D:look_target"])
+        eye = np.array(view["EyeControls3D:position"])
+        assert np.allclose(look, start, atol=1e-4), "the eye looks at the aircraft where it starts"
+        distance = np.linalg.norm(eye - look)
+        assert distance == pytest.approx(radii * radius, rel=1e-5) and distance < 10 * radius
+        # the view tracks invisible points riding with the aircraft whose bounding sphere makes
+        # Rerun orbit at that distance (1.5 x the sphere's radius)
+        tracked = "/" + view["EyeControls3D:tracking_entity"]
+        assert tracked.startswith("/world/aircraft/framing/")
+        (points,) = [rb for rb in data[tracked]["static"] if "Points3D:positions" in rb.column_names]
+        pts = np.array(points.column("Points3D:positions").to_pylist()[0])
+        assert np.allclose(pts[:, [0, 2]], 0.0) and np.allclose(np.abs(pts[:, 1]), distance / RERUN_ORBIT_FACTOR, rtol=1e-5)
+        assert points.column("Points3D:radii").to_pylist()[0] == [0.0]
+    offset = np.array(side["EyeControls3D:position"]) - np.array(side["EyeControls3D:look_target"])
+    assert offset[1] < 0 and np.allclose(offset[[0, 2]], 0.0, atol=1e-6), "side-on: looking along +y"
+    assert "whole flight" in views
+
+
+def test_plots_break_between_episodes(tmp_path):
+    path = tmp_path / "breaks.rrd"
+    env = RerunRecorder(gym.make("TailSitter/Hover-v0", duration=0.2, wind="calm"), path, flush_every=3)
+    _, counts = fly(env, hover_thrust, episodes=3)
+    env.close()
+    data, _ = read_rrd(path)
+    clears = data["/plots"]["rows"]
+    assert [c[0] for c in clears["Clear:is_recursive"]] == [True, True]  # one per reset after the first
+    scalar_times = np.array(data["/plots/reward"]["rows"]["sim_time"])
+    ends = np.cumsum(counts)
+    for k, t_clear in enumerate(clears["sim_time"]):
+        # between the last step of episode k and the first step of episode k + 1
+        assert scalar_times[ends[k] - 1] < t_clear < scalar_times[ends[k]]
+    assert data["/plots/speed"]["static"], "the series names (static) outlive the clears"
+
+
+def test_pvtol_labels_are_normalised_units(tmp_path):
+    path = tmp_path / "pvtol.rrd"
+    env = RerunRecorder(gym.make("TailSitter/PathFollowing-v0", duration=0.1), path)
+    fly(env, hover_thrust, episodes=1)
+    env.close()
+    data, reader = read_rrd(path)
+    titles = list(blueprint_views(reader))
+    for title in ("speed [norm.]", "altitude [norm.]", "thrust [norm.]", "pitch torque [norm.]", "wind [norm.]"):
+        assert title in titles
+    assert not [t for t in titles if "m/s" in t or "[N" in t or "[m]" in t]
+    start = data["/events"]["rows"]["TextLog:text"][0][0]
+    assert "norm." in start and " m," not in start and "normalised units" in start
+    # an SI airframe keeps SI labels
+    env = RerunRecorder(gym.make("TailSitter/Hover-v0", duration=0.1), tmp_path / "si.rrd")
+    fly(env, hover_thrust, episodes=1)
+    env.close()
+    titles = list(blueprint_views(read_rrd(tmp_path / "si.rrd")[1]))
+    assert "speed [m/s]" in titles and "thrust [N]" in titles
+
+
+NEVER_CLOSED = """
+import tailsitter, gymnasium as gym, numpy as np, sys
+from tailsitter.envs.recording import RerunRecorder
+env = RerunRecorder(gym.make("TailSitter/Hover-v0", duration=10.0, wind="calm"), sys.argv[1], flush_every=1000)
+env.reset(seed=0)
+w = env.unwrapped.airframe.weight
+for _ in range(30):
+    env.step(np.array([w, 0.0]))
+{ending}
+"""
+
+
+@pytest.mark.parametrize("ending", ["pass  # the interpreter exits with the recorder open",
+                                    "del env; import gc; gc.collect(); open(sys.argv[1] + '.done', 'w').close()"])
+def test_a_recorder_never_closed_writes_every_step(tmp_path, ending):
+    import subprocess
+    import sys
+
+    path = tmp_path / "never_closed.rrd"
+    run = subprocess.run([sys.executable, "-c", NEVER_CLOSED.format(ending=ending), str(path)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    data, _ = read_rrd(path)
+    # 30 steps, fewer than flush_every and no episode end: all of them come from the exit/GC flush
+    assert len(data["/world/aircraft"]["rows"]["Transform3D:translation"]) == 31
+    assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 30

@@ -141,3 +141,56 @@ def test_gymnasium_record_video(tmp_path):
     assert frames[0].shape == (H, W, 3)
     assert meta["fps"] == pytest.approx(50.0)  # metadata render_fps = 1 / control_dt
     assert all(wing_pixels(f) > 15 for f in frames)
+
+
+def exact_color_pixels(region: np.ndarray, rgba) -> int:
+    rgb = np.array([round(255 * c) for c in rgba[:3]])
+    return int(np.sum(np.all(region == rgb, axis=-1)))
+
+
+def test_legend_names_every_arrow_colour(tmp_path):
+    from tailsitter.envs.flight_scene import COLORS
+    from tailsitter.envs.frame_text import font_size, legend_top
+    from tailsitter.envs.video import FlightVideo
+
+    w, h = 640, 360
+    env = gym.make("TailSitter/Hover-v0", wind="calm")
+    env.reset(seed=0)
+    frames = {}
+    for legend in (True, False):
+        video = FlightVideo(env, tmp_path / f"legend_{legend}.mp4", width=w, height=h, legend=legend)
+        video.on_reset()
+        overlay = video.overlay()
+        frames[legend] = video.renderer.render(video.sim.data, overlay)
+        video.close()
+        if legend:
+            labels = [label for label, _ in overlay.legend]
+    # casau hover: every arrow kind, the target point and the trail
+    assert labels == ["thrust", "weight", "lift", "drag", "wind", "velocity", "reference", "path flown"]
+    box = (slice(legend_top(h), h // 2 + 60), slice(w - 140, w))  # top right, under the status line
+    swatch = font_size(h) ** 2
+    for name in ("thrust", "weight", "lift", "drag", "wind", "velocity", "reference", "trail"):
+        assert exact_color_pixels(frames[True][box], COLORS[name]) >= 0.8 * swatch, name
+        assert exact_color_pixels(frames[False][box], COLORS[name]) < 0.1 * swatch, name
+    white = np.all(frames[True][box] == 255, axis=-1).sum()
+    assert white > 20 * swatch, "the legend's white background"
+
+
+def test_legend_and_status_in_the_airframes_units(tmp_path):
+    from tailsitter.envs.video import FlightVideo
+
+    texts = {}
+    for env_id in ("TailSitter/PathFollowing-v0", "TailSitter/Hover-v0"):
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        video = FlightVideo(env, tmp_path / "u.mp4", width=W, height=H)
+        video.on_reset()
+        overlay = video.overlay()
+        texts[env_id] = (overlay.text, " ".join(overlay.legend_footer), [label for label, _ in overlay.legend])
+        video.close()
+    status, footer, labels = texts["TailSitter/PathFollowing-v0"]  # pvtol: Hauser's normalised units
+    assert "norm." in status and "m/s" not in status and " s " not in status
+    assert "normalised" in footer and " N " not in footer and "m/s" not in footer
+    assert "lift" not in labels and "drag" not in labels  # no lifting surfaces, no such arrows
+    status, footer, _ = texts["TailSitter/Hover-v0"]
+    assert "m/s" in status and " N or" in footer and "m/s" in footer
