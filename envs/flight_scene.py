@@ -44,6 +44,12 @@ LEGEND: dict[str, str] = {
 """Legend text of each colour, in legend order."""
 
 
+def line_radius(aircraft_radius: float) -> float:
+    """Radius [m] of a drawn arrow shaft: 2 % of the aircraft's radius (trails, reference lines
+    and points are drawn at fixed multiples of it), so every airframe looks the same."""
+    return 0.02 * aircraft_radius
+
+
 def rgb8(name: str) -> tuple[int, int, int]:
     """``COLORS[name]`` as 0-255 integers (Rerun's colours)."""
     r, g, b, _ = COLORS[name]

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .flight_scene import RGBA, Vec2
+from .flight_scene import RGBA, Vec2, line_radius
 from .frame_text import draw_legend, draw_status
 
 
@@ -121,7 +121,7 @@ class OffscreenRenderer:
         self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(shadows)
         self._camera = camera
         self._qpos_adr = model.jnt_qposadr[model.joint("x").id], model.jnt_qposadr[model.joint("z").id]
-        self._line_width = max(0.02, 0.02 * aircraft_radius(model))
+        self._line_width = line_radius(aircraft_radius(model))
         self.width, self.height = width, height
 
     def render(self, data: mujoco.MjData, overlay: Overlay | None = None) -> np.ndarray:

@@ -43,7 +43,8 @@ class Framing:
         """From the aircraft's radius [m] and a :class:`.render.ChaseCamera` (its direction, and its
         distance when it has one)."""
         distance = chase.distance if chase.distance is not None else CHASE_RADII * aircraft_radius
-        return cls(chase_offset=tuple(chase.eye_offset(distance)), side_offset=(0.0, -SIDE_RADII * aircraft_radius, 0.0))
+        side = (0.0, -SIDE_RADII * aircraft_radius, 0.0)
+        return cls(chase_offset=tuple(chase.eye_offset(distance)), side_offset=side)
 
     def archetypes(self) -> list[tuple[str, object]]:
         """The invisible framing entities (static, children of the aircraft): two points on the

@@ -14,14 +14,16 @@ import numpy as np
 from .flight_scene import rgb8
 
 Vec3 = tuple[float, float, float]
-TRAIL_RADIUS = 0.03
-"""Trail line radius in the 3D views [m]."""
+TRAIL_WIDTH = 1.5
+"""Trail radius over :func:`.flight_scene.line_radius`."""
 
 
 class FrameColumns:
-    """Buffered frames of one recording (see the module docstring)."""
+    """Buffered frames of one recording (see the module docstring); the trail is drawn with
+    ``trail_radius`` [m]."""
 
-    def __init__(self) -> None:
+    def __init__(self, trail_radius: float) -> None:
+        self.trail_radius = float(trail_radius)
         self.trail: list[Vec3] = []
         self.trail_root = ""
         self.trail_chunks = 0
@@ -113,7 +115,7 @@ class FrameColumns:
                 rec.set_time("sim_time", duration=self._last_pose[0])
                 rec.set_time("step", sequence=self._last_pose[1])
             rec.log(f"{self.trail_root}/chunk{self.trail_chunks:04d}",
-                    rr.LineStrips3D([self.trail], colors=[rgb8("trail")], radii=[TRAIL_RADIUS]))
+                    rr.LineStrips3D([self.trail], colors=[rgb8("trail")], radii=[self.trail_radius]))
             self.trail_chunks += 1
             self.trail = self.trail[-1:]
         self.clear()

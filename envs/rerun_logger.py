@@ -20,11 +20,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .flight_scene import ArrowScales, arrow_kinds, flight_vectors, rgb8
+from .flight_scene import ArrowScales, arrow_kinds, flight_vectors, line_radius, rgb8
 from .reference_geometry import reference_geometry, reference_values
 from .render import ChaseCamera, aircraft_radius
 from .rerun_blueprint import Framing, make_blueprint
-from .rerun_buffers import TRAIL_RADIUS, FrameColumns
+from .rerun_buffers import TRAIL_WIDTH, FrameColumns
 from .rerun_entities import (
     AIRCRAFT, ARROW_ENTITIES, EVENTS, GEOMETRY, MODE, MODE_EVENTS, PLOT_GROUPS, PLOTS, REFERENCE, TRAIL, WORLD,
 )
@@ -33,8 +33,8 @@ from .units import unit_labels
 from .viewer_rollout import default_modes, mode_reader
 
 DEFAULT_GRPC_PORT = 9876
-ARROW_RADIUS = 0.02
-"""Arrow shaft radius in the 3D views [m]."""
+POINT_WIDTH = 6.0
+"""Reference point radius over :func:`.flight_scene.line_radius` (arrows and reference lines: 1)."""
 _STATE_PLOTS = {"theta": ("angles_deg", "pitch_ref_deg"), "vx": ("speed", "vx_ref"), "vz": ("speed", "vz_ref"),
                 "z": ("altitude", "z_ref")}
 """Plot group and series name of each reference value (:func:`.reference_geometry.reference_values`)."""
@@ -104,7 +104,9 @@ class FlightLogger:
         self.units = unit_labels(airframe)
         self.scales = ArrowScales.for_airframe(airframe, force_scale, velocity_scale)
         self.force_scale, self.velocity_scale = self.scales.force, self.scales.velocity
-        self.framing = Framing.for_aircraft(aircraft_radius(self.sim.model), chase or ChaseCamera())
+        self.aircraft_radius = aircraft_radius(self.sim.model)
+        self.framing = Framing.for_aircraft(self.aircraft_radius, chase or ChaseCamera())
+        self.line_radius = line_radius(self.aircraft_radius)
         self.surface_names = tuple(s.name for s in airframe.surfaces)
         self.arrow_kinds = arrow_kinds(airframe, reference_values(self.task, 0.0))
         self.modes: list[str] = list(modes) if modes else list(default_modes(policy) or ())
@@ -143,7 +145,7 @@ class FlightLogger:
         self._last_time = 0.0
         self._last_mode: str | None = None
         self._reward_terms: tuple[str, ...] | None = None
-        self._buffer = FrameColumns()
+        self._buffer = FrameColumns(TRAIL_WIDTH * self.line_radius)
         self._log_static()
 
     # --- static -------------------------------------------------------------------------
@@ -155,11 +157,12 @@ class FlightLogger:
         rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for name, arch in aircraft_geometry(self.sim.model):
             rec.log(f"{GEOMETRY}/{name}", arch, static=True)
-        rec.log(AIRCRAFT, rr.TransformAxes3D(0.3), static=True)
+        rec.log(AIRCRAFT, rr.TransformAxes3D(0.25 * self.aircraft_radius), static=True)  # body axes
         for entity, arch in self.framing.archetypes():
             rec.log(entity, arch, static=True)
         for kind in self.arrow_kinds:
-            rec.log(ARROW_ENTITIES[kind], rr.Arrows3D.from_fields(colors=[rgb8(kind)], radii=[ARROW_RADIUS]), static=True)
+            style = rr.Arrows3D.from_fields(colors=[rgb8(kind)], radii=[self.line_radius])
+            rec.log(ARROW_ENTITIES[kind], style, static=True)
         for group, names in self.series_names().items():
             rec.log(f"{PLOTS}/{group}", rr.SeriesLines(names=list(names)), static=True)
         if self.modes:
@@ -238,7 +241,8 @@ class FlightLogger:
             self.modes.append(mode)
         self._set_time(self.time_offset + self.sim.time, self.frame)
         self.rec.log(MODE, rr.StateChange(state=[mode if mode is not None else ""]))
-        self.rec.log(MODE_EVENTS, rr.TextLog(f"mode -> {mode} at t = {self.sim.time:.2f} {self.units.time}", level="INFO"))
+        text = f"mode -> {mode} at t = {self.sim.time:.2f} {self.units.time}"
+        self.rec.log(MODE_EVENTS, rr.TextLog(text, level="INFO"))
         self._last_mode = mode
 
     def _set_time(self, t: float, frame: int) -> None:
@@ -275,8 +279,8 @@ class FlightLogger:
             self.rec.log(PLOTS, rr.Clear(recursive=True))
             self.rec.log(self._buffer.trail_root, rr.Clear(recursive=True))
         self._buffer.start_trail(f"{TRAIL}/episode{self.episode:03d}")
-        self.rec.log(f"{self._buffer.trail_root}/head",
-                     rr.LineStrips3D.from_fields(colors=[rgb8("trail")], radii=[TRAIL_RADIUS]), static=True)
+        trail_style = rr.LineStrips3D.from_fields(colors=[rgb8("trail")], radii=[self._buffer.trail_radius])
+        self.rec.log(f"{self._buffer.trail_root}/head", trail_style, static=True)
         self._capture_frame(reference_values(self.task, self.sim.time))
         self._buffer.add_trail_row(t, self.frame)
         u = self.units
@@ -290,10 +294,9 @@ class FlightLogger:
                 self._log_mode(mode)
 
     def _send_blueprint(self, look_at: tuple[float, float, float]) -> None:
-        model = self.sim.model
         groups = [g for g in PLOT_GROUPS if g in self.series_names() or g == "reward"]
-        blueprint = make_blueprint(look_at=look_at, framing=self.framing, aircraft_radius=aircraft_radius(model), units=self.units,
-                                   with_mode=self.mode_fn is not None, plot_groups=groups)
+        blueprint = make_blueprint(look_at=look_at, framing=self.framing, aircraft_radius=self.aircraft_radius,
+                                   units=self.units, with_mode=self.mode_fn is not None, plot_groups=groups)
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
 
     def _log_reference(self, start: tuple[float, float]) -> None:
@@ -302,10 +305,11 @@ class FlightLogger:
         color = [rgb8("reference")]
         geometry = reference_geometry(self.task, start, self.sim.control_dt)
         for name, (px, pz) in geometry.points:
-            self.rec.log(f"{REFERENCE}/{name}", rr.Points3D([[px, 0.0, pz]], radii=[0.15], colors=color))
+            self.rec.log(f"{REFERENCE}/{name}", rr.Points3D([[px, 0.0, pz]], radii=[POINT_WIDTH * self.line_radius],
+                                                                  colors=color))
         for name, line in geometry.polylines:
             strip = [[float(px), 0.0, float(pz)] for px, pz in line]
-            self.rec.log(f"{REFERENCE}/{name}", rr.LineStrips3D([strip], colors=color, radii=[0.02]))
+            self.rec.log(f"{REFERENCE}/{name}", rr.LineStrips3D([strip], colors=color, radii=[self.line_radius]))
 
     def on_step(self, reward: float, terminated: bool, truncated: bool, info: dict) -> None:
         """Log the frame after one ``env.step``."""
@@ -323,9 +327,10 @@ class FlightLogger:
         if terminated or truncated:
             self._set_time(self._last_time, self.frame)
             reasons = [k for k in ("crashed", "out_of_envelope", "diverged") if info.get(k)]
-            outcome = ("terminated: " + ", ".join(reasons or ["terminated"])) if terminated else "truncated (time limit)"
+            outcome = "terminated: " + ", ".join(reasons or ["terminated"]) if terminated else "truncated (time limit)"
+            duration = f"{self.sim.time:.2f} {self.units.time}"
             self.rec.log(EVENTS, rr.TextLog(
-                f"episode {self.episode} ends after {self.episode_steps} steps ({self.sim.time:.2f} {self.units.time}): "
+                f"episode {self.episode} ends after {self.episode_steps} steps ({duration}): "
                 f"{outcome}; success = {bool(info.get('is_success', False))}, return = {self.episode_return:.2f}",
                 level="WARN" if terminated else "INFO"))
             if self.mode_fn is not None:
