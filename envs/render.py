@@ -141,7 +141,7 @@ class OffscreenRenderer:
 
     def _decorate(self, overlay: Overlay) -> None:
         scene = self._renderer.scene
-        w = self._line_width
+        w = self._line_width  # arrows 2 w thick, lines w, points 4 w: legible at 640x360 from the chase camera
 
         def add(gtype, a, b, rgba, width):
             if scene.ngeom >= scene.maxgeom:
@@ -154,14 +154,14 @@ class OffscreenRenderer:
 
         for origin, vector, rgba in overlay.arrows:
             if math.hypot(*vector) > 1e-6:
-                add(mujoco.mjtGeom.mjGEOM_ARROW, origin, (origin[0] + vector[0], origin[1] + vector[1]), rgba, w)
+                add(mujoco.mjtGeom.mjGEOM_ARROW, origin, (origin[0] + vector[0], origin[1] + vector[1]), rgba, 2 * w)
         for points, rgba in overlay.polylines:
             for a, b in zip(points[:-1], points[1:]):
-                add(mujoco.mjtGeom.mjGEOM_CAPSULE, a, b, rgba, 0.5 * w)
+                add(mujoco.mjtGeom.mjGEOM_CAPSULE, a, b, rgba, w)
         for point, rgba in overlay.points:
             if scene.ngeom < scene.maxgeom:
                 geom = scene.geoms[scene.ngeom]
-                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, 3 * w), np.array([point[0], 0.0, point[1]]),
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, 4 * w), np.array([point[0], 0.0, point[1]]),
                                     np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
                 scene.ngeom += 1
 
