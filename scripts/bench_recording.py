@@ -28,7 +28,7 @@ import tailsitter  # noqa: F401
 def _run(env, steps: int, seed: int = 0) -> float:
     """Seconds per env.step over ``steps`` steps (an episode end inside the run resets, timed)."""
     base = env.unwrapped
-    weight = base.airframe.mass * base.airframe.gravity
+    weight = base.airframe.weight
     env.reset(seed=seed)
     actions = [np.array([weight, 2.0 * math.sin(0.05 * k)]) for k in range(steps)]
     t0 = time.perf_counter()
