@@ -204,7 +204,11 @@ def test_hover_target_and_casau_mode(tmp_path):
     assert np.allclose(target, [tx, 0.0, tz], atol=1e-5)
     states = [s[0] for s in data["/controller/mode"]["rows"]["StateChange:state"]]
     assert states[0] == "hover" and states[-1] == ""  # Casau's automaton, by name
-    assert set(states[:-1]) <= set(policy.MODES if hasattr(policy, "MODES") else states)
+    from tailsitter.controllers.casau import MODES
+
+    assert set(states[:-1]) <= set(MODES)
+    declared = [rb for rb in data["/controller/mode"]["static"] if "StateConfiguration:values" in rb.column_names]
+    assert declared[0].column("StateConfiguration:values").to_pylist()[0] == list(MODES)
     assert any("hover" in t[0] for t in data["/events/mode"]["rows"]["TextLog:text"])
 
 
