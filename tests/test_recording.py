@@ -298,15 +298,19 @@ def blueprint_views(reader) -> dict[str, dict]:
     return {v["ViewBlueprint:display_name"]: v for v in by_id.values() if "ViewBlueprint:display_name" in v}
 
 
+def record_one(env_id, path, **env_kwargs):
+    """One open-loop episode of ``env_id`` recorded to ``path``: (read_rrd's data, reader, env)."""
+    env = RerunRecorder(gym.make(env_id, **env_kwargs), path)
+    fly(env, hover_thrust, episodes=1)
+    env.close()
+    return (*read_rrd(path), env)
+
+
 def test_blueprint_frames_the_aircraft_from_the_start(tmp_path):
     from tailsitter.envs.render import aircraft_radius
     from tailsitter.envs.rerun_blueprint import CHASE_RADII, RERUN_ORBIT_FACTOR, SIDE_RADII
 
-    path = tmp_path / "framed.rrd"
-    env = RerunRecorder(gym.make("TailSitter/Transition-v0", duration=0.1), path)
-    fly(env, hover_thrust, episodes=1)
-    env.close()
-    data, reader = read_rrd(path)
+    data, reader, env = record_one("TailSitter/Transition-v0", tmp_path / "framed.rrd", duration=0.1)
     start = np.array(data["/world/aircraft"]["rows"]["Transform3D:translation"][0][0])
     radius = aircraft_radius(env.unwrapped.sim.model)
     views = blueprint_views(reader)
@@ -347,11 +351,7 @@ def test_plots_break_between_episodes(tmp_path):
 
 
 def test_pvtol_labels_are_normalised_units(tmp_path):
-    path = tmp_path / "pvtol.rrd"
-    env = RerunRecorder(gym.make("TailSitter/PathFollowing-v0", duration=0.1), path)
-    fly(env, hover_thrust, episodes=1)
-    env.close()
-    data, reader = read_rrd(path)
+    data, reader, _ = record_one("TailSitter/PathFollowing-v0", tmp_path / "pvtol.rrd", duration=0.1)
     titles = list(blueprint_views(reader))
     for title in ("speed [norm.]", "altitude [norm.]", "thrust [norm.]", "pitch torque [norm.]", "wind [norm.]"):
         assert title in titles
@@ -359,10 +359,7 @@ def test_pvtol_labels_are_normalised_units(tmp_path):
     start = data["/events"]["rows"]["TextLog:text"][0][0]
     assert "norm." in start and " m," not in start and "normalised units" in start
     # an SI airframe keeps SI labels
-    env = RerunRecorder(gym.make("TailSitter/Hover-v0", duration=0.1), tmp_path / "si.rrd")
-    fly(env, hover_thrust, episodes=1)
-    env.close()
-    titles = list(blueprint_views(read_rrd(tmp_path / "si.rrd")[1]))
+    titles = list(blueprint_views(record_one("TailSitter/Hover-v0", tmp_path / "si.rrd", duration=0.1)[1]))
     assert "speed [m/s]" in titles and "thrust [N]" in titles
 
 
