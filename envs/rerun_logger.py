@@ -96,6 +96,9 @@ class FlightLogger:
         if int(flush_every) < 1 or int(trail_every) < 1:
             raise ValueError(f"flush_every and trail_every must be >= 1, got {flush_every}, {trail_every}")
         self.mode_fn = mode_reader(policy, mode_fn)
+        if self.mode_fn is not None and not hasattr(rr, "StateChange"):
+            raise ImportError(f"logging a controller's mode needs a rerun-sdk with rr.StateChange (0.41 has it); "
+                              f"this one is {rr.__version__}")
         self.base = env.unwrapped
         self.sim = self.base.sim
         self.task = self.base.task
