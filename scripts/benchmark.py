@@ -17,18 +17,24 @@ not terminated), failure (terminated: ground crash, flight envelope or divergenc
 success (first instant from which ``is_success`` holds to the end), altitude lost
 (``max(z0 - z)``, >= 0), tracking error (the task's ``info["tracking_error"]``: RMS and max),
 control effort (applied thrust and torque: RMS and time integral of the magnitude), compute time
-per action (wall clock of ``predict``), return. Aggregates: Wilson 95 % intervals for rates,
-Student-t 95 % intervals for means (over the episodes where the metric is defined).
-Outputs in ``--out``: ``benchmark.md``, ``summary.csv``, ``episodes.csv``, ``<task>_metrics.png``
-and, with ``--sweep``, ``sweep_<task>_<sweep>.png``.
+per action (wall clock of ``predict``), return. Aggregates: Wilson 95 % intervals for rates
+(``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``), Student-t 95 % intervals for
+means over the episodes where the metric is defined, clipped at 0 for metrics that cannot be
+negative; a metric defined in no episode is missing ("–", no bar), never zero. Units: SI, except
+on the ``pvtol`` airframe (Hauser's normalised PVTOL, g = 1), whose rows are labelled normalised
+(``units`` column; "norm." in the table headers and plots).
+Outputs in ``--out``: ``benchmark.md``, ``summary.csv``, ``episodes.csv`` (a row appended as each
+episode ends, so an interrupted run keeps every episode it flew), ``<task>_metrics.png`` and, with
+``--sweep``, ``sweep_<task>_<sweep>.png``. Exit status: 0 done, 2 bad arguments, 130 interrupted
+(the outputs then cover the episodes flown).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import json
 import math
+import sys
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -39,16 +45,12 @@ import numpy as np
 
 import tailsitter  # noqa: F401  (registers the env ids)
 from tailsitter.controllers.base import Policy
+from tailsitter.envs import ENV_TASKS, resolve_env_id
+from tailsitter.scripts import cli
 
-TASK_IDS = {
-    "hover": "TailSitter/Hover-v0",
-    "transition": "TailSitter/Transition-v0",
-    "recovery": "TailSitter/Recovery-v0",
-    "path_following": "TailSitter/PathFollowing-v0",
-}
+TASK_IDS = {task: env_id for env_id, task in ENV_TASKS.items()}
 BASELINES = ("pucci", "casau", "consolini")
 SWEEPS = ("wind", "mass", "aero", "noise")
-Z95 = 1.959963984540054
 
 # --- the random floor ------------------------------------------------------------------------
 
@@ -71,32 +73,13 @@ class RandomPolicy(Policy):
 # --- perturbed models ------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class ScaledCoefficients:
-    """A coefficient model with c_L and c_D multiplied by constants (model-mismatch sweeps)."""
-
-    base: Any
-    lift_scale: float = 1.0
-    drag_scale: float = 1.0
-
-    def coefficients(self, alpha: float) -> tuple[float, float]:
-        cl, cd = self.base.coefficients(alpha)
-        return self.lift_scale * cl, self.drag_scale * cd
-
-    def coefficients_array(self, alpha):
-        cl, cd = self.base.coefficients_array(alpha)
-        return self.lift_scale * cl, self.drag_scale * cd
-
-
 def scaled_airframe(airframe, mass_scale: float = 1.0, aero_scale: float = 1.0):
-    """``airframe`` with its mass (and inertia, same density) and aerodynamic coefficients scaled."""
-    if not (mass_scale > 0 and aero_scale >= 0):
-        raise ValueError(f"need mass_scale > 0 and aero_scale >= 0, got {mass_scale}, {aero_scale}")
-    surfaces = tuple(
-        replace(s, coefficients=ScaledCoefficients(s.coefficients, aero_scale, aero_scale)) for s in airframe.surfaces
-    ) if aero_scale != 1.0 else airframe.surfaces
-    return airframe.with_changes(mass=airframe.mass * mass_scale, inertia_yy=airframe.inertia_yy * mass_scale,
-                                 surfaces=surfaces)
+    """``airframe`` with its mass (and inertia, same density) and every aerodynamic force scaled
+    (:meth:`Airframe.with_aero_scale`: lift, drag and slipstream drag times ``aero_scale``)."""
+    if not (mass_scale > 0 and aero_scale > 0):
+        raise ValueError(f"need mass_scale > 0 and aero_scale > 0, got {mass_scale}, {aero_scale}")
+    scaled = airframe.with_aero_scale(aero_scale) if aero_scale != 1.0 else airframe
+    return scaled.with_changes(mass=airframe.mass * mass_scale, inertia_yy=airframe.inertia_yy * mass_scale)
 
 
 @dataclass(frozen=True)
@@ -200,11 +183,25 @@ def make_baseline(name: str, env) -> tuple[Policy | None, str]:
         return None, f"{type(error).__name__}: {error}"
 
 
-def agent_env_id(path: str | Path) -> str | None:
-    meta = Path(path) / "meta.json"
-    if Path(path).suffix == ".zip":
-        meta = Path(path).parent / "meta.json"
-    return json.loads(meta.read_text()).get("env_id") if meta.is_file() else None
+def agent_labels(agents, reserved=(*BASELINES, "random")) -> list[str]:
+    """A unique, short label per agent: its folder name, with as many parent folders as it takes
+    to tell two agents apart (``a/hover_ppo``, ``b/hover_ppo``); ``agent <name>`` where the name
+    is a baseline's. The same path twice is an error (:func:`run` refuses it first)."""
+    parts = []
+    for agent in agents:
+        path = Path(str(agent))
+        parts.append(path.parent.parts if path.name == "model.zip" else path.parts)
+    depth = [1] * len(parts)
+    while True:
+        labels = ["/".join(p[-d:]) for p, d in zip(parts, depth)]
+        clash = [i for i, label in enumerate(labels) if labels.count(label) > 1 and depth[i] < len(parts[i])]
+        if not clash:
+            break
+        for i in clash:
+            depth[i] += 1
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"agents given twice: {sorted({x for x in labels if labels.count(x) > 1})}")
+    return [f"agent {label}" if label in reserved else label for label in labels]
 
 
 @dataclass
@@ -216,8 +213,12 @@ class Entry:
 
 
 def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, Entry]:
-    """Policies that apply to ``task``, built from its nominal env; skipped ones get a note."""
-    from tailsitter.controllers.sb3_policy import load_sb3_policy
+    """Policies that apply to ``task``, built from its nominal env; skipped ones get a note.
+
+    ``agents``: saved agents (folders, ``model.zip`` files or shipped names); those trained on
+    another task are left out. Every policy gets a unique label.
+    """
+    from tailsitter.controllers.sb3_policy import AgentLoadError, _read_meta, agent_directory, load_sb3_policy
 
     entries: dict[str, Entry] = {}
     for name in baselines:
@@ -240,17 +241,25 @@ def build_policies(task: str, baselines, agents, notes: list[str]) -> dict[str, 
             entries[label] = Entry(policy, kwargs)
             if kwargs:
                 notes.append(f"{task}: {name} flies with {kwargs} (what the controller needs)")
-    env = make_env(task)
-    for path in agents:
-        env_id = agent_env_id(path)
-        if env_id != TASK_IDS[task]:
+    for path, label in zip(agents, agent_labels(agents)):
+        try:
+            meta = _read_meta(agent_directory(path))
+        except AgentLoadError as error:
+            notes.append(f"{task}: skipped agent {path} ({error})")
             continue
+        if meta["env_id"] != TASK_IDS[task]:
+            continue
+        kwargs = dict(meta.get("env_kwargs", {}))
+        env = make_env(task, **kwargs)
         try:
             policy = load_sb3_policy(path, env)
         except (ValueError, ImportError) as error:
             notes.append(f"{task}: skipped agent {path} ({error})")
             continue
-        entries[Path(path).stem if Path(path).suffix == ".zip" else Path(path).name] = Entry(policy)
+        finally:
+            env.close()
+        entries[label] = Entry(policy, kwargs)
+    env = make_env(task)
     entries["random"] = Entry(RandomPolicy(env.unwrapped.action_space))
     env.close()
     return entries
@@ -265,6 +274,10 @@ METRICS = (
 )
 RATE_METRICS = ("success", "failure", "crashed")
 TIMING_METRICS = ("compute_ms", "compute_ms_max")
+NON_NEGATIVE_METRICS = tuple(m for m in METRICS if m != "return")
+"""Metrics that cannot be negative: their intervals are clipped at 0."""
+EPISODE_FIELDS = ("task", "policy", "airframe", "units", "sweep", "value", "seed", *METRICS)
+"""The columns of ``episodes.csv`` (one row per episode, written as it ends)."""
 
 
 def run_episode(env, policy: Policy, seed: int, record: bool = False) -> tuple[dict[str, float], np.ndarray | None]:
@@ -336,15 +349,16 @@ def run_episode(env, policy: Policy, seed: int, record: bool = False) -> tuple[d
 # --- statistics ------------------------------------------------------------------------------
 
 
-def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion."""
+def wilson_interval(successes: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial proportion (scipy's ``binomtest``), inside [0, 1]."""
     if n <= 0:
         return math.nan, math.nan
+    from scipy import stats
+
+    ci = stats.binomtest(int(successes), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
     p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # the closed form is off by ~1e-16 at p = 0 and p = 1; the interval must contain p
+    return min(max(0.0, float(ci.low)), p), max(min(1.0, float(ci.high)), p)
 
 
 def t_interval(values) -> tuple[float, float, float, int]:
@@ -363,13 +377,17 @@ def t_interval(values) -> tuple[float, float, float, int]:
 
 
 def summarise(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per (task, policy, sweep, value): rates with Wilson, means with t intervals."""
+    """One row per (task, policy, sweep, value): rates with Wilson, means with t intervals
+    (clipped at 0 for :data:`NON_NEGATIVE_METRICS`); ``airframe`` and ``units`` of its episodes."""
     groups: dict[tuple, list[dict]] = {}
     for e in episodes:
         groups.setdefault((e["task"], e["policy"], e["sweep"], e["value"]), []).append(e)
     rows = []
     for (task, policy, sweep, value), eps in groups.items():
-        row: dict[str, Any] = {"task": task, "policy": policy, "sweep": sweep, "value": value, "episodes": len(eps)}
+        row: dict[str, Any] = {"task": task, "policy": policy,
+                               "airframe": "+".join(dict.fromkeys(str(e.get("airframe", "")) for e in eps)),
+                               "units": "+".join(dict.fromkeys(str(e.get("units", "SI")) for e in eps)),
+                               "sweep": sweep, "value": value, "episodes": len(eps)}
         for m in METRICS:
             values = [e[m] for e in eps]
             if m in RATE_METRICS:
@@ -378,6 +396,8 @@ def summarise(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 row.update({m: k / len(eps), f"{m}_lo": lo, f"{m}_hi": hi})
             else:
                 mean, lo, hi, n = t_interval(values)
+                if m in NON_NEGATIVE_METRICS and math.isfinite(lo):
+                    lo = max(0.0, lo)
                 row.update({m: mean, f"{m}_lo": lo, f"{m}_hi": hi, f"{m}_n": n})
         rows.append(row)
     return rows
@@ -386,20 +406,47 @@ def summarise(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
 # --- outputs ---------------------------------------------------------------------------------
 
 TABLE_COLUMNS = (
-    ("success", "success", "{:.0%}"),
-    ("failure", "failure", "{:.0%}"),
-    ("time_to_success", "t success [s]", "{:.2f}"),
-    ("altitude_lost", "alt. lost [m]", "{:.2f}"),
-    ("tracking_rms", "track RMS", "{:.3g}"),
-    ("tracking_max", "track max", "{:.3g}"),
-    ("thrust_rms", "T RMS [N]", "{:.3g}"),
-    ("torque_rms", "τ RMS [N·m]", "{:.3g}"),
-    ("thrust_integral", "∫|T|dt [N·s]", "{:.4g}"),
-    ("torque_integral", "∫|τ|dt [N·m·s]", "{:.3g}"),
-    ("compute_ms", "compute [ms]", "{:.3f}"),
+    # (metric, header, unit kind (cli.UNIT_LABELS) or a fixed unit, format)
+    ("success", "success", None, "{:.0%}"),
+    ("failure", "failure", None, "{:.0%}"),
+    ("time_to_success", "t success", "time", "{:.2f}"),
+    ("altitude_lost", "alt. lost", "length", "{:.2f}"),
+    ("tracking_rms", "track RMS", None, "{:.3g}"),
+    ("tracking_max", "track max", None, "{:.3g}"),
+    ("thrust_rms", "T RMS", "force", "{:.3g}"),
+    ("torque_rms", "τ RMS", "torque", "{:.3g}"),
+    ("thrust_integral", "∫|T|dt", "impulse", "{:.4g}"),
+    ("torque_integral", "∫|τ|dt", "torque_impulse", "{:.3g}"),
+    ("compute_ms", "compute", "=ms", "{:.3f}"),  # wall clock: milliseconds on any airframe
 )
-TRACKING_UNITS = {"hover": "position error [m]", "transition": "velocity error [m/s]",
-                  "recovery": "speed [m/s]", "path_following": "distance to path"}
+TRACKING = {"hover": ("position error", "length"), "transition": ("velocity error", "speed"),
+            "recovery": ("speed", "speed"), "path_following": ("distance to path", "length")}
+"""What ``info["tracking_error"]`` measures per task, and its unit kind."""
+
+
+def task_units(rows: list[dict], task: str) -> str:
+    """The unit system of a task's rows: ``"SI"``, ``"normalised"`` or ``"SI+normalised"``."""
+    systems = dict.fromkeys(u for r in rows if r["task"] == task for u in str(r.get("units", "SI")).split("+"))
+    return "+".join(systems) or "SI"
+
+
+def unit_label(kind: str | None, units: str) -> str:
+    """``" [m]"``, ``" [norm.]"``, ``" [m or norm.]"``... for a unit kind in a unit system; ``""`` for none."""
+    if kind is None:
+        return ""
+    if kind.startswith("="):
+        return f" [{kind[1:]}]"
+    labels = list(dict.fromkeys(cli.UNIT_LABELS[u][kind] for u in units.split("+")))
+    return f" [{' or '.join(labels)}]"
+
+
+def column_labels(task: str, units: str) -> dict[str, str]:
+    """Metric -> header with its unit, for one task in one unit system."""
+    labels = {key: header + unit_label(kind, units) for key, header, kind, _ in TABLE_COLUMNS}
+    what, kind = TRACKING[task]
+    labels["tracking_rms"] = f"tracking RMS, {what}{unit_label(kind, units)}"
+    labels["tracking_max"] = f"tracking max, {what}{unit_label(kind, units)}"
+    return labels
 
 
 def _cell(row: dict, key: str, fmt: str) -> str:
@@ -417,23 +464,32 @@ def _cell(row: dict, key: str, fmt: str) -> str:
 
 
 def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int) -> str:
+    """``benchmark.md``: a table per task (nominal conditions), the sweeps' success rates, notes."""
     lines = [
         "# Benchmark",
         "",
         f"{episodes} episodes per task and policy, seeds {seed}..{seed + episodes - 1} (same initial states, "
         "wind and sensor noise for every policy). Rates: Wilson 95 % interval; means: Student-t 95 % "
-        "interval over the episodes where the metric is defined (n given when fewer than all). "
+        "interval over the episodes where the metric is defined (n given when fewer than all; – when none), "
+        "clipped at 0 for metrics that cannot be negative. "
         "Tracking error is the task's `info['tracking_error']`: "
-        + ", ".join(f"{k}: {v}" for k, v in TRACKING_UNITS.items()) + ". Compute time is wall clock on a shared machine.",
+        + ", ".join(f"{k}: {v[0]}" for k, v in TRACKING.items()) + ". Compute time is wall clock on a shared "
+        "machine. Units: SI; the `pvtol` airframe is Hauser's normalised PVTOL (m = 1, I = 1, g = 1, "
+        "dimensionless time), its quantities are in normalised units (norm.).",
         "",
     ]
     nominal = [r for r in rows if r["sweep"] == "nominal"]
     for task in dict.fromkeys(r["task"] for r in nominal):
-        lines += [f"## {task} ({TASK_IDS[task]})", ""]
-        lines.append("| policy | " + " | ".join(h for _, h, _ in TABLE_COLUMNS) + " |")
+        units = task_units(nominal, task)
+        labels = column_labels(task, units)
+        heading = f"## {task} ({TASK_IDS[task]})"
+        if "normalised" in units:
+            heading += ", normalised units (pvtol: m = 1, I = 1, g = 1, dimensionless time)"
+        lines += [heading, ""]
+        lines.append("| policy | " + " | ".join(labels[k] for k, _, _, _ in TABLE_COLUMNS) + " |")
         lines.append("|---|" + "---|" * len(TABLE_COLUMNS))
         for r in (r for r in nominal if r["task"] == task):
-            lines.append(f"| {r['policy']} | " + " | ".join(_cell(r, k, f) for k, _, f in TABLE_COLUMNS) + " |")
+            lines.append(f"| {r['policy']} | " + " | ".join(_cell(r, k, f) for k, _, _, f in TABLE_COLUMNS) + " |")
         lines.append("")
     sweeps = [r for r in rows if r["sweep"] != "nominal"]
     if sweeps:
@@ -453,12 +509,33 @@ def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int)
     return "\n".join(lines)
 
 
-def write_csv(path: Path, rows: list[dict]) -> None:
-    keys = list(dict.fromkeys(k for r in rows for k in r))
+def write_csv(path: Path, rows: list[dict], fields=None) -> None:
+    """``rows`` as CSV (columns: ``fields``, or every key in order of appearance)."""
+    keys = list(fields) if fields is not None else list(dict.fromkeys(k for r in rows for k in r))
     with path.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)
+
+
+class EpisodeLog:
+    """``episodes.csv``, one row appended and flushed to disk as each episode ends."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self._file = self.path.open("w", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=EPISODE_FIELDS)
+        self._writer.writeheader()
+        self._file.flush()
+        self.rows = 0
+
+    def write(self, record: dict[str, Any]) -> None:
+        self._writer.writerow({k: record.get(k, "") for k in EPISODE_FIELDS})
+        self._file.flush()
+        self.rows += 1
+
+    def close(self) -> None:
+        self._file.close()
 
 
 def _pyplot():
@@ -474,47 +551,79 @@ PLOT_METRICS = ("success", "failure", "time_to_success", "altitude_lost", "track
                 "torque_rms", "compute_ms")
 
 
-def plot_task(path: Path, task: str, rows: list[dict]) -> Path:
-    """Bar charts of the nominal metrics of one task, with their 95 % intervals."""
+def bar_data(sel: list[dict], metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(values, 2 x n error bar lengths >= 0, defined) of one metric over the rows ``sel``.
+
+    An undefined value (no episode defines it, e.g. time to success of a policy that never
+    succeeds) is ``defined = False`` and gets no bar; a missing interval bound gets no error bar.
+    """
+    values = np.array([r[metric] for r in sel], dtype=float)
+    lo = np.array([r[f"{metric}_lo"] for r in sel], dtype=float)
+    hi = np.array([r[f"{metric}_hi"] for r in sel], dtype=float)
+    defined = np.isfinite(values)
+    below = np.where(defined & np.isfinite(lo), values - lo, 0.0)
+    above = np.where(defined & np.isfinite(hi), hi - values, 0.0)
+    return values, np.maximum(np.vstack([below, above]), 0.0), defined
+
+
+def task_figure(task: str, rows: list[dict]):
+    """Bar charts of the nominal metrics of one task with their 95 % intervals (a matplotlib figure)."""
     plt = _pyplot()
     sel = [r for r in rows if r["task"] == task and r["sweep"] == "nominal"]
     names = [r["policy"] for r in sel]
     fig, axes = plt.subplots(2, 4, figsize=(14, 6))
-    labels = {k: h for k, h, _ in TABLE_COLUMNS}
-    labels["tracking_rms"] = f"tracking RMS, {TRACKING_UNITS[task]}"
+    labels = column_labels(task, task_units(sel, task))
+    x = np.arange(len(sel))
+    colours = np.array([f"C{i % 10}" for i in range(len(sel))], dtype=object)
     for ax, metric in zip(axes.flat, PLOT_METRICS):
-        values = np.array([r[metric] for r in sel], dtype=float)
-        lo = np.array([r[f"{metric}_lo"] for r in sel], dtype=float)
-        hi = np.array([r[f"{metric}_hi"] for r in sel], dtype=float)
-        err = np.vstack([np.where(np.isfinite(lo), values - lo, 0), np.where(np.isfinite(hi), hi - values, 0)])
-        ax.bar(range(len(sel)), np.nan_to_num(values), yerr=np.nan_to_num(err), capsize=3,
-               color=[f"C{i}" for i in range(len(sel))])
-        ax.set_xticks(range(len(sel)), names, rotation=30, ha="right", fontsize=8)
+        values, err, defined = bar_data(sel, metric)
+        ax.bar(x[defined], values[defined], yerr=err[:, defined], capsize=3, color=list(colours[defined]))
+        for i in np.flatnonzero(~defined):
+            ax.text(i, 0.0, "n/a", ha="center", va="bottom", fontsize=8, color="0.4")
+        ax.set_xticks(x, names, rotation=30, ha="right", fontsize=8)
+        ax.set_xlim(-0.6, len(sel) - 0.4)
         ax.set_title(labels.get(metric, metric), fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    fig.suptitle(f"{TASK_IDS[task]}: {sel[0]['episodes'] if sel else 0} episodes per policy (95 % intervals)")
+    fig.suptitle(f"{TASK_IDS[task]}: {sel[0]['episodes'] if sel else 0} episodes per policy (95 % intervals; "
+                 "n/a: not defined in any episode)")
     fig.tight_layout()
+    return fig
+
+
+def plot_task(path: Path, task: str, rows: list[dict]) -> Path:
+    """``<task>_metrics.png``: :func:`task_figure` saved to ``path``."""
+    plt = _pyplot()
+    fig = task_figure(task, rows)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
 def plot_sweep(path: Path, task: str, sweep: str, rows: list[dict]) -> Path:
+    """``sweep_<task>_<sweep>.png``: :func:`sweep_figure` saved to ``path``."""
+    plt = _pyplot()
+    fig = sweep_figure(task, sweep, rows)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def sweep_figure(task: str, sweep: str, rows: list[dict]):
     """Success rate, tracking RMS and altitude lost against the sweep parameter, per policy."""
     plt = _pyplot()
     sel = [r for r in rows if r["task"] == task and r["sweep"] == sweep]
+    labels = column_labels(task, task_units(sel, task))
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     for i, policy in enumerate(dict.fromkeys(r["policy"] for r in sel)):
         pts = sorted((r for r in sel if r["policy"] == policy), key=lambda r: r["value"])
         x = np.array([r["value"] for r in pts])
         for ax, metric in zip(axes, ("success", "tracking_rms", "altitude_lost")):
-            y = np.array([r[metric] for r in pts], dtype=float)
+            y = np.array([r[metric] for r in pts], dtype=float)  # NaN (undefined) leaves a gap
             lo = np.array([r[f"{metric}_lo"] for r in pts], dtype=float)
             hi = np.array([r[f"{metric}_hi"] for r in pts], dtype=float)
-            ax.plot(x, y, "o-", color=f"C{i}", label=policy)
-            ax.fill_between(x, lo, hi, color=f"C{i}", alpha=0.15)
-    for ax, title in zip(axes, ("success rate (Wilson 95 %)", f"tracking RMS, {TRACKING_UNITS[task]}",
-                                "altitude lost [m]")):
+            ax.plot(x, y, "o-", color=f"C{i % 10}", label=policy)
+            ax.fill_between(x, lo, hi, color=f"C{i % 10}", alpha=0.15)
+    for ax, title in zip(axes, ("success rate (Wilson 95 %)", labels["tracking_rms"], labels["altitude_lost"])):
         ax.set_xlabel(SWEEP_LABELS[sweep])
         ax.set_title(title, fontsize=10)
         ax.grid(alpha=0.3)
@@ -522,9 +631,7 @@ def plot_sweep(path: Path, task: str, sweep: str, rows: list[dict]) -> Path:
     axes[0].legend(fontsize=8)
     fig.suptitle(f"{TASK_IDS[task]}: {SWEEP_LABELS[sweep]}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 # --- driver ----------------------------------------------------------------------------------
@@ -532,8 +639,12 @@ def plot_sweep(path: Path, task: str, sweep: str, rows: list[dict]) -> Path:
 
 def run_benchmark(tasks, baselines=BASELINES, agents=(), episodes: int = 20, seed: int = 0, sweeps=(),
                   sweep_episodes: int | None = None, gust_direction=(0.0, 1.0), progress: bool = True,
-                  notes: list[str] | None = None) -> list[dict[str, Any]]:
-    """Per-episode records of every task x policy x condition."""
+                  notes: list[str] | None = None, on_record=None) -> list[dict[str, Any]]:
+    """Per-episode records of every task x policy x condition.
+
+    ``on_record(record)`` is called as each episode ends (the CLI appends it to ``episodes.csv``),
+    so a ``KeyboardInterrupt`` that escapes from here loses no finished episode.
+    """
     from tqdm import tqdm
 
     notes = notes if notes is not None else []
@@ -547,54 +658,149 @@ def run_benchmark(tasks, baselines=BASELINES, agents=(), episodes: int = 20, see
         ]
         total = len(policies) * sum(k for _, k in conditions)
         bar = tqdm(total=total, desc=f"benchmark {task}", unit="ep", disable=not progress, dynamic_ncols=True)
-        for condition, k in conditions:
-            for name, entry in policies.items():
-                env = make_env(task, condition, **entry.env_kwargs)
-                for i in range(k):
+        try:
+            for condition, k in conditions:
+                for name, entry in policies.items():
+                    env = make_env(task, condition, **entry.env_kwargs)
+                    airframe = env.unwrapped.airframe
                     try:
-                        metrics, _ = run_episode(env, entry.policy, seed + i)
-                    except (ValueError, RuntimeError) as error:
-                        notes.append(f"{task}/{name}/{condition.sweep}={condition.value:g}: episode {seed + i} "
-                                     f"stopped: {type(error).__name__}: {error}")
-                        break
-                    records.append({"task": task, "policy": name, "sweep": condition.sweep,
-                                    "value": condition.value, "seed": seed + i, **metrics})
-                    bar.update(1)
-                env.close()
-        bar.close()
+                        for i in range(k):
+                            try:
+                                metrics, _ = run_episode(env, entry.policy, seed + i)
+                            except (ValueError, RuntimeError) as error:
+                                notes.append(f"{task}/{name}/{condition.sweep}={condition.value:g}: episode "
+                                             f"{seed + i} stopped: {type(error).__name__}: {error}")
+                                break
+                            record = {"task": task, "policy": name, "airframe": airframe.name,
+                                      "units": cli.unit_system(airframe), "sweep": condition.sweep,
+                                      "value": condition.value, "seed": seed + i, **metrics}
+                            records.append(record)
+                            if on_record is not None:
+                                on_record(record)
+                            bar.update(1)
+                    finally:
+                        env.close()
+        finally:
+            bar.close()
     return records
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = argparse.ArgumentParser(prog="tailsitter-benchmark", description=__doc__.split("\n")[0])
-    parser.add_argument("--tasks", nargs="+", default=["hover", "transition"], choices=sorted(TASK_IDS))
-    parser.add_argument("--baselines", nargs="*", default=list(BASELINES), help="registry names (pucci casau consolini)")
-    parser.add_argument("--agents", nargs="*", default=None,
-                        help="saved agent directories (default: every models/*/ with a meta.json)")
-    parser.add_argument("--episodes", "-K", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--sweep", nargs="*", default=[], choices=SWEEPS)
-    parser.add_argument("--sweep-episodes", type=int, help="episodes per sweep point (default: --episodes)")
-    parser.add_argument("--gust-direction", type=float, nargs=2, default=(0.0, 1.0), metavar=("DX", "DZ"),
-                        help="world direction of the swept gust (default: up, as Casau run 2)")
-    parser.add_argument("--out", default="results/benchmark")
-    parser.add_argument("--no-progress", action="store_true")
-    args = parser.parse_args(argv)
-    if args.episodes < 1:
-        raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+OUTPUT_PATTERNS = ("benchmark.md", "summary.csv", "episodes.csv", "*_metrics.png", "sweep_*.png")
+"""The files a benchmark writes in ``--out`` (removed first under ``--overwrite``)."""
 
-    agents = args.agents
-    if agents is None:
-        agents = sorted(str(p.parent) for p in Path("models").glob("*/meta.json"))
+
+def _task_name(text: str) -> str:
+    """argparse type of ``--tasks``: a task name, env id or alias -> the task name."""
+    try:
+        return ENV_TASKS[resolve_env_id(text)]
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``tailsitter-benchmark`` argument parser (every option with its meaning and default)."""
+    p = argparse.ArgumentParser(prog="tailsitter-benchmark", description=__doc__.split("\n")[0],
+                                formatter_class=cli.HelpFormatter,
+                                epilog="Exit status: 0 done, 2 bad arguments, 130 interrupted (Ctrl-C: the outputs "
+                                       "cover every episode flown).")
+    p.add_argument("--tasks", nargs="+", type=_task_name, default=["hover", "transition"],
+                   help="tasks to fly (names, env ids or aliases: " + ", ".join(TASK_IDS) + ")")
+    p.add_argument("--baselines", nargs="*", default=list(BASELINES), choices=BASELINES,
+                   help="baseline controllers (registry names; each flies the tasks it applies to)")
+    p.add_argument("--agents", nargs="*", default=None,
+                   help="saved agents: folders, model.zip files or shipped names (default: every shipped agent, "
+                        "tailsitter/models/*); each flies the task it was trained on")
+    p.add_argument("--episodes", "-K", type=cli.positive_int, default=20, help="episodes per task and policy")
+    p.add_argument("--seed", type=cli.non_negative_int, default=0, help="episode k is reset with seed + k")
+    p.add_argument("--sweep", nargs="*", default=[], choices=SWEEPS, help="robustness sweeps to run")
+    p.add_argument("--sweep-episodes", type=cli.positive_int, help="episodes per sweep point (default: --episodes)")
+    p.add_argument("--gust-direction", type=float, nargs=2, default=(0.0, 1.0), metavar=("DX", "DZ"),
+                   help="world direction of the swept gust (up, as Casau run 2)")
+    p.add_argument("--out", default="results/benchmark", help="output folder")
+    p.add_argument("--overwrite", action="store_true", help="replace the results in a non-empty --out folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _check_agents(parser: argparse.ArgumentParser, agents: list[str], explicit: bool) -> list[str]:
+    """Load every agent's files before anything flies (a broken agent is a usage error)."""
+    from tailsitter.controllers.sb3_policy import AgentLoadError, agent_directory, load_agent_files
+
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        if explicit and agents:
+            parser.error("--agents needs stable-baselines3 (pip install 'tailsitter[rl]')")
+        return []
+    seen: dict[Path, str] = {}
+    for agent in agents:
+        try:
+            directory = agent_directory(agent).resolve()
+            load_agent_files(agent)
+        except AgentLoadError as error:
+            parser.error(f"--agents: {error}")
+        if directory in seen:
+            parser.error(f"--agents: {agent} and {seen[directory]} are the same agent")
+        seen[directory] = agent
+    return list(agents)
+
+
+def run(argv: list[str] | None = None) -> dict[str, Any]:
+    """``tailsitter-benchmark`` as a Python call: returns rows, records, notes, plots, out and
+    ``interrupted`` (True after a Ctrl-C: the outputs then cover the episodes flown).
+
+    Bad arguments (unknown task, bad numbers, a broken agent, an unwritable or non-empty
+    ``--out``) exit through argparse (status 2) before anything flies.
+    """
+    from tailsitter.controllers.sb3_policy import shipped_agents
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not all(math.isfinite(v) for v in args.gust_direction) or not any(args.gust_direction):
+        parser.error(f"--gust-direction must be a finite non-zero vector, got {tuple(args.gust_direction)}")
+    tasks = list(dict.fromkeys(args.tasks))
+    explicit = args.agents is not None
+    agents = _check_agents(parser, list(args.agents) if explicit else list(shipped_agents()), explicit)
+    try:
+        agent_labels(agents)
+    except ValueError as error:
+        parser.error(f"--agents: {error}")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    problem = cli.output_dir_problem(out, args.overwrite, "--out")
+    if problem:
+        parser.error(problem)
+    for pattern in OUTPUT_PATTERNS:  # --overwrite: no stale plot of an earlier run stays behind
+        for old in out.glob(pattern):
+            old.unlink()
+
     notes: list[str] = []
+    if agents:
+        from tailsitter.controllers.sb3_policy import _read_meta, agent_directory
+
+        for agent in agents:
+            env_id = _read_meta(agent_directory(agent))["env_id"]
+            if ENV_TASKS[env_id] not in tasks:
+                notes.append(f"agent {agent} not flown: trained on {env_id}, not among --tasks")
+    records: list[dict[str, Any]] = []
+    log = EpisodeLog(out / "episodes.csv")
+
+    def keep(record: dict[str, Any]) -> None:
+        records.append(record)
+        log.write(record)
+
     start = time.perf_counter()
-    records = run_benchmark(args.tasks, args.baselines, agents, args.episodes, args.seed, args.sweep,
-                            args.sweep_episodes, tuple(args.gust_direction), not args.no_progress, notes)
+    interrupted = False
+    try:
+        run_benchmark(tasks, args.baselines, agents, args.episodes, args.seed, args.sweep, args.sweep_episodes,
+                      tuple(args.gust_direction), not args.no_progress, notes, on_record=keep)
+    except KeyboardInterrupt:
+        interrupted = True
+        notes.append(f"interrupted after {len(records)} episodes (Ctrl-C); the tables cover those only")
+    finally:
+        log.close()
     rows = summarise(records)
-    write_csv(out / "episodes.csv", records)
-    write_csv(out / "summary.csv", rows)
+    write_csv(out / "summary.csv", rows,
+              fields=None if rows else ("task", "policy", "airframe", "units", "sweep", "value", "episodes"))
     (out / "benchmark.md").write_text(markdown_table(rows, notes, args.episodes, args.seed))
     plots = [plot_task(out / f"{task}_metrics.png", task, rows) for task in dict.fromkeys(r["task"] for r in rows)]
     plots += [plot_sweep(out / f"sweep_{task}_{sweep}.png", task, sweep, rows)
@@ -602,9 +808,22 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for n in notes:
         print("note:", n)
     print(f"benchmark: {len(records)} episodes in {time.perf_counter() - start:.1f} s -> {out / 'benchmark.md'}, "
-          f"{out / 'summary.csv'}, {len(plots)} plots")
-    return {"rows": rows, "records": records, "notes": notes, "plots": [str(p) for p in plots], "out": str(out)}
+          f"{out / 'summary.csv'}, {out / 'episodes.csv'}, {len(plots)} plots")
+    return {"rows": rows, "records": records, "notes": notes, "plots": [str(p) for p in plots], "out": str(out),
+            "interrupted": interrupted}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: the exit status (0 done, 2 bad arguments, 130 interrupted)."""
+    try:
+        result = run(argv)
+    except KeyboardInterrupt:  # while loading agents or writing the outputs
+        return cli.report_interrupted("stopped before the results were written")
+    if result["interrupted"]:
+        return cli.report_interrupted(f"kept {len(result['records'])} episodes in {Path(result['out']) / 'episodes.csv'}"
+                                      f"; tables and plots of those in {result['out']}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,5 +1,6 @@
 """What every ``tailsitter-*`` command line shares: help formatting, checked argument types,
-output checks made before anything flies, and the exit status of an interrupted run.
+output checks made before anything flies, the exit status of an interrupted run, and the unit
+labels of printed and written quantities.
 
 Exit statuses: 0 success, 1 a run that failed, 2 a usage error (argparse's ``error:`` line), 130
 interrupted (Ctrl-C), as shells report SIGINT.
@@ -108,6 +109,21 @@ def output_dir_problem(path: str | Path, overwrite: bool, option: str) -> str | 
         return f"{option} {path} exists and is not empty; pass --overwrite to replace its results"
     problem = _probe_directory(path)
     return f"{option} {path}: {problem}" if problem else None
+
+
+UNIT_LABELS = {
+    "SI": {"length": "m", "speed": "m/s", "time": "s", "force": "N", "torque": "N·m", "impulse": "N·s",
+           "torque_impulse": "N·m·s"},
+    "normalised": {k: "norm." for k in ("length", "speed", "time", "force", "torque", "impulse", "torque_impulse")},
+}
+"""Unit of each kind of quantity in each unit system (what goes inside ``[...]``)."""
+
+
+def unit_system(airframe) -> str:
+    """``"normalised"`` for Hauser's normalised PVTOL (the ``pvtol`` preset, g = 1: lengths, speeds,
+    forces and times are not metres, m/s, newtons and seconds), else ``"SI"``. The same rule as
+    the viewers' labels: g = 1 exactly is that normalisation; a real airframe has g ≈ 9.81 m/s²."""
+    return "normalised" if float(airframe.gravity) == 1.0 else "SI"
 
 
 def report_interrupted(what: str) -> int:

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import tailsitter  # noqa: F401  (registers the ids, selects EGL when headless)
+from tailsitter.scripts import cli
 
 ENV_ID = "TailSitter/Transition-v0"
 AIRFRAME = "pucci"
@@ -22,14 +23,39 @@ POLICY = "pucci"
 CONTROL_DT = 0.004  # [s] Pucci's Section V gains need <= 5 ms (PucciConfig.max_control_dt)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="tailsitter-demo", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", default="out/demo", help="output folder (default %(default)s)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--no-video", action="store_true", help="write the Rerun recording only")
-    parser.add_argument("--no-progress", action="store_true")
-    args = parser.parse_args(argv)
+def build_parser() -> argparse.ArgumentParser:
+    """The ``tailsitter-demo`` argument parser (every option with its meaning and default)."""
+    p = argparse.ArgumentParser(prog="tailsitter-demo", description=__doc__.split("\n\n")[0],
+                                formatter_class=cli.HelpFormatter,
+                                epilog="Writes <out>/transition.rrd and <out>/transition.mp4 (existing ones only with "
+                                       "--overwrite). Exit status: 0 flown, 1 the flight diverged, 2 bad arguments, "
+                                       "130 interrupted.")
+    p.add_argument("--out", default="out/demo", help="output folder")
+    p.add_argument("--seed", type=cli.non_negative_int, default=0, help="env seed")
+    p.add_argument("--no-video", action="store_true", help="write the Rerun recording only")
+    p.add_argument("--overwrite", action="store_true", help="replace an earlier demo's recording and video")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
 
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: the exit status (0 flown, 1 diverged, 2 bad arguments, 130 interrupted)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    rrd, mp4 = out / "transition.rrd", out / "transition.mp4"
+    for path, option in ((rrd, "--out"), (None if args.no_video else mp4, "--out")):
+        problem = path is not None and cli.output_file_problem(path, args.overwrite, option)
+        if problem:
+            parser.error(problem)
+    try:
+        return _fly_demo(args, rrd, mp4)
+    except KeyboardInterrupt:
+        return cli.report_interrupted(f"the demo flight stopped; the recording so far is in {rrd}")
+
+
+def _fly_demo(args, rrd: Path, mp4: Path) -> int:
+    """Fly the demo, write ``rrd`` (and ``mp4``), print the summary; the exit status."""
     import gymnasium as gym
 
     from tailsitter.controllers.registry import make_policy
@@ -38,8 +64,6 @@ def main(argv: list[str] | None = None) -> int:
 
     from .record import fly
 
-    out = Path(args.out)
-    rrd, mp4 = out / "transition.rrd", out / "transition.mp4"
     t0 = time.perf_counter()
     env = gym.make(ENV_ID, airframe=AIRFRAME, control_dt=CONTROL_DT)
     policy_name = POLICY
@@ -59,7 +83,6 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         env.close()
     wall = time.perf_counter() - t0
-
     print(f"{ENV_ID}, airframe {AIRFRAME}, policy {policy_name}, control period {CONTROL_DT * 1e3:g} ms, seed {args.seed}")
     print(f"  flight time          {summary.time:.2f} s ({summary.steps} steps), {summary.reason}")
     print(f"  success              {summary.is_success}")

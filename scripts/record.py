@@ -5,10 +5,16 @@ Examples::
     tailsitter-record TailSitter/Transition-v0 --policy pucci --rrd out/transition.rrd --mp4 out/transition.mp4
     tailsitter-record TailSitter/Hover-v0 --policy casau --episodes 3 --wind casau_gust --rrd out/hover.rrd
     tailsitter-record TailSitter/PathFollowing-v0 --policy consolini --env-kwarg path=cassini --mp4 out/path.mp4
-    tailsitter-record TailSitter/Recovery-v0 --policy runs/recovery/model.zip --spawn
+    tailsitter-record hover --policy hover_ppo --rrd out/hover_ppo.rrd      # a shipped agent, by name
+    tailsitter-record TailSitter/Recovery-v0 --policy runs/recovery/final --spawn
 
-Open a recording with ``rerun out/transition.rrd``. With no output option the recording goes to
-``out/record/<env>_<policy>.rrd``.
+Open a recording with ``rerun out/transition.rrd`` (on a machine without a display:
+``rerun --serve-web out/transition.rrd`` and open the printed address in a browser). With no
+output option the recording goes to ``out/record/<env>_<policy>.rrd``. Existing files are
+replaced only with ``--overwrite``. Everything is checked before the flight: the env id or alias,
+the numbers, the policy or agent, that the outputs can be written, that ``--spawn`` has a
+display and that a ``--connect`` server listens. Exit status: 0 flown, 2 bad arguments,
+130 interrupted (Ctrl-C; what was recorded so far is kept).
 """
 
 from __future__ import annotations
@@ -16,18 +22,26 @@ from __future__ import annotations
 import argparse
 import ast
 import math
+import os
+import socket
 import sys
 import time
+import urllib.parse
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import tailsitter  # noqa: F401  (registers the ids, selects EGL when headless)
+from tailsitter.scripts import cli
+
+DEFAULT_ENV_ID = "TailSitter/Transition-v0"
+DEFAULT_VIEWER_URL = "rerun+http://127.0.0.1:9876/proxy"  # what RerunRecorder's connect=True streams to
 
 
 @dataclass
 class EpisodeSummary:
-    """What one episode did (SI; pitch in degrees where the name says so)."""
+    """What one episode did: SI (``units="SI"``) or Hauser's normalised units (``"normalised"``,
+    the ``pvtol`` airframe: lengths, speeds, times are not m, m/s, s); pitch in degrees."""
 
     episode: int
     seed: int | None
@@ -44,13 +58,16 @@ class EpisodeSummary:
     distance: float
     max_thrust_to_weight: float
     mean_tracking_error: float
+    units: str = "SI"
 
     def line(self) -> str:
-        return (f"episode {self.episode} (seed {self.seed}): {self.steps} steps, {self.time:.2f} s, {self.reason}, "
-                f"success={self.is_success}, return={self.episode_return:.1f}, final speed {self.final_speed:.2f} m/s, "
-                f"pitch {self.final_pitch_deg:.1f} deg, altitude change {self.altitude_change:+.2f} m, "
-                f"distance {self.distance:.1f} m, max T/W {self.max_thrust_to_weight:.2f}, "
-                f"mean tracking error {self.mean_tracking_error:.3f}")
+        u = cli.UNIT_LABELS[self.units]
+        note = " (normalised units: pvtol, g = 1)" if self.units == "normalised" else ""
+        return (f"episode {self.episode} (seed {self.seed}): {self.steps} steps, {self.time:.2f} {u['time']}, "
+                f"{self.reason}, success={self.is_success}, return={self.episode_return:.1f}, final speed "
+                f"{self.final_speed:.2f} {u['speed']}, pitch {self.final_pitch_deg:.1f} deg, altitude change "
+                f"{self.altitude_change:+.2f} {u['length']}, distance {self.distance:.1f} {u['length']}, "
+                f"max T/W {self.max_thrust_to_weight:.2f}, mean tracking error {self.mean_tracking_error:.3f}{note}")
 
 
 def parse_value(text: str) -> Any:
@@ -71,14 +88,17 @@ def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
     return out
 
 
-def fly(env, policy, episodes: int, seed: int | None = 0, progress: bool = True) -> list[EpisodeSummary]:
-    """Run ``episodes`` episodes (reset seeds ``seed + i``) and summarise each."""
+def fly(env, policy, episodes: int, seed: int | None = 0, progress: bool = True,
+        on_episode=None) -> list[EpisodeSummary]:
+    """Run ``episodes`` episodes (reset seeds ``seed + i``) and summarise each;
+    ``on_episode(summary)`` is called as each one ends."""
     from tqdm import tqdm
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     base = env.unwrapped
     weight = base.airframe.mass * base.airframe.gravity
+    units = cli.unit_system(base.airframe)
     max_steps = int(math.ceil(base.task.duration / base.dt - 1e-9))
     summaries = []
     with tqdm(total=episodes * max_steps, disable=not progress, unit="step", dynamic_ncols=True) as bar:
@@ -108,22 +128,28 @@ def fly(env, policy, episodes: int, seed: int | None = 0, progress: bool = True)
                 final_speed=math.hypot(end["vx"], end["vz"]), final_pitch_deg=math.degrees(end["theta"]),
                 altitude_change=end["z"] - start["z"], distance=math.hypot(end["x"] - start["x"], end["z"] - start["z"]),
                 max_thrust_to_weight=max_thrust / weight,
-                mean_tracking_error=float(sum(errors) / len(errors)) if errors else math.nan))
+                mean_tracking_error=float(sum(errors) / len(errors)) if errors else math.nan, units=units))
+            if on_episode is not None:
+                on_episode(summaries[-1])
     return summaries
 
 
-def record(env_id: str, policy_name: str, *, episodes: int = 1, seed: int | None = 0, rrd: str | Path | None = None,
-           mp4: str | Path | None = None, spawn: bool = False, connect: bool | str | None = None,
-           env_kwargs: dict | None = None, policy_kwargs: dict | None = None, video_kwargs: dict | None = None,
-           progress: bool = True) -> list[EpisodeSummary]:
-    """Make ``env_id``, the policy, the recorders; fly; close. Returns the episode summaries."""
+def make_recorded_env(env_id: str, policy_name: str, *, seed: int | None = 0, rrd: str | Path | None = None,
+                      mp4: str | Path | None = None, spawn: bool = False, connect: bool | str | None = None,
+                      env_kwargs: dict | None = None, policy_kwargs: dict | None = None,
+                      video_kwargs: dict | None = None):
+    """(env wrapped in its recorders, policy): ``env_id`` made with what the policy needs (e.g.
+    Pucci's 4 ms control period) overridden by ``env_kwargs``; nothing flown yet.
+
+    Raises ``ValueError``/``TypeError`` for bad env options, an unknown policy or an agent that
+    cannot be loaded for this env (``AgentLoadError``, naming the file).
+    """
     import gymnasium as gym
 
     from tailsitter.controllers.registry import make_policy, policy_env_kwargs
     from tailsitter.envs.recording import RerunRecorder, has_modes
     from tailsitter.envs.video import VideoRecorder
 
-    # what the policy needs (e.g. Pucci's 4 ms control period), overridden by what the user gave
     env = gym.make(env_id, **{**policy_env_kwargs(policy_name), **(env_kwargs or {})})
     try:
         policy = make_policy(policy_name, env, **(policy_kwargs or {}))
@@ -133,67 +159,147 @@ def record(env_id: str, policy_name: str, *, episodes: int = 1, seed: int | None
                                 recording_name=f"{env_id} / {Path(str(policy_name)).name} / seed {seed}", **mode)
         if mp4 is not None:
             env = VideoRecorder(env, mp4, **(video_kwargs or {}), **mode)
+    except BaseException:
+        env.close()
+        raise
+    return env, policy
+
+
+def record(env_id: str, policy_name: str, *, episodes: int = 1, seed: int | None = 0, rrd: str | Path | None = None,
+           mp4: str | Path | None = None, spawn: bool = False, connect: bool | str | None = None,
+           env_kwargs: dict | None = None, policy_kwargs: dict | None = None, video_kwargs: dict | None = None,
+           progress: bool = True) -> list[EpisodeSummary]:
+    """Make ``env_id``, the policy, the recorders; fly; close. Returns the episode summaries."""
+    env, policy = make_recorded_env(env_id, policy_name, seed=seed, rrd=rrd, mp4=mp4, spawn=spawn, connect=connect,
+                                    env_kwargs=env_kwargs, policy_kwargs=policy_kwargs, video_kwargs=video_kwargs)
+    try:
         return fly(env, policy, episodes, seed, progress)
     finally:
         env.close()
 
 
+def viewer_problem(spawn: bool, connect: bool | str | None) -> str | None:
+    """Why the Rerun viewer target cannot work here (or None), checked before flying: ``--spawn``
+    needs a display; ``--connect`` needs a server listening at its URL's host and port."""
+    if spawn and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return ("--spawn needs a display, and DISPLAY and WAYLAND_DISPLAY are unset: write a file with "
+                "--rrd out/flight.rrd instead and open it with `rerun out/flight.rrd` where there is a display, "
+                "or `rerun --serve-web out/flight.rrd` to view it in a browser")
+    if connect:
+        url = connect if isinstance(connect, str) else DEFAULT_VIEWER_URL
+        parsed = urllib.parse.urlparse(url.removeprefix("rerun+"))
+        try:
+            host, port = parsed.hostname, parsed.port or (443 if parsed.scheme == "https" else 80)
+        except ValueError:
+            host = None
+        if parsed.scheme not in ("http", "https") or not host:
+            return f"--connect {url!r} is not a Rerun gRPC URL (e.g. {DEFAULT_VIEWER_URL})"
+        try:
+            with socket.create_connection((host, port), timeout=2.0):
+                pass
+        except OSError as error:
+            return (f"--connect: no Rerun viewer or server listening at {host}:{port} ({error.strerror or error}); "
+                    "start one first (`rerun`, or `rerun --serve-web` on a machine without a display) or write a "
+                    "file with --rrd")
+    return None
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``tailsitter-record`` argument parser (every option with its meaning and default)."""
+    from tailsitter.envs import ENV_ALIASES
+
     p = argparse.ArgumentParser(prog="tailsitter-record", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
-    p.add_argument("env_id", nargs="?", default="TailSitter/Transition-v0", help="Gymnasium id (default %(default)s)")
-    p.add_argument("--policy", default="random", help="random | pucci | casau | consolini | path to a saved SB3 model")
-    p.add_argument("--episodes", type=int, default=1)
-    p.add_argument("--seed", type=int, default=0, help="episode i is reset with seed + i")
+                                formatter_class=cli.HelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    p.add_argument("env_id", nargs="?", type=cli.env_id, default=None,
+                   help="env id or alias (" + ", ".join(ENV_ALIASES) + "); default: the env a saved agent was "
+                        f"trained on, else {DEFAULT_ENV_ID}")
+    p.add_argument("--policy", default="random",
+                   help="random | pucci | casau | consolini | a shipped agent (hover_ppo, hover_sac, transition_ppo) "
+                        "| a saved agent's folder or model.zip")
+    p.add_argument("--episodes", type=cli.positive_int, default=1, help="episodes to fly")
+    p.add_argument("--seed", type=cli.non_negative_int, default=0, help="episode i is reset with seed + i")
     p.add_argument("--airframe", help="pucci | casau | pvtol (default: the task's)")
-    p.add_argument("--wind", help="wind preset or spec (e.g. calm, casau_gust)")
+    p.add_argument("--wind", help="wind preset or spec, a Python literal (e.g. calm, casau_gust; default: the task's)")
     p.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
                    help="more env/task options, Python literals (repeatable), e.g. target_speed=15")
-    p.add_argument("--policy-kwarg", action="append", default=[], metavar="KEY=VALUE", help="passed to the policy's from_env")
-    p.add_argument("--rrd", help="write a Rerun recording here")
+    p.add_argument("--policy-kwarg", action="append", default=[], metavar="KEY=VALUE",
+                   help="passed to the policy's from_env (repeatable)")
+    p.add_argument("--rrd", help="write a Rerun recording here (default: out/record/<env>_<policy>.rrd when "
+                                 "no other output is given)")
     p.add_argument("--mp4", help="write an MP4 video here")
+    p.add_argument("--overwrite", action="store_true", help="replace existing --rrd / --mp4 files")
     p.add_argument("--spawn", action="store_true", help="stream to a newly spawned Rerun viewer (needs a display)")
     p.add_argument("--connect", nargs="?", const=True, default=None, metavar="URL",
-                   help="stream to a running Rerun viewer (default rerun+http://127.0.0.1:9876/proxy)")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=360)
-    p.add_argument("--max-fps", type=float, default=25.0, help="video frame rate bound; playback stays real time")
+                   help=f"stream to a running Rerun viewer or server (URL default {DEFAULT_VIEWER_URL})")
+    p.add_argument("--width", type=cli.positive_int, default=640, help="video width [px]")
+    p.add_argument("--height", type=cli.positive_int, default=360, help="video height [px]")
+    p.add_argument("--max-fps", type=cli.positive_float, default=25.0,
+                   help="video frame rate bound [1/s]; playback stays real time")
     p.add_argument("--camera", default="chase", help="chase (tracking) or a model camera (side)")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
 
+def _agent_env_id(policy: str) -> str | None:
+    """The env id a saved or shipped agent was trained on, or None (a baseline, or not readable)."""
+    from tailsitter.controllers.registry import POLICY_NAMES
+
+    if policy in POLICY_NAMES:
+        return None
+    try:
+        from tailsitter.controllers.sb3_policy import AgentLoadError, _read_meta, agent_directory
+
+        return _read_meta(agent_directory(policy))["env_id"]
+    except (AgentLoadError, ImportError):
+        return None  # make_policy reports it
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Console entry point: the exit status (0 flown, 2 bad arguments, 130 interrupted)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
     try:
         env_kwargs = parse_env_kwargs(args.env_kwarg)
         policy_kwargs = parse_env_kwargs(args.policy_kwarg)
     except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+        parser.error(str(e))
     if args.airframe:
         env_kwargs["airframe"] = args.airframe
     if args.wind:
         env_kwargs["wind"] = parse_value(args.wind)
+    env_id = args.env_id or _agent_env_id(args.policy) or DEFAULT_ENV_ID
     rrd = args.rrd
     if rrd is None and args.mp4 is None and not args.spawn and not args.connect:
-        rrd = f"out/record/{args.env_id.split('/')[-1]}_{Path(args.policy).stem}.rrd"
+        rrd = f"out/record/{env_id.split('/')[-1]}_{Path(args.policy).stem}.rrd"
+    for path, option in ((rrd, "--rrd"), (args.mp4, "--mp4")):
+        problem = path is not None and cli.output_file_problem(path, args.overwrite, option)
+        if problem:
+            parser.error(problem)
+    problem = viewer_problem(args.spawn, args.connect)
+    if problem:
+        parser.error(problem)
     video_kwargs = {"width": args.width, "height": args.height, "max_fps": args.max_fps, "camera": args.camera}
     t0 = time.perf_counter()
     try:
-        summaries = record(args.env_id, args.policy, episodes=args.episodes, seed=args.seed, rrd=rrd, mp4=args.mp4,
-                           spawn=args.spawn, connect=args.connect, env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
-                           video_kwargs=video_kwargs, progress=not args.no_progress)
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    for s in summaries:
-        print(s.line())
+        env, policy = make_recorded_env(env_id, args.policy, seed=args.seed, rrd=rrd, mp4=args.mp4, spawn=args.spawn,
+                                        connect=args.connect, env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
+                                        video_kwargs=video_kwargs)
+    except (ValueError, TypeError) as e:  # bad env options, unknown policy, an agent that does not fit
+        parser.error(str(e))
+    flown: list[EpisodeSummary] = []
+    try:
+        fly(env, policy, args.episodes, args.seed, not args.no_progress,
+            on_episode=lambda s: (flown.append(s), print(s.line())))
+    except KeyboardInterrupt:  # the recorders are closed (flushed) below
+        return cli.report_interrupted(f"{len(flown)} of {args.episodes} episodes flown; recorded so far: "
+                                      + ", ".join(str(p) for p in (rrd, args.mp4) if p is not None))
+    finally:
+        env.close()
     for label, path in (("rerun recording", rrd), ("video", args.mp4)):
         if path is not None:
             print(f"{label}: {path} ({Path(path).stat().st_size / 1e6:.2f} MB)")
     if rrd is not None:
-        print(f"open it with: rerun {rrd}")
+        print(f"open it with: rerun {rrd}   (no display: rerun --serve-web {rrd})")
     print(f"wall time {time.perf_counter() - t0:.1f} s")
     return 0
 

@@ -193,16 +193,28 @@ def trim_table() -> list[str]:
     ]
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (every option with its meaning and default)."""
+    from tailsitter.scripts import cli
+
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.reproduce_casau",
+                                     description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("out/casau"), help="output folder for the PNGs")
-    parser.add_argument("--seed", type=int, default=0, help="env seed (sensor noise)")
-    parser.add_argument("--duration", type=float, default=45.0, help="length of each run [s]")
-    parser.add_argument("--torque-max", type=float, default=TORQUE_MAX, help="elevator moment bound [N·m]")
-    parser.add_argument("--runs", type=int, nargs="+", default=[1, 2], choices=[1, 2])
+    parser.add_argument("--seed", type=cli.non_negative_int, default=0, help="env seed (sensor noise)")
+    parser.add_argument("--duration", type=cli.positive_float, default=45.0, help="length of each run [s]")
+    parser.add_argument("--torque-max", type=cli.positive_float, default=TORQUE_MAX, help="elevator moment bound [N·m]")
+    parser.add_argument("--runs", type=int, nargs="+", default=[1, 2], choices=[1, 2], help="which of Casau's runs")
+    return parser
+
+
+def main(argv=None) -> int:
+    from tailsitter.scripts import cli
+
+    parser = build_parser()
     args = parser.parse_args(argv)
-    if not args.duration > 0:
-        parser.error("--duration must be positive")
+    problem = cli.output_dir_problem(args.out, True, "--out")
+    if problem:
+        parser.error(problem)
     args.out.mkdir(parents=True, exist_ok=True)
     for line in trim_table():
         print(line)

@@ -225,20 +225,34 @@ def plot_curvature(out: Path) -> Path:
     return file
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (every option with its meaning and default)."""
+    from tailsitter.scripts import cli
+
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.reproduce_consolini",
+                                     description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("out/consolini"), help="folder for the PNGs")
     parser.add_argument("--paths", nargs="+", default=["circle", "spline", "cassini"],
-                        choices=["circle", "spline", "cassini"])
-    parser.add_argument("--offset", type=float, default=-0.05, help="start offset along the normal (left +)")
-    parser.add_argument("--margin", type=float, default=0.1, help="energy above the separatrix / (H̄ - H_min)")
-    parser.add_argument("--k1", type=float, default=1.0)
-    parser.add_argument("--k2", type=float, default=1.0)
-    parser.add_argument("--duration-scale", type=float, default=1.0, help="scales the per-path durations")
+                        choices=["circle", "spline", "cassini"], help="paths to fly")
+    parser.add_argument("--offset", type=float, default=-0.05,
+                        help="start offset along the normal (left +) [normalised length]")
+    parser.add_argument("--margin", type=cli.non_negative_float, default=0.1,
+                        help="energy above the separatrix / (H̄ - H_min)")
+    parser.add_argument("--k1", type=cli.positive_float, default=1.0, help="gain k₁ of (23)")
+    parser.add_argument("--k2", type=cli.positive_float, default=1.0, help="gain k₂ of (23)")
+    parser.add_argument("--duration-scale", type=cli.positive_float, default=1.0, help="scales the per-path durations")
     parser.add_argument("--no-ivp", action="store_true", help="skip the solve_ivp integration (slow)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tailsitter.scripts import cli
+
+    parser = build_parser()
     args = parser.parse_args(argv)
-    if args.duration_scale <= 0:
-        parser.error("--duration-scale must be > 0")
+    problem = cli.output_dir_problem(args.out, True, "--out")
+    if problem:
+        parser.error(problem)
     args.out.mkdir(parents=True, exist_ok=True)
 
     from tailsitter.controllers.consolini import RollDynamicsManifold

@@ -8,7 +8,7 @@ beside ours:
 - ``reproduce_consolini``: Consolini et al. Section 5 (Figs. 3, 5, 7) on ``pvtol``;
 - ``plot_aerodynamics`` (when the Sheldahl & Klimas tables are found): Pucci Figs. 2–4.
 
-    python -m tailsitter.scripts.reproduce_papers [--out out/papers]
+    python -m tailsitter.scripts.reproduce_papers [--out out/papers]     # or: tailsitter-reproduce
 """
 
 from __future__ import annotations
@@ -17,22 +17,47 @@ import argparse
 import time
 from pathlib import Path
 
+from tailsitter.scripts import cli
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("out/papers"), help="output folder")
-    parser.add_argument("--only", choices=("pucci", "casau", "consolini", "aerodynamics"), action="append",
-                        help="run only these (repeatable)")
+
+STEPS = ("pucci", "casau", "consolini", "aerodynamics")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``tailsitter-reproduce`` argument parser (every option with its meaning and default)."""
+    p = argparse.ArgumentParser(prog="tailsitter-reproduce", description=__doc__.splitlines()[0],
+                                formatter_class=cli.HelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    p.add_argument("--out", type=Path, default=Path("out/papers"), help="output folder (one sub-folder per paper)")
+    p.add_argument("--only", choices=STEPS, action="append", help="run only these (repeatable; default: all)")
+    p.add_argument("--overwrite", action="store_true", help="replace the figures in a non-empty --out folder")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point: the exit status (0 done, 2 bad arguments, 130 interrupted)."""
+    parser = build_parser()
     args = parser.parse_args(argv)
+    problem = cli.output_dir_problem(args.out, args.overwrite, "--out")
+    if problem:
+        parser.error(problem)
+    try:
+        _run_steps(args.out, args.only or list(STEPS))
+    except KeyboardInterrupt:
+        return cli.report_interrupted(f"the figures written so far are in {args.out}")
+    return 0
+
+
+def _run_steps(out: Path, names: list[str]) -> None:
+    """Run the named reproductions, each writing under ``out/<name>``."""
     from . import plot_aerodynamics, reproduce_casau, reproduce_consolini, reproduce_pucci
 
     steps = {
-        "pucci": lambda: reproduce_pucci.main(["--out", str(args.out / "pucci")]),
-        "casau": lambda: reproduce_casau.main(["--out", str(args.out / "casau")]),
-        "consolini": lambda: reproduce_consolini.main(["--out", str(args.out / "consolini")]),
-        "aerodynamics": lambda: plot_aerodynamics.main(["--out", str(args.out / "aerodynamics")]),
+        "pucci": lambda: reproduce_pucci.main(["--out", str(out / "pucci")]),
+        "casau": lambda: reproduce_casau.main(["--out", str(out / "casau")]),
+        "consolini": lambda: reproduce_consolini.main(["--out", str(out / "consolini")]),
+        "aerodynamics": lambda: plot_aerodynamics.main(["--out", str(out / "aerodynamics")]),
     }
-    for name in args.only or list(steps):
+    for name in names:
         print(f"\n=== {name} " + "=" * (70 - len(name)))
         start = time.perf_counter()
         try:
@@ -46,4 +71,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

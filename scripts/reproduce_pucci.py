@@ -145,13 +145,29 @@ def plot_fig5(d: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (every option with its meaning and default)."""
+    from tailsitter.scripts import cli
+
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.reproduce_pucci",
+                                     description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("out/pucci"), help="output folder for PNGs")
-    parser.add_argument("--control-dt", type=float, default=DEFAULT_CONTROL_DT, help="control period [s]")
-    parser.add_argument("--torque-max", type=float, default=DEFAULT_TORQUE_MAX, help="pitch torque bound [N·m] (default: the pucci preset's)")
-    parser.add_argument("--altitude-gain", type=float, default=0.0, help="outer altitude loop k_z [1/s] (0 = off)")
+    parser.add_argument("--control-dt", type=cli.positive_float, default=DEFAULT_CONTROL_DT, help="control period [s]")
+    parser.add_argument("--torque-max", type=cli.positive_float, default=DEFAULT_TORQUE_MAX,
+                        help="pitch torque bound [N·m] (None: the pucci preset's)")
+    parser.add_argument("--altitude-gain", type=cli.non_negative_float, default=0.0,
+                        help="outer altitude loop k_z [1/s] (0 = off)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tailsitter.scripts import cli
+
+    parser = build_parser()
     args = parser.parse_args(argv)
+    problem = cli.output_dir_problem(args.out, True, "--out")
+    if problem:
+        parser.error(problem)
     from tailsitter.controllers.pucci import PucciConfig
 
     if not (args.control_dt > 0 and (args.torque_max is None or args.torque_max > 0) and args.altitude_gain >= 0):
