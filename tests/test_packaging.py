@@ -6,6 +6,7 @@ import subprocess
 import sys
 import sysconfig
 import textwrap
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -21,6 +22,12 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
         check=True,
     )
     (wheel,) = wheel_dir.glob("tailsitter-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        names = set(archive.namelist())
+    for agent in ("hover_ppo", "hover_sac", "transition_ppo"):
+        for name in ("model.zip", "vecnormalize.pkl", "meta.json"):
+            assert f"tailsitter/models/{agent}/{name}" in names, f"{agent}/{name} not in the wheel"
+    assert any(n.endswith(".dist-info/licenses/LICENSE") or n.endswith(".dist-info/LICENSE") for n in names)
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
@@ -42,8 +49,27 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
         obs, info = env.reset(seed=0)
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
         print("OK", obs.shape, tailsitter.__file__)
+        try:
+            import stable_baselines3  # noqa: F401
+        except ImportError:
+            print("no stable-baselines3: shipped agents not loaded")
+        else:  # a shipped agent, by name, from a folder that has no models/ of its own
+            from tailsitter.controllers.registry import make_policy
+            from tailsitter.controllers.sb3_policy import agent_directory
+            assert not pathlib.Path("models").exists()
+            assert agent_directory("hover_ppo").resolve().is_relative_to(pathlib.Path(sys.prefix).resolve())
+            env = gym.make("TailSitter/Hover-v0")
+            policy = make_policy("hover_ppo", env)
+            obs, info = env.reset(seed=0)
+            action, _ = policy.predict(obs)
+            assert action.shape == (2,), action
+            print("AGENT", action.tolist())
         """
     )
     result = subprocess.run([str(python), "-c", script], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("OK (12,)")
+    assert "AGENT" in result.stdout or "no stable-baselines3" in result.stdout
+    help_run = subprocess.run([str(venv / "bin" / "tailsitter-record"), "--help"], cwd=tmp_path, capture_output=True,
+                              text=True)
+    assert help_run.returncode == 0 and "default:" in help_run.stdout, help_run.stderr
