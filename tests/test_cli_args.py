@@ -275,3 +275,23 @@ def test_main_functions_return_exit_codes_and_run_returns_results(tmp_path):
     result = bench.run(["--tasks", "hover", "--baselines", "--agents", "--episodes", "1", "--out",
                         str(tmp_path / "c"), "--no-progress"])
     assert isinstance(result, dict) and result["records"] and not result["interrupted"]
+
+
+# --- units in summaries ---------------------------------------------------------------------------
+
+
+def test_record_summary_of_the_pvtol_airframe_is_in_normalised_units():
+    import gymnasium as gym
+
+    from tailsitter.scripts import cli
+
+    assert cli.unit_system(gym.make("TailSitter/PathFollowing-v0").unwrapped.airframe) == "normalised"
+    assert cli.unit_system(gym.make("TailSitter/Hover-v0").unwrapped.airframe) == "SI"
+    fields = dict(episode=0, seed=0, steps=10, time=0.2, episode_return=1.0, terminated=False, truncated=True,
+                  reason="time limit", is_success=False, final_speed=1.0, final_pitch_deg=90.0, altitude_change=0.1,
+                  distance=0.2, max_thrust_to_weight=1.0, mean_tracking_error=0.01)
+    normalised = record_script.EpisodeSummary(**fields, units="normalised").line()
+    assert "m/s" not in normalised and " m," not in normalised and " s," not in normalised
+    assert "norm." in normalised and "normalised units" in normalised
+    si = record_script.EpisodeSummary(**fields).line()
+    assert "1.00 m/s" in si and "+0.10 m" in si and "0.20 s" in si
