@@ -10,7 +10,40 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from . import native_aero
+from .checks import positive
 from .aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
+
+
+@dataclass(frozen=True)
+class FlightEnvelope:
+    """Leaving it terminates the episode; an episode cannot start outside it.
+
+    Attributes:
+        max_speed: CoM speed [m/s].
+        max_altitude: z [m].
+        max_pitch_rate: |q| [rad/s].
+        max_distance: |x| from the origin [m].
+    """
+
+    max_speed: float
+    max_altitude: float
+    max_pitch_rate: float
+    max_distance: float = 1e5
+
+    def __post_init__(self) -> None:
+        for name, unit in (("max_speed", "m/s"), ("max_altitude", "m"), ("max_pitch_rate", "rad/s"),
+                           ("max_distance", "m")):
+            object.__setattr__(self, name, positive(f"FlightEnvelope.{name}", getattr(self, name), unit))
+
+    def contains(self, x: float, z: float, vx: float, vz: float, q: float) -> bool:
+        """Whether the state is inside (speed, altitude, pitch rate, distance)."""
+        return (
+            vx * vx + vz * vz <= self.max_speed * self.max_speed
+            and z <= self.max_altitude
+            and abs(q) <= self.max_pitch_rate
+            and abs(x) <= self.max_distance
+        )
 
 
 @dataclass(frozen=True)
@@ -40,6 +73,7 @@ class LiftingSurface:
             )
         if not math.isfinite(self.x_ac):
             raise ValueError(f"surface {self.name!r}: x_ac must be finite, got {self.x_ac}")
+        native_aero.native_model(self.coefficients)  # only compiled models fly (ValueError otherwise)
 
 
 @dataclass(frozen=True)
@@ -72,6 +106,7 @@ class Airframe:
         torque_force_coupling [1/m]: Hauser's ε; a pitch torque τ also pushes the body with
             ``ε τ`` along ``-b`` (body z), as in Consolini et al. (1). Zero for real aircraft.
         touchdown_speed [m/s]: ground contact faster than this is a crash.
+        envelope: the flight envelope (leaving it ends the episode).
     """
 
     name: str
@@ -88,6 +123,7 @@ class Airframe:
     propeller_disk_area: float | None = None
     torque_force_coupling: float = 0.0
     touchdown_speed: float = 2.0
+    envelope: FlightEnvelope = FlightEnvelope(max_speed=60.0, max_altitude=2000.0, max_pitch_rate=60.0)
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -105,6 +141,9 @@ class Airframe:
             raise ValueError(f"airframe {self.name!r}: a slipstream area needs propeller_disk_area > 0")
         if not math.isfinite(self.torque_force_coupling):
             raise ValueError(f"airframe {self.name!r}: torque_force_coupling must be finite")
+        if not isinstance(self.envelope, FlightEnvelope):
+            raise ValueError(f"airframe {self.name!r}: envelope must be a FlightEnvelope, got {self.envelope!r}")
+        native_aero.pack_params(self)  # the compiled aerodynamics accept it (ValueError otherwise)
 
     @property
     def weight(self) -> float:
@@ -114,6 +153,19 @@ class Airframe:
     def with_changes(self, **changes) -> "Airframe":
         """A copy with some fields replaced (e.g. for model-mismatch sweeps)."""
         return replace(self, **changes)
+
+    def with_aero_scale(self, scale: float) -> "Airframe":
+        """A copy whose every aerodynamic force (lift, drag, slipstream drag) is ``scale`` times this one's.
+
+        Force is proportional to a surface's area and the slipstream drag to its washed area, so
+        both are scaled; the coefficient models are unchanged.
+        """
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"aero scale must be a positive finite number, got {scale!r}")
+        surfaces = tuple(
+            replace(s, area=s.area * scale, slipstream_area=s.slipstream_area * scale) for s in self.surfaces
+        )
+        return replace(self, surfaces=surfaces)
 
 
 PUCCI = Airframe(
@@ -133,6 +185,7 @@ PUCCI = Airframe(
         tail_span=0.8, tail_chord=0.2, tail_x=-0.7, propeller_radius=0.35, nose_x=0.8,
     ),
     touchdown_speed=2.0,
+    envelope=FlightEnvelope(max_speed=60.0, max_altitude=2000.0, max_pitch_rate=60.0),
     notes="Pucci gives no inertia, thrust or torque limits: I_yy = 1 kg·m² (a 10 kg, 2.2 m span airframe), "
     "thrust up to 3 m g, and ±500 N·m: the inner rate loop following the ~12 rad/s pitch-rate burst that the "
     "thrust-direction controller commands when the equilibrium orientation jumps needs ~300 N·m (measured; "
@@ -163,6 +216,7 @@ CASAU = Airframe(
         tail_span=0.4, tail_chord=0.144, tail_x=-0.56, propeller_radius=0.115, nose_x=0.35,
     ),
     touchdown_speed=1.5,
+    envelope=FlightEnvelope(max_speed=40.0, max_altitude=1000.0, max_pitch_rate=60.0),
     notes="The wing's aerodynamic centre is at the CoM (Casau puts the aerodynamic moment on the tail only). "
     "The pitch-torque action is the elevator moment (Casau's 'torque as input'); the stabiliser's own lift "
     "and drag at α act at x_ac,hs with their moment. Thrust up to 2.5 m g and ±4 N·m are our choices: the level trim alone needs 1.47 N·m "
@@ -188,6 +242,7 @@ PVTOL = Airframe(
         tail_span=0.0, tail_chord=0.0, tail_x=0.0, propeller_radius=0.12, nose_x=0.12,
     ),
     touchdown_speed=0.5,
+    envelope=FlightEnvelope(max_speed=20.0, max_altitude=200.0, max_pitch_rate=60.0, max_distance=1e4),
     notes="Normalised units throughout (g = 1). Thrust is reversible: Consolini's virtual constraint needs "
     "u1 down to about -24 on the Cassini oval (roll up to 143°) and up to 86 on the spline, torque up to "
     "~99 (measured); the bounds [-40, 120] and ±120 leave margin.",

@@ -9,28 +9,56 @@ index  action                              bounds              unit
 1      pitch torque, nose-up positive      [-τ_max, τ_max]     N·m
 =====  ==================================  ==================  =========
 
-Wrong shape, NaN or inf raise ``ValueError``; finite values outside the bounds are clipped and
-``info["action_clipped"]`` says so. Observation: :mod:`.layout` (state block) + the task block.
+Wrong shape, NaN or inf raise ``ValueError``, a non-numeric action ``TypeError``; finite values
+outside the bounds are clipped and ``info["action_clipped"]`` says so. Observation:
+:mod:`.layout` (state block) + the task block.
 
-One ``step``: validate -> clip -> ``frame_skip`` substeps of (``mj_step1`` -> aerodynamics ->
-``xfrc_applied`` -> ``mj_step2``) -> measured state (sensor noise) -> observation, reward terms
-(their sum is the reward), termination (crash, flight envelope, divergence), truncation at the
-task's duration.
+One ``step``: validate -> clip -> one ``mj_step`` of ``frame_skip`` substeps, the compiled
+aerodynamics inside every integrator stage -> measured state (sensor noise) -> observation,
+reward terms (their sum is the reward), termination (crash, flight envelope, divergence),
+truncation at the task's duration.
+
+``info`` keys (every step, also at reset):
+
+==================  ====================================================================  ========
+key                 meaning                                                               unit
+==================  ====================================================================  ========
+time                simulation time                                                       s
+thrust_cmd          commanded thrust (before clipping)                                    N
+torque_cmd          commanded pitch torque (before clipping)                              N·m
+thrust, torque      applied thrust and torque                                             N, N·m
+action_clipped      the command was outside the bounds                                    bool
+wind                wind at the aircraft (wx, wz), world frame                            m/s
+alpha               main wing's angle of attack                                           rad
+airspeed            main wing's air-relative speed                                        m/s
+lift, drag          main wing's lift and drag magnitudes                                  N
+reward_terms        the named terms whose sum is the reward                               -
+tracking_error      the task's scalar tracking error                                      task's
+crashed             ground contact faster than the touch-down speed in this step          bool
+out_of_envelope     left the flight envelope (speed, altitude, pitch rate, distance)     bool
+diverged            the simulation diverged (physical quantities are then NaN)            bool
+is_success          the task is achieved at this instant                                  bool
+==================  ====================================================================  ========
+
+(The ``pvtol`` airframe is Hauser's normalised PVTOL: its quantities are in normalised units.)
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
+import numbers
+import warnings
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from .airframes import Airframe, get_airframe
-from .frames import wrap_angle
+from .airframes import Airframe, FlightEnvelope, get_airframe
+from .checks import positive, positive_int, real
 from .layout import ObservationLayout
+from .model import INTEGRATORS
+from .sensors import SensorNoise, make_sensor_noise
 from .sim import STATE_KEYS, Simulator
 from .tasks import make_task
 from .wind import make_wind
@@ -38,68 +66,19 @@ from .wind import make_wind
 DEFAULT_AIRFRAME = {"hover": "casau", "transition": "pucci", "recovery": "casau", "path_following": "pvtol"}
 """The airframe each task flies when ``airframe`` is not given (each paper's scenario)."""
 
+DEFAULT_CONTROL_DT = 0.02
+"""Control period [s] when neither ``control_dt`` nor ``frame_skip`` is given."""
 
-@dataclass(frozen=True)
-class SensorNoise:
-    """Zero-mean white Gaussian noise on the measured state (standard deviations).
-
-    ``position`` [m], ``velocity`` [m/s] (each world component), ``pitch`` [rad], ``pitch_rate`` [rad/s].
-    """
-
-    position: float = 0.0
-    velocity: float = 0.0
-    pitch: float = 0.0
-    pitch_rate: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("position", "velocity", "pitch", "pitch_rate"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"sensor noise {name} must be a finite standard deviation >= 0, got {value}")
-
-    @property
-    def is_zero(self) -> bool:
-        return self.position == self.velocity == self.pitch == self.pitch_rate == 0.0
+MAX_DEFAULT_PHYSICS_DT = {"RK4": 0.005, "Euler": 0.002, "implicitfast": 0.002, "implicit": 0.002}
+"""Largest physics step [s] chosen by default per integrator (the step is the largest that divides
+the control period and is at most this): RK4 at 5 ms errs below 3e-6 of the distance flown over
+5 s open loop, semi-implicit Euler at 2 ms 3e-3 (``scripts/bench_integrators.py``)."""
 
 
-SENSOR_NOISE_PRESETS = {
-    # Casau et al., Section VII-A: velocity 0.1 m/s, attitude 0.1 deg, angular velocity 0.05 deg/s.
-    "casau": SensorNoise(velocity=0.1, pitch=math.radians(0.1), pitch_rate=math.radians(0.05)),
-}
-
-
-def make_sensor_noise(spec) -> SensorNoise | None:
-    """``None`` | ``"casau"`` | dict of :class:`SensorNoise` fields | a :class:`SensorNoise`."""
-    if spec is None:
-        return None
-    if isinstance(spec, SensorNoise):
-        return None if spec.is_zero else spec
-    if isinstance(spec, str):
-        if spec not in SENSOR_NOISE_PRESETS:
-            raise ValueError(f"unknown sensor_noise preset {spec!r}; expected one of {sorted(SENSOR_NOISE_PRESETS)}")
-        return SENSOR_NOISE_PRESETS[spec]
-    if isinstance(spec, dict):
-        known = {"position", "velocity", "pitch", "pitch_rate"}
-        if set(spec) - known:
-            raise ValueError(f"unknown sensor_noise keys {sorted(set(spec) - known)}; expected some of {sorted(known)}")
-        return make_sensor_noise(SensorNoise(**{k: float(v) for k, v in spec.items()}))
-    raise ValueError(f"sensor_noise must be None, a preset name, a dict or a SensorNoise, got {spec!r}")
-
-
-@dataclass(frozen=True)
-class FlightEnvelope:
-    """Leaving it terminates the episode. Speeds [m/s], altitude [m], pitch rate [rad/s]."""
-
-    max_speed: float
-    max_altitude: float
-    max_pitch_rate: float
-
-
-_ENVELOPES = {
-    "pucci": FlightEnvelope(max_speed=60.0, max_altitude=2000.0, max_pitch_rate=60.0),
-    "casau": FlightEnvelope(max_speed=40.0, max_altitude=1000.0, max_pitch_rate=60.0),
-    "pvtol": FlightEnvelope(max_speed=20.0, max_altitude=200.0, max_pitch_rate=60.0),
-}
+def default_physics_dt(control_dt: float, integrator: str) -> float:
+    """The largest step [s] that divides ``control_dt`` and is at most the integrator's default."""
+    substeps = math.ceil(control_dt / MAX_DEFAULT_PHYSICS_DT[integrator] - 1e-9)
+    return control_dt / substeps
 
 
 class TailSitterEnv(gym.Env):
@@ -111,13 +90,17 @@ class TailSitterEnv(gym.Env):
         wind: ``"default"`` (the task's: light Dryden turbulence for hover, calm otherwise),
             ``None``/``"calm"``, a preset name, a dict spec or a wind model (:mod:`.wind`).
         sensor_noise: ``None``, ``"casau"``, a dict or a :class:`SensorNoise`.
-        control_dt: control period [s] (default 0.02 s); physics_dt: MuJoCo timestep [s]
-            (control_dt must be an integer multiple of it).
-        frame_skip: physics substeps per control step, the Gymnasium-MuJoCo way of setting the
-            control period (``control_dt = frame_skip * physics_dt``); give it or ``control_dt``.
-        render_mode: ``None`` or ``"rgb_array"`` (off-screen, chase camera).
-        envelope: a :class:`FlightEnvelope` (default per airframe).
-        crash_penalty: reward term added once when the episode terminates by a failure.
+        control_dt: control period [s] (default 0.02 s).
+        frame_skip: physics substeps per control step (``control_dt = frame_skip * physics_dt``);
+            give it or ``control_dt``.
+        physics_dt: MuJoCo timestep [s]; default: the largest step that divides the control period
+            and is at most 5 ms for RK4 (2 ms for the others).
+        integrator: ``"RK4"`` (default), ``"Euler"``, ``"implicitfast"`` or ``"implicit"``.
+        turbulence: the sampled wind (Dryden) between control steps: ``"linear"`` (default) or ``"hold"``.
+        render_mode: ``None`` or ``"rgb_array"`` (off-screen); width, height [pixels]; camera: a
+            camera of the model (``"chase"``, ``"side"``).
+        envelope: a :class:`FlightEnvelope` (default: the airframe's).
+        crash_penalty: reward term added once when the episode terminates by a failure (>= 0).
         **task_options: fields of the task's config dataclass (e.g. ``target_speed``, ``path``).
     """
 
@@ -130,8 +113,10 @@ class TailSitterEnv(gym.Env):
         wind: Any = "default",
         sensor_noise: Any = None,
         control_dt: float | None = None,
-        physics_dt: float = 0.002,
+        physics_dt: float | None = None,
         frame_skip: int | None = None,
+        integrator: str = "RK4",
+        turbulence: str = "linear",
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -142,35 +127,31 @@ class TailSitterEnv(gym.Env):
     ):
         if task not in DEFAULT_AIRFRAME:
             raise ValueError(f"unknown task {task!r}; expected one of {sorted(DEFAULT_AIRFRAME)}")
-        if render_mode not in (None, "rgb_array"):
+        if render_mode is not None and render_mode != "rgb_array":
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if frame_skip is not None:
-            if isinstance(frame_skip, bool) or not isinstance(frame_skip, int | np.integer) or frame_skip < 1:
-                raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
-            if control_dt is not None and abs(control_dt - frame_skip * physics_dt) > 1e-12:
-                raise ValueError(
-                    f"give frame_skip or control_dt, not both inconsistent: {frame_skip} x {physics_dt} s != {control_dt} s"
-                )
-            control_dt = frame_skip * physics_dt
-        elif control_dt is None:
-            control_dt = 0.02
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"unknown integrator {integrator!r}; expected one of {sorted(INTEGRATORS)}")
+        control_dt, physics_dt = self._periods(control_dt, physics_dt, frame_skip, integrator)
         self.airframe = get_airframe(airframe if airframe is not None else DEFAULT_AIRFRAME[task])
         self.task = make_task(task, self.airframe, **task_options)
         # a private copy: one wind model instance given to several envs (vector envs) must not be shared
         self.wind = copy.deepcopy(
-            make_wind(self.task.default_wind if isinstance(wind, str) and wind == "default" else wind, dt=physics_dt)
+            make_wind(self.task.default_wind if isinstance(wind, str) and wind == "default" else wind, dt=control_dt)
         )
-        self.sensor_noise = make_sensor_noise(sensor_noise)
-        self.sim = Simulator(self.airframe, self.wind, physics_dt, control_dt)
+        self.sensor_noise: SensorNoise | None = make_sensor_noise(sensor_noise)
         if envelope is not None and not isinstance(envelope, FlightEnvelope):
             raise ValueError(f"envelope must be a FlightEnvelope, got {envelope!r}")
-        self.envelope = envelope or _ENVELOPES.get(self.airframe.name, _ENVELOPES["pucci"])
-        self.crash_penalty = float(crash_penalty)
+        self.envelope = envelope or self.airframe.envelope
+        self.crash_penalty = real("crash_penalty", crash_penalty)
         if not (math.isfinite(self.crash_penalty) and self.crash_penalty >= 0):
             raise ValueError(f"crash_penalty must be a finite number >= 0, got {crash_penalty!r}")
+        self.sim = Simulator(self.airframe, self.wind, physics_dt, control_dt, integrator, turbulence)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.sim.control_dt)}
-        self._render_size = (int(width), int(height))
+        self._render_size = (positive_int("width", width), positive_int("height", height))
+        cameras = [self.sim.model.camera(i).name for i in range(self.sim.model.ncam)]
+        if camera not in cameras:
+            raise ValueError(f"unknown camera {camera!r}; this model has {cameras}")
         self._camera = camera
         self._renderer = None
 
@@ -185,17 +166,39 @@ class TailSitterEnv(gym.Env):
         low32 = np.where(low32 < self._action_low, np.nextafter(low32, np.float32(np.inf)), low32)
         high32 = np.where(high32 > self._action_high, np.nextafter(high32, np.float32(-np.inf)), high32)
         self.action_space = gym.spaces.Box(low32, high32, dtype=np.float32)
-        self._thrust_bounds = (float(a.thrust_min), float(a.thrust_max))
+        self._thrust_min, self._thrust_max = float(a.thrust_min), float(a.thrust_max)
         self._torque_max = float(a.torque_max)
-        self._action_mid = 0.5 * (self._action_low + self._action_high)
-        self._action_half = 0.5 * (self._action_high - self._action_low)
-        # normalised action of the hover thrust (zero torque), the reference of the effort term
-        self._hover_normalised = ((min(a.weight, a.thrust_max) - self._action_mid[0]) / self._action_half[0], 0.0)
+        self._thrust_mid = 0.5 * (a.thrust_min + a.thrust_max)
+        self._thrust_half = 0.5 * (a.thrust_max - a.thrust_min)
+        # normalised thrust of hover (zero torque), the reference of the effort term
+        self._hover_normalised = (min(a.weight, a.thrust_max) - self._thrust_mid) / self._thrust_half
         self._max_steps = int(math.ceil(self.task.duration / self.sim.control_dt - 1e-9))
         self._noise_rng = np.random.default_rng()
         self._steps = 0
-        self._diverged = False
+        self._terminated = False
         self._last_obs: np.ndarray | None = None
+
+    @staticmethod
+    def _periods(control_dt, physics_dt, frame_skip, integrator) -> tuple[float, float]:
+        """(control_dt, physics_dt) [s] from the three ways of giving them."""
+        if control_dt is not None:
+            control_dt = positive("control_dt", control_dt, "s")
+        if physics_dt is not None:
+            physics_dt = positive("physics_dt", physics_dt, "s")
+        if frame_skip is not None:
+            frame_skip = positive_int("frame_skip", frame_skip)
+            if physics_dt is None:
+                physics_dt = (control_dt / frame_skip) if control_dt is not None else MAX_DEFAULT_PHYSICS_DT[integrator]
+            if control_dt is not None and abs(control_dt - frame_skip * physics_dt) > 1e-12:
+                raise ValueError(
+                    f"give frame_skip or control_dt, not both inconsistent: {frame_skip} x {physics_dt} s != {control_dt} s"
+                )
+            return frame_skip * physics_dt, physics_dt
+        if control_dt is None:
+            control_dt = DEFAULT_CONTROL_DT
+        if physics_dt is None:
+            physics_dt = default_physics_dt(control_dt, integrator)
+        return control_dt, physics_dt
 
     # --- properties ------------------------------------------------------------------------
 
@@ -211,69 +214,100 @@ class TailSitterEnv(gym.Env):
 
     @property
     def time(self) -> float:
+        """Simulation time [s]."""
         return self.sim.time
 
     # --- Gymnasium API ---------------------------------------------------------------------
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        wind_seed, noise_seed = self.np_random.integers(0, 2**63 - 1, size=2)
-        options = dict(options or {})
+    def _initial_state(self, options: dict | None) -> dict[str, float] | None:
+        """The initial state given in ``options`` (checked), or None for the task's sampled one."""
+        if options is None:
+            return None
+        if not isinstance(options, dict):
+            raise TypeError(f"options must be a dict or None, got {options!r}")
         unknown = set(options) - {"state"}
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; expected 'state'")
-        state = self.task.sample_initial_state(self.np_random)
-        if "state" in options:
-            if not isinstance(options["state"], dict):
-                raise ValueError(f"options['state'] must be a dict with some of {STATE_KEYS}, got {options['state']!r}")
-            given = dict(options["state"])
-            bad = set(given) - set(STATE_KEYS)
-            if bad:
-                raise ValueError(f"unknown state key(s) {sorted(bad)}; expected some of {STATE_KEYS}")
-            state = {**self.task.default_state(), **{k: float(v) for k, v in given.items()}}
+        if "state" not in options:
+            return None
+        given = options["state"]
+        if not isinstance(given, dict):
+            raise ValueError(f"options['state'] must be a dict with some of {STATE_KEYS}, got {given!r}")
+        bad = set(given) - set(STATE_KEYS)
+        if bad:
+            raise ValueError(f"unknown state key(s) {sorted(bad)}; expected some of {STATE_KEYS}")
+        for key, value in given.items():
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise TypeError(f"options['state'][{key!r}] must be a real number, got {value!r}")
+        return {**self.task.default_state(), **{k: float(v) for k, v in given.items()}}
+
+    def _check_start(self, state: dict[str, float]) -> None:
+        values = Simulator.check_state(state)
+        x, z, _, vx, vz, q = values
+        if not self.envelope.contains(x, z, vx, vz, q):
+            raise ValueError(f"initial state {dict(zip(STATE_KEYS, values))} is outside the flight envelope {self.envelope}")
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        # everything is checked before anything changes: a failed reset leaves the env as it was
+        given = self._initial_state(options)
+        if given is not None:
+            self._check_start(given)
+        super().reset(seed=seed)
+        wind_seed, noise_seed = self.np_random.integers(0, 2**63 - 1, size=2)
+        state = given if given is not None else self.task.sample_initial_state(self.np_random)
+        if given is None:
+            self._check_start(state)
         self.sim.reset(state, np.random.default_rng(int(wind_seed)))
         self._noise_rng = np.random.default_rng(int(noise_seed))
         true_state = self.sim.state_tuple()
         self.task.reset(true_state)
         self._steps = 0
-        self._diverged = False
+        self._terminated = False
         obs = self._observation(true_state)
+        if not np.all(np.isfinite(obs)):
+            raise ValueError(f"the initial observation is not finite at state {true_state}")
         self._last_obs = obs
-        return obs.copy(), self._info(true_state, (0.0, 0.0), (0.0, 0.0), False, {}, False, False)
+        return obs.copy(), self._info(true_state, 0.0, 0.0, 0.0, 0.0, False, {}, False, False)
 
     def step(self, action):
-        if self._diverged:
-            raise RuntimeError("the simulation diverged in the last step; call reset() before stepping again")
+        if self._last_obs is None:
+            raise RuntimeError("call reset() before step()")
+        if self._terminated:
+            raise RuntimeError(
+                "the episode has terminated (crash, flight envelope or divergence); call reset() before stepping again"
+            )
         thrust_cmd, torque_cmd = self._validate_action(action)
-        thrust = min(max(thrust_cmd, self._thrust_bounds[0]), self._thrust_bounds[1])
+        thrust = min(max(thrust_cmd, self._thrust_min), self._thrust_max)
         torque = min(max(torque_cmd, -self._torque_max), self._torque_max)
         clipped = thrust != thrust_cmd or torque != torque_cmd
-        command, applied = (thrust_cmd, torque_cmd), (thrust, torque)
 
-        ok = self.sim.step(thrust, torque)
+        sim = self.sim
+        ok = sim.step(thrust, torque)
         self._steps += 1
-        state = self.sim.state_tuple()
-        if not ok or not all(math.isfinite(v) for v in state):
-            return self._diverged_step(command, applied, clipped)
-        if hasattr(self.task, "advance"):
-            self.task.advance(state)
+        state = sim.state_tuple()
+        if not ok or not math.isfinite(sum(state)):
+            return self._diverged_step(thrust_cmd, torque_cmd, thrust, torque, clipped, warn=ok)
+        task = self.task
+        task.advance(state)
 
-        t = self.sim.time
-        # a crash: ground contact, at any substep of this step, faster than the touch-down speed
-        crashed = self.sim.contact_speed > self.airframe.touchdown_speed
-        out_of_envelope = self._out_of_envelope(state)
+        t = sim.time
+        # a crash: ground contact, at any force evaluation of this step, faster than the touch-down speed
+        crashed = sim.contact_speed > self.airframe.touchdown_speed
+        out_of_envelope = not self.envelope.contains(state.x, state.z, state.vx, state.vz, state.q)
         terminated = crashed or out_of_envelope
         truncated = (not terminated) and self._steps >= self._max_steps
 
-        u0 = (thrust - self._action_mid[0]) / self._action_half[0] - self._hover_normalised[0]
-        u1 = torque / self._action_half[1]
-        terms = self.task.reward_terms(t, state, u0 * u0 + u1 * u1)
+        u0 = (thrust - self._thrust_mid) / self._thrust_half - self._hover_normalised
+        u1 = torque / self._torque_max
+        terms = task.reward_terms(t, state, u0 * u0 + u1 * u1)
         terms["crash"] = -self.crash_penalty if terminated else 0.0
-        reward = float(sum(terms.values()))
         obs = self._observation(state)
+        if not math.isfinite(obs.sum()):
+            return self._diverged_step(thrust_cmd, torque_cmd, thrust, torque, clipped, warn=True)
+        self._terminated = terminated
         self._last_obs = obs
-        info = self._info(state, command, applied, clipped, terms, crashed, out_of_envelope)
-        return obs.copy(), reward, terminated, truncated, info
+        info = self._info(state, thrust_cmd, torque_cmd, thrust, torque, clipped, terms, crashed, out_of_envelope)
+        return obs.copy(), float(sum(terms.values())), terminated, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -289,95 +323,90 @@ class TailSitterEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # a GL context cannot be copied; a copy renders with its own
+        return state
+
     # --- helpers ---------------------------------------------------------------------------
 
     @staticmethod
     def _validate_action(action) -> tuple[float, float]:
-        try:
-            command = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be numeric [thrust (N), torque (N·m)], got {action!r}") from None
-        if command.shape != (2,):
-            raise ValueError(f"action must have shape (2,) = [thrust (N), torque (N·m)], got shape {command.shape}")
-        thrust, torque = command.tolist()
+        if isinstance(action, np.ndarray) and action.dtype.kind == "f" and action.shape == (2,):
+            thrust, torque = action.tolist()  # the common case, fast
+        else:
+            try:
+                command = np.asarray(action)
+            except (TypeError, ValueError, OverflowError):
+                raise TypeError(f"action must be 2 real numbers [thrust (N), torque (N·m)], got {action!r}") from None
+            if command.dtype.kind not in "biuf" or command.dtype.kind == "b":
+                raise TypeError(
+                    f"action must be 2 real numbers [thrust (N), torque (N·m)], got {action!r} (dtype {command.dtype})"
+                )
+            if command.shape != (2,):
+                raise ValueError(f"action must have shape (2,) = [thrust (N), torque (N·m)], got shape {command.shape}")
+            thrust, torque = command.astype(np.float64).tolist()
         if not (math.isfinite(thrust) and math.isfinite(torque)):
             raise ValueError(f"action must be finite [thrust (N), torque (N·m)], got {[thrust, torque]}")
         return thrust, torque
 
-    def _measured_state(self, state):
-        noise = self.sensor_noise
-        if noise is None:
-            return state
-        n = self._noise_rng.standard_normal(6)
-        x, z, th, vx, vz, q = state
-        return (
-            x + noise.position * n[0],
-            z + noise.position * n[1],
-            wrap_angle(th + noise.pitch * n[2]),
-            vx + noise.velocity * n[3],
-            vz + noise.velocity * n[4],
-            q + noise.pitch_rate * n[5],
-        )
-
     def _observation(self, state) -> np.ndarray:
-        measured = self._measured_state(state)
+        noise = self.sensor_noise
+        measured = state if noise is None else noise.apply(state, self._noise_rng.standard_normal(6).tolist())
         x, z, th, vx, vz, q = measured
         block = self.task.observation(self.sim.time, measured)
         return np.array([x, z, math.cos(th), math.sin(th), vx, vz, q, *block], dtype=np.float64)
 
-    def _out_of_envelope(self, state) -> bool:
-        e = self.envelope
-        return (
-            math.hypot(state[3], state[4]) > e.max_speed
-            or state[1] > e.max_altitude
-            or abs(state[5]) > e.max_pitch_rate
-        )
-
-    def _info(self, state, command, applied, clipped, terms, crashed, out_of_envelope) -> dict:
+    def _info(self, state, thrust_cmd, torque_cmd, thrust, torque, clipped, terms, crashed, out_of_envelope) -> dict:
         t = self.sim.time
-        wx, wz = self.sim.wind_velocity()
-        info = {
+        alpha, airspeed, lift, drag = self.sim.wing()
+        if not self.airframe.surfaces:  # no surfaces: the CoM's α and airspeed
+            wx, wz = self.sim.wind_velocity()
+            vx, vz = state[3] - wx, state[4] - wz
+            airspeed = math.hypot(vx, vz)
+            alpha = (state[2] - math.atan2(vz, vx) + math.pi) % (2 * math.pi) - math.pi if airspeed else 0.0
+        return {
             "time": t,
-            "thrust_cmd": command[0],
-            "torque_cmd": command[1],
-            "thrust": applied[0],
-            "torque": applied[1],
+            "thrust_cmd": thrust_cmd,
+            "torque_cmd": torque_cmd,
+            "thrust": thrust,
+            "torque": torque,
             "action_clipped": clipped,
-            "wind": (wx, wz),
+            "wind": self.sim.wind_velocity(),
             "reward_terms": terms,
             "tracking_error": self.task.tracking_error(t, state),
             "crashed": crashed,
             "out_of_envelope": out_of_envelope,
             "diverged": False,
             "is_success": self.task.is_success(t, state),
+            "alpha": alpha,
+            "airspeed": airspeed,
+            "lift": lift,
+            "drag": drag,
         }
-        surfaces = self.sim.surface_forces(count=1)
-        if surfaces:
-            wing = surfaces[0]
-            info["alpha"] = wing.alpha
-            info["airspeed"] = wing.airspeed
-            info["lift"] = math.hypot(*wing.lift)
-            info["drag"] = math.hypot(*wing.drag)
-        else:
-            vx, vz = state[3] - wx, state[4] - wz
-            info["alpha"] = wrap_angle(state[2] - math.atan2(vz, vx)) if (vx or vz) else 0.0
-            info["airspeed"] = math.hypot(vx, vz)
-            info["lift"] = info["drag"] = 0.0
-        return info
 
-    def _diverged_step(self, command, applied, clipped):
+    def _diverged_step(self, thrust_cmd, torque_cmd, thrust, torque, clipped, warn: bool):
         """The step in which the simulation diverged: last finite observation, every info key
-        (physical quantities NaN), terminated with ``info["diverged"] = True``."""
-        self._diverged = True
+        (physical quantities NaN), terminated with ``info["diverged"] = True``. (MuJoCo's own
+        divergence warnings reach Python's ``warnings`` through the simulator; ``warn`` adds one
+        for a non-finite state or observation that MuJoCo did not flag.)"""
+        self._terminated = True
+        if warn:
+            warnings.warn(
+                f"tailsitter: non-finite state or observation at t = {self.sim.time:.4f} s; "
+                "the episode ends with info['diverged'] = True",
+                RuntimeWarning,
+                stacklevel=3,
+            )
         obs = self._last_obs.copy()
         terms = {"crash": -self.crash_penalty}
         nan = math.nan
         info = {
             "time": self.sim.time,
-            "thrust_cmd": command[0],
-            "torque_cmd": command[1],
-            "thrust": applied[0],
-            "torque": applied[1],
+            "thrust_cmd": thrust_cmd,
+            "torque_cmd": torque_cmd,
+            "thrust": thrust,
+            "torque": torque,
             "action_clipped": clipped,
             "wind": (nan, nan),
             "reward_terms": terms,

@@ -1,8 +1,10 @@
 """Build the MuJoCo model of an airframe from the one MJCF template in ``assets/``.
 
 ``mujoco.MjSpec`` sets the mass and inertia of the aircraft body exactly to the preset's, the
-gravity, the physics timestep, the torque-force coupling, and adds the visual and collision
-geometry (fuselage, wing, stabiliser, fin, propeller) scaled from :class:`Geometry`.
+gravity, the integrator and physics timestep, the torque-force coupling, attaches the compiled
+aerodynamics (the engine plugin ``tailsitter.aero``, configured with the airframe's parameters)
+to the aircraft body, and adds the visual and collision geometry (fuselage, wing, stabiliser,
+fin, propeller) scaled from :class:`Geometry`.
 """
 
 from __future__ import annotations
@@ -12,9 +14,18 @@ from importlib import resources
 
 import mujoco
 
+from . import native_aero
 from .airframes import Airframe
 
 TEMPLATE = "tailsitter.xml"
+
+INTEGRATORS = {
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+}
+"""MuJoCo integrators by name (MJCF spelling)."""
 
 
 def template_xml() -> str:
@@ -40,12 +51,36 @@ def _add_geom(body, name, gtype, size, pos, material, collide, euler=None, fromt
     return geom
 
 
-def build_spec(airframe: Airframe, physics_dt: float) -> mujoco.MjSpec:
-    """MjSpec of the world with ``airframe``, integrated with semi-implicit Euler at ``physics_dt`` [s]."""
-    if not (math.isfinite(physics_dt) and physics_dt > 0):
-        raise ValueError(f"physics_dt must be a positive number of seconds, got {physics_dt}")
+def attach_aerodynamics(spec: mujoco.MjSpec, body: mujoco.MjsBody, airframe: Airframe,
+                        thrust_actuator: str = "", torque_actuator: str = "") -> mujoco.MjsPlugin:
+    """Attach an instance of the compiled aerodynamics plugin, configured for ``airframe``, to ``body``.
+
+    With actuator names, thrust and torque come from those actuators (the plugin reads the thrust
+    for the slipstream); without, the plugin applies the ``thrust`` and ``torque`` of its state.
+    """
+    spec.activate_plugin(native_aero.PLUGIN_NAME)  # idempotent
+    plugin = spec.add_plugin(name=f"aero_{body.name}", plugin_name=native_aero.PLUGIN_NAME, active=True)
+    plugin.config = {
+        "params": native_aero.params_text(native_aero.pack_params(airframe)),
+        "thrust_actuator": thrust_actuator,
+        "torque_actuator": torque_actuator,
+    }
+    body.plugin = plugin
+    body.plugin.active = True
+    return plugin
+
+
+def build_spec(airframe: Airframe, physics_dt: float, integrator: str = "RK4") -> mujoco.MjSpec:
+    """MjSpec of the world with ``airframe``, integrated with ``integrator`` at ``physics_dt`` [s]."""
+    if isinstance(physics_dt, bool) or not isinstance(physics_dt, (int, float)) or not (
+        math.isfinite(physics_dt) and physics_dt > 0
+    ):
+        raise ValueError(f"physics_dt must be a positive number of seconds, got {physics_dt!r}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"unknown integrator {integrator!r}; expected one of {sorted(INTEGRATORS)}")
     spec = mujoco.MjSpec.from_string(template_xml())
     spec.option.timestep = physics_dt
+    spec.option.integrator = INTEGRATORS[integrator]
     # No silent reset to qpos0 on a bad state: the simulator detects the divergence itself (from
     # MuJoCo's warning counters) and the env ends the episode, with time and state untouched.
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
@@ -80,6 +115,7 @@ def build_spec(airframe: Airframe, physics_dt: float) -> mujoco.MjSpec:
                   [fus_back, y * 0.35 * g.wing_span, 0], "airframe", True)
     spec.site("propeller").pos = [g.nose_x, 0, 0]
     spec.actuator("torque").gear = [0, 0, -airframe.torque_force_coupling, 0, -1, 0]
+    attach_aerodynamics(spec, body, airframe, thrust_actuator="thrust", torque_actuator="torque")
     # Scale the chase camera to the aircraft.
     scale = max(g.wing_span, g.fuselage_length)
     spec.camera("chase").pos = [0, -6.0 * scale, 0.7 * scale]
@@ -87,6 +123,6 @@ def build_spec(airframe: Airframe, physics_dt: float) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(airframe: Airframe, physics_dt: float) -> mujoco.MjModel:
+def build_model(airframe: Airframe, physics_dt: float, integrator: str = "RK4") -> mujoco.MjModel:
     """Compiled MjModel for ``airframe`` (see :func:`build_spec`)."""
-    return build_spec(airframe, physics_dt).compile()
+    return build_spec(airframe, physics_dt, integrator).compile()

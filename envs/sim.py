@@ -1,28 +1,40 @@
-"""The MuJoCo adapter: state in, aerodynamic forces out, the substep loop.
+"""The MuJoCo adapter: one aircraft, its wind, and ``mj_step`` over a control period.
 
-Every physics substep runs ``mj_step1`` (kinematics at the current state) -> aerodynamic forces
-of each lifting surface from the fresh state and the wind -> wrench about the centre of mass
-written to ``xfrc_applied`` -> ``mj_step2`` (forces, acceleration, semi-implicit Euler). So the
-aerodynamics are recomputed before every substep, not held over a control period as
-``MujocoEnv.do_simulation`` would, and without an extra ``mj_forward``.
+The aerodynamics run compiled inside MuJoCo's step (the engine plugin ``tailsitter.aero``,
+``envs/native/``), at every integrator stage: one ``mujoco.mj_step(model, data, frame_skip)``
+per control step, no Python per substep. Python writes the inputs between control steps (thrust
+and torque into ``ctrl``; the wind into the plugin's state) and reads the outputs after (state,
+the peak CoM speed in ground contact, and the aerodynamic state the plugin computed at the
+final state).
 
-Thrust and pitch torque are MuJoCo actuators (``ctrl``), held constant over a control period.
-Frames: :mod:`tailsitter.envs.frames`.
+Wind (:class:`tailsitter.envs.wind.PluginWind`): constants and one-cosine gusts are exact
+functions of time in the compiled code; the sampled part (Dryden turbulence) is evaluated once
+per control step and interpolated linearly across the step (``turbulence="linear"``, default)
+or held (``"hold"``).
+
+Frames: :mod:`tailsitter.envs.frames`. Units SI.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import warnings
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
+from . import native_aero
 from .airframes import Airframe
 from .frames import wrap_angle
 from .model import build_model
+from .native_aero import Slots
+from .wind import PluginWind, WindModel
+from .wrench import SurfaceState, surface_states
 
 STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")
+
+TURBULENCE_MODES = ("linear", "hold")
 
 _BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -30,63 +42,86 @@ _BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
 
+SurfaceForces = SurfaceState  # the name the viewers use
 
-@dataclass(frozen=True)
-class SurfaceForces:
-    """Aerodynamic state of one surface at one instant (world frame, SI)."""
 
-    name: str
-    point: tuple[float, float]
-    alpha: float
-    airspeed: float
-    lift: tuple[float, float]
-    drag: tuple[float, float]
+class State(NamedTuple):
+    """The planar state, project frame: positions [m], pitch [rad] (wrapped to [-π, π)), world
+    velocities [m/s], pitch rate [rad/s]."""
+
+    x: float
+    z: float
+    theta: float
+    vx: float
+    vz: float
+    q: float
+
+
+def frame_skip_for(control_dt: float, physics_dt: float) -> int:
+    """Substeps per control step; ``ValueError`` unless control_dt is an integer multiple of physics_dt."""
+    ratio = control_dt / physics_dt
+    frame_skip = int(round(ratio))
+    if frame_skip < 1 or abs(ratio - frame_skip) > 1e-9 * max(1.0, ratio):
+        raise ValueError(f"control_dt ({control_dt} s) must be an integer multiple of physics_dt ({physics_dt} s)")
+    return frame_skip
 
 
 class Simulator:
-    """One tail-sitter in MuJoCo, stepped at ``physics_dt`` with aerodynamics every substep.
+    """One tail-sitter in MuJoCo, stepped ``frame_skip`` substeps of ``physics_dt`` per control step.
 
     Args:
         airframe: the aircraft.
-        wind: a wind model with ``is_constant``, ``reset(rng)``, ``velocity(t, x, z)``.
+        wind: a :class:`tailsitter.envs.wind.WindModel`.
         physics_dt: MuJoCo timestep [s].
-        control_dt: control period [s]; must be an integer multiple of ``physics_dt``.
+        control_dt: control period [s]; an integer multiple of ``physics_dt``.
+        integrator: MuJoCo integrator (``"RK4"``, ``"Euler"``, ``"implicitfast"``, ``"implicit"``).
+        turbulence: ``"linear"`` or ``"hold"``: the sampled wind between control steps.
     """
 
-    def __init__(self, airframe: Airframe, wind, physics_dt: float, control_dt: float):
-        if not (math.isfinite(control_dt) and control_dt > 0):
-            raise ValueError(f"control_dt must be a positive number of seconds, got {control_dt}")
-        self.model = build_model(airframe, physics_dt)
-        ratio = control_dt / physics_dt
-        self.frame_skip = int(round(ratio))
-        if self.frame_skip < 1 or abs(ratio - self.frame_skip) > 1e-9 * max(1.0, ratio):
-            raise ValueError(
-                f"control_dt ({control_dt} s) must be an integer multiple of physics_dt ({physics_dt} s)"
-            )
+    def __init__(self, airframe: Airframe, wind: WindModel, physics_dt: float, control_dt: float,
+                 integrator: str = "RK4", turbulence: str = "linear"):
+        if isinstance(control_dt, bool) or not isinstance(control_dt, (int, float)) or not (
+            math.isfinite(control_dt) and control_dt > 0
+        ):
+            raise ValueError(f"control_dt must be a positive number of seconds, got {control_dt!r}")
+        if turbulence not in TURBULENCE_MODES:
+            raise ValueError(f"turbulence must be one of {TURBULENCE_MODES}, got {turbulence!r}")
+        if not isinstance(wind, WindModel):
+            raise ValueError(f"wind must be a WindModel, got {wind!r}")
+        self.model = build_model(airframe, physics_dt, integrator)
+        self.frame_skip = frame_skip_for(control_dt, physics_dt)
         self.airframe = airframe
         self.wind = wind
-        self.physics_dt = physics_dt
-        self.control_dt = self.frame_skip * physics_dt
+        self.physics_dt = float(physics_dt)
+        self.control_dt = self.frame_skip * self.physics_dt
+        self.integrator = integrator
+        self.turbulence = turbulence
         self.data = mujoco.MjData(self.model)
-        self._body = self.model.body("aircraft").id
-        self._xfrc = self.data.xfrc_applied[self._body]
-        self._qpos = self.data.qpos
-        self._qvel = self.data.qvel
-        rho = airframe.air_density
-        # (x_ac, ½ρA, coefficient function) per surface, bound once for the hot path.
-        self._surfaces = tuple((s.x_ac, 0.5 * rho * s.area, s.coefficients.coefficients) for s in airframe.surfaces)
-        # Casau (4)-(5): slipstream u_p² = T/(ρ A_p) over the washed area at α = 0 (zero elevator):
-        # drag ½ρu_p² A_p,hs c_D(0) = T · A_p,hs c_D(0) / (2 A_p), along -nose, on the thrust line.
-        self._slip_drag_per_thrust = sum(
-            s.slipstream_area * s.coefficients.coefficients(0.0)[1] / (2.0 * airframe.propeller_disk_area)
-            for s in airframe.surfaces
-            if s.slipstream_area > 0
-        )
+        self._bind_views()
+        self._plugin_wind: PluginWind = wind.plugin_wind().limit_gusts(native_aero.MAX_GUSTS)
+        self._next_sample = (0.0, 0.0)
         self._thrust = 0.0
         self._torque = 0.0
-        self._warnings = tuple(self.data.warning[w] for w in _BAD_WARNINGS)
-        #: highest CoM speed [m/s] at a substep in ground contact during the last step (0: none)
-        self.contact_speed = 0.0
+
+    _VIEWS = ("_ps", "_qpos", "_qvel", "_ctrl", "_warnings")
+
+    def __getstate__(self) -> dict:
+        """Pickle and deepcopy without the cached views (rebuilt on the copy's own MjData)."""
+        return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Cached views into ``self.data`` (rebuilt after a copy or unpickling)."""
+        data = self.data
+        adr = self.model.plugin_stateadr[self.model.body_plugin[self.model.body("aircraft").id]]
+        self._ps = data.plugin_state[adr : adr + native_aero.STATE_SIZE]
+        self._qpos = data.qpos
+        self._qvel = data.qvel
+        self._ctrl = data.ctrl
+        self._warnings = tuple(data.warning[w] for w in _BAD_WARNINGS)
 
     # --- state -----------------------------------------------------------------------------
 
@@ -98,31 +133,81 @@ class Simulator:
     @property
     def state(self) -> dict[str, float]:
         """True state ``x, z, theta, vx, vz, q`` (SI, project frame; θ wrapped to [-π, π))."""
-        x, z, th = self._qpos.tolist()
-        vx, vz, q = self._qvel.tolist()
-        return {"x": x, "z": z, "theta": wrap_angle(th), "vx": vx, "vz": vz, "q": q}
+        return self.state_tuple()._asdict()
 
-    def state_tuple(self) -> tuple[float, float, float, float, float, float]:
-        """``(x, z, theta, vx, vz, q)`` with θ wrapped to [-π, π)."""
+    def state_tuple(self) -> State:
+        """The true :class:`State`, θ wrapped to [-π, π)."""
         x, z, th = self._qpos.tolist()
         vx, vz, q = self._qvel.tolist()
-        return x, z, wrap_angle(th), vx, vz, q
+        return State(x, z, wrap_angle(th), vx, vz, q)
+
+    @property
+    def plugin_state(self) -> np.ndarray:
+        """The aircraft's slots of ``data.plugin_state`` (a live view; layout: :class:`Slots`)."""
+        return self._ps
+
+    @staticmethod
+    def check_state(state: dict[str, float]) -> tuple[float, ...]:
+        """``state`` as 6 finite floats in :data:`STATE_KEYS` order; ``ValueError`` otherwise."""
+        values = []
+        for key in STATE_KEYS:
+            value = state[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"initial state {key!r} must be a real number, got {value!r}")
+            values.append(float(value))
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"initial state must be finite, got {dict(zip(STATE_KEYS, values))}")
+        return tuple(values)
 
     def reset(self, state: dict[str, float], rng: np.random.Generator) -> None:
         """Start from exactly ``state`` at t = 0, with the wind reset from ``rng``."""
-        mujoco.mj_resetData(self.model, self.data)
-        values = [float(state[k]) for k in STATE_KEYS]
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f"initial state must be finite, got {dict(zip(STATE_KEYS, values))}")
-        x, z, th, vx, vz, q = values
+        x, z, th, vx, vz, q = self.check_state(state)
+        model, data = self.model, self.data
+        mujoco.mj_resetData(model, data)
+        # MuJoCo prints a warning (and writes MUJOCO_LOG.TXT) the first time a counter moves; primed
+        # at 1, these counters move silently and step() reports them through Python's warnings.
+        for w in self._warnings:
+            w.number = 1
         self._qpos[:] = (x, z, th)
         self._qvel[:] = (vx, vz, q)
         self.wind.reset(rng)
         self._thrust = self._torque = 0.0
-        self.contact_speed = 0.0
-        self.data.ctrl[:] = 0.0
-        self._xfrc[:] = 0.0
-        mujoco.mj_forward(self.model, self.data)
+        self._ctrl[:] = 0.0
+        self._write_wind()
+        mujoco.mj_forward(model, data)  # the plugin's outputs at the initial state
+        self._ps[Slots.CONTACT_SPEED] = 0.0
+
+    def _write_wind(self) -> None:
+        """The wind's constant part, gusts and first sampled window into the plugin state."""
+        ps, wind = self._ps, self._plugin_wind
+        ps[Slots.WIND] = wind.constant
+        ps[Slots.NGUST] = len(wind.gusts)
+        for g, gust in enumerate(wind.gusts):
+            base = Slots.GUST + 4 * g
+            ps[base : base + 4] = (gust.amplitude * gust.direction[0], gust.amplitude * gust.direction[1],
+                                   gust.start, gust.duration)
+        self._sample_window(first=True)
+
+    def _sampled_wind(self, t: float) -> tuple[float, float]:
+        x, z = self._qpos[0], self._qpos[1]
+        wx = wz = 0.0
+        for model in self._plugin_wind.sampled:
+            a, b = model.velocity(t, x, z)
+            wx += a
+            wz += b
+        return wx, wz
+
+    def _sample_window(self, first: bool = False) -> None:
+        """The sampled wind over the next control step: from its value now to its value at the
+        step's end (``linear``), or its value now throughout (``hold``)."""
+        if not self._plugin_wind.sampled:
+            return
+        ps, t = self._ps, self.data.time
+        start = self._sampled_wind(t) if first else self._next_sample
+        self._next_sample = self._sampled_wind(t + self.control_dt)
+        ps[Slots.TURBULENCE_T] = (t, t + self.control_dt)
+        ps[Slots.TURBULENCE_0] = start
+        ps[Slots.TURBULENCE_1] = self._next_sample if self.turbulence == "linear" else start
 
     # --- stepping --------------------------------------------------------------------------
 
@@ -130,90 +215,66 @@ class Simulator:
         """Advance one control period with ``thrust`` [N] and ``torque`` [N·m] held.
 
         Returns False when MuJoCo reported a non-finite or huge state or acceleration (the
-        simulation diverged); the state is then not meaningful (MuJoCo's auto-reset is disabled,
-        so time keeps running and the state is whatever diverged).
+        simulation diverged, reported as a Python ``RuntimeWarning`` with MuJoCo's message); the
+        state is then not meaningful (MuJoCo's auto-reset is disabled, so time keeps running and
+        the state is whatever diverged). ``data.warning[...].number`` of those three warnings
+        counts from 1 after a reset.
         """
-        model, data = self.model, self.data
         self._thrust, self._torque = thrust, torque
-        data.ctrl[0] = thrust
-        data.ctrl[1] = torque
-        warnings_before = self._warning_count()
-        qpos, qvel, xfrc = self._qpos, self._qvel, self._xfrc
-        surfaces = self._surfaces
-        slip = self._slip_drag_per_thrust * thrust
-        wind = self.wind
-        constant_wind = wind.is_constant
-        if constant_wind:
-            wx, wz = wind.velocity(data.time, 0.0, 0.0)
-        sqrt, atan2, cos, sin, pi, two_pi = math.sqrt, math.atan2, math.cos, math.sin, math.pi, 2.0 * math.pi
-        step1, step2 = mujoco.mj_step1, mujoco.mj_step2
-        contact_speed = 0.0
-        for _ in range(self.frame_skip):
-            step1(model, data)
-            x, z, th = qpos.tolist()
-            vx, vz, q = qvel.tolist()
-            if data.ncon:  # ground contact found by this substep's collision detection
-                contact_speed = max(contact_speed, sqrt(vx * vx + vz * vz))
-            c, s = cos(th), sin(th)
-            if not constant_wind:
-                wx, wz = wind.velocity(data.time, x, z)
-            fx, fz, moment = -slip * c, -slip * s, 0.0
-            for x_ac, half_rho_area, coefficients in surfaces:
-                # air-relative velocity of the aerodynamic centre r = x_ac n: v + q x_ac b - wind
-                ax = vx - q * x_ac * s - wx
-                az = vz + q * x_ac * c - wz
-                speed = sqrt(ax * ax + az * az)
-                if speed > 1e-12:
-                    cl, cd = coefficients((th - atan2(az, ax) + pi) % two_pi - pi)  # α in [-π, π)
-                    k = half_rho_area * speed
-                    sfx = k * (-cl * az - cd * ax)
-                    sfz = k * (cl * ax - cd * az)
-                    fx += sfx
-                    fz += sfz
-                    moment += x_ac * (c * sfz - s * sfx)  # (r × F), nose-up positive
-            xfrc[0] = fx
-            xfrc[2] = fz
-            xfrc[4] = -moment  # nose-up is about world -y
-            step2(model, data)
-        self.contact_speed = contact_speed
-        return self._warning_count() == warnings_before
-
-    def _warning_count(self) -> int:
+        ctrl = self._ctrl
+        ctrl[0] = thrust
+        ctrl[1] = torque
+        self._ps[Slots.CONTACT_SPEED] = 0.0
         w_pos, w_vel, w_acc = self._warnings
-        return w_pos.number + w_vel.number + w_acc.number
+        before = w_pos.number + w_vel.number + w_acc.number
+        mujoco.mj_step(self.model, self.data, self.frame_skip)
+        if w_pos.number + w_vel.number + w_acc.number != before:
+            self._warn_divergence()
+            return False
+        self._sample_window()
+        return True
 
-    # --- reporting (not on the hot path) ---------------------------------------------------
+    def _warn_divergence(self) -> None:
+        for kind, w in zip(_BAD_WARNINGS, self._warnings):
+            if w.number > 1:
+                warnings.warn(
+                    f"MuJoCo: {mujoco.mju_warningText(kind, w.lastinfo)} Time = {self.data.time:.4f}.",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
+                return
+
+    # --- what the last step computed -------------------------------------------------------
+
+    @property
+    def contact_speed(self) -> float:
+        """Highest CoM speed [m/s] at any force evaluation in ground contact during the last step (0: none)."""
+        return float(self._ps[Slots.CONTACT_SPEED])
 
     def wind_velocity(self) -> tuple[float, float]:
-        """Wind at the aircraft now [m/s] (world)."""
-        x, z, *_ = self._qpos.tolist()
-        return self.wind.velocity(self.data.time, x, z)
+        """Wind at the aircraft now [m/s] (world), as the aerodynamics see it."""
+        wx, wz = self._ps[Slots.OUT_WIND].tolist()
+        return wx, wz
 
-    def surface_forces(self, count: int | None = None) -> list[SurfaceForces]:
-        """Lift and drag of each surface (or of the first ``count``) at the current state, as
-        the aerodynamics of the next substep see them."""
-        x, z, th, vx, vz, q = self.state_tuple()
-        c, s = math.cos(th), math.sin(th)
-        wx, wz = self.wind_velocity()
-        out = []
-        for surface, (x_ac, half_rho_area, coefficients) in zip(self.airframe.surfaces[:count], self._surfaces):
-            ax = vx - q * x_ac * s - wx
-            az = vz + q * x_ac * c - wz
-            speed = math.hypot(ax, az)
-            alpha = wrap_angle(th - math.atan2(az, ax)) if speed > 1e-12 else 0.0
-            cl, cd = coefficients(alpha)
-            k = half_rho_area * speed
-            out.append(
-                SurfaceForces(
-                    name=surface.name,
-                    point=(x + x_ac * c, z + x_ac * s),
-                    alpha=alpha,
-                    airspeed=speed,
-                    lift=(-k * cl * az, k * cl * ax),
-                    drag=(-k * cd * ax, -k * cd * az),
-                )
-            )
-        return out
+    def aero_wrench(self) -> tuple[float, float, float]:
+        """Aerodynamic force (F_x, F_z) [N] (world) and nose-up moment [N·m] about the CoM, now."""
+        fx, fz, m = self._ps[Slots.OUT_WRENCH].tolist()
+        return fx, fz, m
+
+    def surface_forces(self, count: int | None = None) -> list[SurfaceState]:
+        """Lift and drag of each surface (or of the first ``count``) at the current state, as the
+        plugin computed them at the end of the last step (or at reset)."""
+        n = len(self.airframe.surfaces) if count is None else min(count, len(self.airframe.surfaces))
+        start = Slots.OUT_SURFACE
+        per_surface = self._ps[start : start + 6 * n].reshape(n, 6)
+        return surface_states(self.airframe, self.state_tuple(), per_surface)
+
+    def wing(self) -> tuple[float, float, float, float]:
+        """Main wing now: ``(alpha [rad], airspeed [m/s], |lift| [N], |drag| [N])`` (zeros without surfaces)."""
+        if not self.airframe.surfaces:
+            return 0.0, 0.0, 0.0, 0.0
+        alpha, speed, lx, lz, dx, dz = self._ps[Slots.OUT_SURFACE : Slots.OUT_SURFACE + 6].tolist()
+        return alpha, speed, math.hypot(lx, lz), math.hypot(dx, dz)
 
     @property
     def in_contact(self) -> bool:
@@ -222,8 +283,10 @@ class Simulator:
 
     @property
     def applied_thrust(self) -> float:
+        """Thrust of the last step [N]."""
         return self._thrust
 
     @property
     def applied_torque(self) -> float:
+        """Pitch torque of the last step [N·m]."""
         return self._torque

@@ -86,7 +86,10 @@ class Task(ABC):
         return state
 
     def reset(self, state: State) -> None:
-        """Called once the initial state is set."""
+        """Called once the initial state is set. The default implementation is a no-op."""
+
+    def advance(self, state: State) -> None:
+        """Called once after every control step with the true state. The default implementation is a no-op."""
 
     @abstractmethod
     def observation(self, t: float, state: State) -> list[float]:

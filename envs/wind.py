@@ -4,15 +4,19 @@ Frame: the project's world frame (:mod:`tailsitter.envs.frames`), x forward (hor
 A wind model returns the air's velocity ``(wx, wz)`` [m/s] in that frame; the simulator subtracts
 it from the aircraft's velocity to get the air-relative velocity.
 
-Contract used by the simulator (``envs/sim.py``):
+Contract used by the simulator (``envs/sim.py``), whose aerodynamics run compiled inside
+MuJoCo's step (no Python per substep):
 
 - ``reset(rng)`` is called at every ``env.reset`` with the env's seeded ``numpy.random.Generator``;
   a model that needs randomness takes exactly one integer from it and seeds its own generator, so
   an episode is reproducible bit for bit and does not depend on who else draws from ``rng``.
-- ``velocity(t, x, z)`` is called once per physics substep with the simulation time ``t`` [s]
-  (non-decreasing within an episode) and the position [m]. It is pure Python on floats (``math``,
-  no numpy, no allocation beyond the returned tuple): it sits in the simulator's hot loop.
-- ``is_constant`` is True only if ``velocity`` never changes, so the simulator may cache it.
+- ``plugin_wind()`` says how the model reaches the compiled code (:class:`PluginWind`): a
+  constant, one-cosine gusts (exact functions of time, evaluated at every integrator stage), and
+  the rest, *sampled*: ``velocity(t, x, z)`` is called once per control step, at the step's end
+  time ``t`` [s] (non-decreasing within an episode), and the compiled code interpolates linearly
+  between consecutive samples (or holds them). Dryden turbulence is sampled; its exact
+  discretisation runs at the control period.
+- ``is_constant`` is True only if ``velocity`` never changes.
 
 Models compose with ``+`` (:class:`SumWind`). :func:`make_wind` builds a model from a spec
 (``None``, a preset name, a dict or a model).
@@ -79,6 +83,10 @@ class WindModel(ABC):
     def velocity(self, t: float, x: float, z: float) -> tuple[float, float]:
         """Wind ``(wx, wz)`` [m/s] at time ``t`` [s] and position ``(x, z)`` [m], world frame."""
 
+    def plugin_wind(self) -> "PluginWind":
+        """How the compiled aerodynamics see this model; by default it is sampled once per control step."""
+        return PluginWind(sampled=(self,))
+
     def __add__(self, other: object) -> "WindModel":
         if isinstance(other, WindModel):
             return SumWind(self, other)
@@ -110,6 +118,9 @@ class ConstantWind(WindModel):
 
     def velocity(self, t: float, x: float, z: float) -> tuple[float, float]:
         return self._v
+
+    def plugin_wind(self) -> "PluginWind":
+        return PluginWind(constant=self._v)
 
 
 def _unit_direction(direction: Any) -> tuple[float, float]:
@@ -172,6 +183,9 @@ class OneCosineGust(WindModel):
             return _ZERO
         c = 1.0 - math.cos(self._omega * s)
         return self._half_amp_x * c, self._half_amp_z * c
+
+    def plugin_wind(self) -> "PluginWind":
+        return PluginWind(gusts=(self,))
 
 
 # --- Dryden turbulence ----------------------------------------------------------------------------
@@ -457,6 +471,41 @@ class SumWind(WindModel):
             wx += a
             wz += b
         return wx, wz
+
+    def plugin_wind(self) -> "PluginWind":
+        total = PluginWind()
+        for m in self.components:
+            total = total + m.plugin_wind()
+        return total
+
+
+@dataclass(frozen=True)
+class PluginWind:
+    """A wind model as the compiled aerodynamics see it (``envs/native/plugin_state.h``).
+
+    Attributes:
+        constant: steady part ``(wx, wz)`` [m/s].
+        gusts: one-cosine gusts, evaluated exactly at every integrator stage.
+        sampled: models evaluated once per control step (``velocity(t, x, z)`` at the step's end
+            time) and interpolated linearly (or held) between samples by the compiled code.
+    """
+
+    constant: tuple[float, float] = _ZERO
+    gusts: tuple[OneCosineGust, ...] = ()
+    sampled: tuple[WindModel, ...] = ()
+
+    def __add__(self, other: "PluginWind") -> "PluginWind":
+        return PluginWind(
+            (self.constant[0] + other.constant[0], self.constant[1] + other.constant[1]),
+            self.gusts + other.gusts,
+            self.sampled + other.sampled,
+        )
+
+    def limit_gusts(self, max_gusts: int) -> "PluginWind":
+        """The same wind with at most ``max_gusts`` exact gusts; the others are sampled."""
+        if len(self.gusts) <= max_gusts:
+            return self
+        return PluginWind(self.constant, self.gusts[:max_gusts], self.sampled + self.gusts[max_gusts:])
 
 
 # --- Specs ---------------------------------------------------------------------------------------

@@ -1,92 +1,89 @@
-"""Vectorised aerodynamic wrench and planar equations of motion for arrays of states.
+"""The aerodynamic wrench and the planar equations of motion, on floats and arrays.
 
-The same physics as the simulator's per-substep loop (:meth:`tailsitter.envs.sim.Simulator.step`),
-in numpy over arrays of states: for controllers, planners, batch evaluation and plots. A test
-checks both agree to rounding.
+The wrench is the compiled one (``envs/native/aero_model.h``) that the MuJoCo plugin applies at
+every integrator stage: every surface's lift and drag at its aerodynamic centre with the
+air-relative velocity of that point (wind subtracted), their moment ``r × F`` about the centre
+of mass, and the slipstream drag of Casau (4)–(5). For controllers, planners, plots and tests.
 
-States are arrays ``(..., 6)`` of ``(x, z, theta, vx, vz, q)`` in the project frame
-(:mod:`tailsitter.envs.frames`), SI units.
+States are ``(x, z, theta, vx, vz, q)`` in the project frame (:mod:`tailsitter.envs.frames`),
+SI units: [m, m, rad, m/s, m/s, rad/s].
 """
 
 from __future__ import annotations
 
-import math
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
+from . import native_aero
 from .airframes import Airframe
 
 
-def aerodynamic_wrench_at(
-    airframe: Airframe, theta: float, vx: float, vz: float, q: float, wind=(0.0, 0.0), thrust: float = 0.0
-) -> tuple[float, float, float]:
-    """Scalar :func:`aerodynamic_wrench` for one state (floats, :mod:`math`): ``(F_x, F_z, M)``."""
-    c, s = math.cos(theta), math.sin(theta)
-    rho = airframe.air_density
-    fx = fz = moment = 0.0
-    for surface in airframe.surfaces:
-        x_ac = surface.x_ac
-        ax = vx - q * x_ac * s - wind[0]
-        az = vz + q * x_ac * c - wind[1]
-        speed = math.hypot(ax, az)
-        if speed > 1e-12:
-            alpha = (theta - math.atan2(az, ax) + math.pi) % (2 * math.pi) - math.pi
-            cl, cd = surface.coefficients.coefficients(alpha)
-            k = 0.5 * rho * surface.area * speed
-            sfx = k * (-cl * az - cd * ax)
-            sfz = k * (cl * ax - cd * az)
-            fx += sfx
-            fz += sfz
-            moment += x_ac * (c * sfz - s * sfx)
-        if surface.slipstream_area > 0 and thrust:
-            slip = thrust * surface.slipstream_area * surface.coefficients.coefficients(0.0)[1] / (
-                2.0 * airframe.propeller_disk_area
-            )
-            fx -= slip * c
-            fz -= slip * s
-    return fx, fz, moment
+@lru_cache(maxsize=64)
+def airframe_params(airframe: Airframe) -> np.ndarray:
+    """The compiled parameter array of ``airframe`` (cached; airframes are frozen)."""
+    params = native_aero.pack_params(airframe)
+    params.flags.writeable = False
+    return params
 
 
-def aerodynamic_wrench(airframe: Airframe, states, wind=(0.0, 0.0), thrust=0.0):
+def aerodynamic_wrench(airframe: Airframe, states, wind=(0.0, 0.0), thrust=0.0, aero_scale=1.0):
     """Aerodynamic force (world) and nose-up moment about the CoM, for arrays of states.
 
     Args:
         states: ``(..., 6)`` array.
         wind: ``(..., 2)`` or ``(2,)`` world wind velocity [m/s].
         thrust: scalar or ``(...)`` [N], for the slipstream drag (Casau (4)–(5)).
+        aero_scale: multiplier of every aerodynamic force [-] (scalar or ``(...)``).
 
     Returns:
         ``(F_x, F_z, M)`` arrays of shape ``(...)`` [N, N, N·m].
     """
-    s = np.asarray(states, dtype=float)
-    if s.shape[-1] != 6:
-        raise ValueError(f"states must have shape (..., 6) = (x, z, theta, vx, vz, q), got {s.shape}")
-    w = np.asarray(wind, dtype=float)
-    if w.shape[-1] != 2:
-        raise ValueError(f"wind must have shape (..., 2) = (wx, wz), got {w.shape}")
-    th, vx, vz, q = s[..., 2], s[..., 3], s[..., 4], s[..., 5]
-    c, sn = np.cos(th), np.sin(th)
-    fx = np.zeros_like(th)
-    fz = np.zeros_like(th)
-    moment = np.zeros_like(th)
-    rho = airframe.air_density
-    for surface in airframe.surfaces:
-        ax = vx - q * surface.x_ac * sn - w[..., 0]
-        az = vz + q * surface.x_ac * c - w[..., 1]
-        speed = np.hypot(ax, az)
-        cl, cd = surface.coefficients.coefficients_array(np.mod(th - np.arctan2(az, ax) + np.pi, 2 * np.pi) - np.pi)
-        k = 0.5 * rho * surface.area * speed
-        sfx = k * (-cl * az - cd * ax)
-        sfz = k * (cl * ax - cd * az)
-        fx = fx + sfx
-        fz = fz + sfz
-        moment = moment + surface.x_ac * (c * sfz - sn * sfx)
-        if surface.slipstream_area > 0:
-            cd0 = surface.coefficients.coefficients_array(0.0)[1]
-            slip = np.asarray(thrust, dtype=float) * surface.slipstream_area * cd0 / (2.0 * airframe.propeller_disk_area)
-            fx = fx - slip * c
-            fz = fz - slip * sn
-    return fx, fz, moment
+    out = native_aero.wrench(airframe_params(airframe), states, wind, thrust, aero_scale)
+    return out[..., 0], out[..., 1], out[..., 2]
+
+
+def aerodynamic_wrench_at(
+    airframe: Airframe, theta: float, vx: float, vz: float, q: float, wind=(0.0, 0.0), thrust: float = 0.0
+) -> tuple[float, float, float]:
+    """:func:`aerodynamic_wrench` for one state, as floats ``(F_x [N], F_z [N], M [N·m])``."""
+    out = native_aero.wrench(airframe_params(airframe), (0.0, 0.0, theta, vx, vz, q), wind, thrust)
+    return float(out[0]), float(out[1]), float(out[2])
+
+
+class SurfaceState(NamedTuple):
+    """Aerodynamic state of one surface (world frame, SI)."""
+
+    name: str
+    point: tuple[float, float]
+    """aerodynamic centre (x, z) [m]"""
+    alpha: float
+    """angle of attack [rad]"""
+    airspeed: float
+    """air-relative speed of the aerodynamic centre [m/s]"""
+    lift: tuple[float, float]
+    """lift force (x, z) [N]"""
+    drag: tuple[float, float]
+    """drag force (x, z) [N]"""
+
+
+def surface_states(airframe: Airframe, state, per_surface) -> list[SurfaceState]:
+    """Per-surface outputs ``(S, 6)`` of the compiled wrench (:data:`native_aero.SURFACE_OUT_FIELDS`)
+    at ``state`` as :class:`SurfaceState` records, with each surface's point in the world."""
+    x, z, theta = float(state[0]), float(state[1]), float(state[2])
+    c, s = np.cos(theta), np.sin(theta)
+    out = []
+    for surface, (alpha, speed, lx, lz, dx, dz) in zip(airframe.surfaces, np.asarray(per_surface).tolist()):
+        point = (x + surface.x_ac * float(c), z + surface.x_ac * float(s))
+        out.append(SurfaceState(surface.name, point, alpha, speed, (lx, lz), (dx, dz)))
+    return out
+
+
+def surface_forces(airframe: Airframe, state, wind=(0.0, 0.0), thrust: float = 0.0) -> list[SurfaceState]:
+    """Lift and drag of each surface at one state ``(x, z, theta, vx, vz, q)`` with ``wind`` [m/s]."""
+    _, per_surface = native_aero.wrench(airframe_params(airframe), state, wind, thrust, surfaces=True)
+    return surface_states(airframe, state, per_surface)
 
 
 def state_derivative(airframe: Airframe, states, thrust, torque, wind=(0.0, 0.0)):

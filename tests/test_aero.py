@@ -1,6 +1,8 @@
-"""Coefficient models of ``envs/aero.py`` against Pucci et al. (17), (19), (21), (22), (23).
+"""Coefficient models of ``envs/aero.py`` (compiled, ``envs/native/aero_model.h``) against
+Pucci et al. (17), (19), (21), (22), (23) and Casau's Beard–McLain blend.
 
-The reference formulas are re-typed here from the paper, independently of the implementation.
+The reference formulas are re-typed from the papers in ``tests/reference_model.py``,
+independently of the implementation.
 """
 
 from __future__ import annotations
@@ -9,6 +11,8 @@ import math
 
 import numpy as np
 import pytest
+
+from reference_model import DEG, ref_17, ref_19, ref_21, ref_22, ref_beard_mclain, ref_surface_force, ref_wrap
 
 from tailsitter.envs import aero
 from tailsitter.envs.aero import (
@@ -19,11 +23,9 @@ from tailsitter.envs.aero import (
     BlendedNacaModel,
     FlatPlateModel,
     SmallAngleModel,
-    aerodynamic_force,
-    smooth_rectangle,
 )
-
-DEG = math.pi / 180.0
+from tailsitter.envs.airframes import Airframe, Geometry, LiftingSurface
+from tailsitter.envs.wrench import surface_forces
 
 # Pucci (23): (c0, c1, c2, c3, alpha_bar [deg], k_L, k_D) at Re = 160e3 and Re = 5e6.
 PARAMS_23 = {
@@ -33,41 +35,6 @@ PARAMS_23 = {
 MODELS_23 = {"re160k": NACA0021_RE160K, "re5e6": NACA0021_RE5E6}
 
 CHOSEN_ALPHAS_DEG = [0.0, 11.0, -11.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0, 180.0, -180.0, 4.0, -17.0, 18.0]
-
-
-# --- the paper's formulas, written out again -----------------------------------------------------
-
-
-def ref_wrap(a: float) -> float:
-    """[-π, π) by repeated shifting (deliberately not fmod / %)."""
-    while a >= math.pi:
-        a -= 2 * math.pi
-    while a < -math.pi:
-        a += 2 * math.pi
-    return a
-
-
-def ref_17(a, c0, c1):
-    return c1 * math.sin(2 * a), c0 + 2 * c1 * math.sin(a) ** 2
-
-
-def ref_19(a, c0, c2, c3):
-    den = (c2 - c3) * math.cos(a) ** 2 + c3
-    return 0.5 * c2**2 / den * math.sin(2 * a), c0 + c2 * c3 / den * math.sin(a) ** 2
-
-
-def ref_21(ab, k, a):
-    a = ref_wrap(a)
-    return (1 + math.tanh(k * ab**2 - k * a**2)) / (1 + math.tanh(k * ab**2))
-
-
-def ref_22(a, c0, c1, c2, c3, ab_deg, kl, kd):
-    a = ref_wrap(a)
-    ab = ab_deg * DEG
-    cls, cds = ref_19(a, c0, c2, c3)
-    cll, cdl = ref_17(a, c0, c1)
-    sl, sd = ref_21(ab, kl, a), ref_21(ab, kd, a)
-    return cls * sl + cll * (1 - sl), cds * sd + cdl * (1 - sd)
 
 
 # --- point values ------------------------------------------------------------------------------
@@ -89,21 +56,25 @@ def test_small_angle_19(alpha_deg):
 
 @pytest.mark.parametrize("alpha_deg", CHOSEN_ALPHAS_DEG + [200.0, -200.0, 371.0, -725.0])
 @pytest.mark.parametrize("k", [28.0, 167.0, 12.0])
-def test_smooth_rectangle_21(alpha_deg, k):
+def test_smooth_rectangle_21_inside_the_blend(alpha_deg, k):
+    """(21) as the blend weight: σ = (c_L - c_LL)/(c_LS - c_LL) wherever the two parts differ."""
     ab = 11 * DEG
     a = alpha_deg * DEG
-    # k ᾱ² - k α² vs k (ᾱ² - α²): rounding only
-    assert float(smooth_rectangle(ab, k, a, math)) == pytest.approx(ref_21(ab, k, a), abs=1e-13)
-    assert float(smooth_rectangle(ab, k, np.array(a))) == pytest.approx(ref_21(ab, k, a), abs=1e-13)
+    m = BlendedNacaModel(0.014, 0.95, 5.5, 0.3, ab, k, k)
+    cl, _ = m.coefficients(a)
+    cls, _ = ref_19(ref_wrap(a), 0.014, 5.5, 0.3)
+    cll, _ = ref_17(ref_wrap(a), 0.014, 0.95)
+    if abs(cls - cll) > 1e-3:
+        assert (cl - cll) / (cls - cll) == pytest.approx(ref_21(ab, k, a), abs=1e-10)
 
 
 def test_smooth_rectangle_shape():
+    """σ(0) = 1 exactly: the blend is (19) at α = 0; far outside ᾱ it is (17)."""
     ab = 11 * DEG
-    assert smooth_rectangle(ab, 28.0, 0.0, math) == 1.0
-    # half-way point: tanh(0) = 0, so σ(ᾱ) = 1 / (1 + tanh(k ᾱ²))
-    assert smooth_rectangle(ab, 167.0, ab, math) == pytest.approx(1 / (1 + math.tanh(167 * ab * ab)), rel=1e-14)
-    assert smooth_rectangle(ab, 167.0, 30 * DEG, math) < 1e-6
-    assert smooth_rectangle(ab, 167.0, 3 * DEG, math) > 0.999
+    m = BlendedNacaModel(0.014, 0.95, 5.5, 0.3, ab, 167.0, 167.0)
+    assert m.coefficients(0.0) == ref_19(0.0, 0.014, 5.5, 0.3)
+    assert m.coefficients(30 * DEG) == pytest.approx(ref_17(30 * DEG, 0.014, 0.95), abs=1e-6)
+    assert ref_21(ab, 167.0, ab) == pytest.approx(1 / (1 + math.tanh(167 * ab * ab)), rel=1e-14)
 
 
 @pytest.mark.parametrize("which", sorted(PARAMS_23))
@@ -112,7 +83,8 @@ def test_blended_22_with_23(which, alpha_deg):
     m = MODELS_23[which]
     a = alpha_deg * DEG
     cl, cd = m.coefficients(a)
-    rcl, rcd = ref_22(a, *PARAMS_23[which])
+    c0, c1, c2, c3, ab, kl, kd = PARAMS_23[which]
+    rcl, rcd = ref_22(a, c0, c1, c2, c3, ab * DEG, kl, kd)
     assert cl == pytest.approx(rcl, abs=1e-12)
     assert cd == pytest.approx(rcd, abs=1e-12)
 
@@ -233,11 +205,8 @@ def test_protocol():
 # --- Beard-McLain (Casau Section V) ------------------------------------------------------------
 
 
-def ref_beard_mclain_cl(a, M=8.9372, a0=0.1426, cl0=0.0, cla=5.5370):
-    num = 1 + math.exp(-M * (a - a0)) + math.exp(M * (a + a0))
-    den = (1 + math.exp(-M * (a - a0))) * (1 + math.exp(M * (a + a0)))
-    chi = num / den
-    return (1 - chi) * (cl0 + cla * a) + chi * 2 * math.copysign(1.0, a) * math.sin(a) ** 2 * math.cos(a)
+def ref_beard_mclain_cl(a):
+    return ref_beard_mclain(a)[0]
 
 
 def test_beard_mclain_at_10_deg():
@@ -267,14 +236,28 @@ def test_beard_mclain_post_stall_is_flat_plate():
 # --- forces --------------------------------------------------------------------------------------
 
 HALF_RHO_A = 0.5 * 1.292 * 1.0
+_GEOMETRY = Geometry(1.0, 0.1, 1.0, 0.2, 0.0, 0.0, 0.0, 0.1, 0.5)
+
+
+def _one_surface(model) -> Airframe:
+    return Airframe(name="one", source="test", mass=1.0, inertia_yy=1.0, gravity=9.81, air_density=1.292,
+                    surfaces=(LiftingSurface("wing", 1.0, 0.0, model),), thrust_min=0.0, thrust_max=10.0,
+                    torque_max=1.0, geometry=_GEOMETRY)
 
 
 def _lift_drag_vectors(v_air_x, v_air_z, theta, model=NACA0021_RE160K):
-    fx, fz, lift, drag = aerodynamic_force(model, HALF_RHO_A, v_air_x, v_air_z, theta)
+    """Force of one surface at the CoM (compiled), its signed lift and drag along the air velocity."""
+    (wing,) = surface_forces(_one_surface(model), (0.0, 0.0, theta, v_air_x, v_air_z, 0.0))
     v = np.array([v_air_x, v_air_z])
     u = v / np.linalg.norm(v)
     u_perp = np.array([-u[1], u[0]])  # v_air rotated +90° in (x, z)
-    f = np.array([fx, fz])
+    f = np.array(wing.lift) + np.array(wing.drag)
+    lift = float(np.array(wing.lift) @ u_perp)
+    drag = float(-np.array(wing.drag) @ u)
+    # the reference decomposition, from the paper's formula
+    lx, lz, dx, dz, _, _ = ref_surface_force(1.292, 1.0, 0.0, model, theta, v_air_x, v_air_z, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(wing.lift, (lx, lz), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(wing.drag, (dx, dz), rtol=1e-12, atol=1e-12)
     return f, lift, drag, u, u_perp
 
 
@@ -339,4 +322,24 @@ def test_lift_perpendicular_drag_parallel_magnitude(name):
 
 
 def test_zero_airspeed_gives_zero_force():
-    assert aerodynamic_force(NACA0021_RE160K, HALF_RHO_A, 0.0, 0.0, 0.3) == (0.0, 0.0, 0.0, 0.0)
+    (wing,) = surface_forces(_one_surface(NACA0021_RE160K), (0.0, 0.0, 0.3, 0.0, 0.0, 0.0))
+    assert (wing.lift, wing.drag, wing.airspeed) == ((0.0, 0.0), (0.0, 0.0), 0.0)
+
+
+def test_models_without_a_compiled_form_are_refused():
+    class Custom:
+        def coefficients(self, alpha):
+            return 0.0, 0.0
+
+        def coefficients_array(self, alpha):
+            return np.zeros_like(alpha), np.zeros_like(alpha)
+
+    with pytest.raises(ValueError, match="no compiled form"):
+        LiftingSurface("wing", 1.0, 0.0, Custom())
+
+
+def test_bad_model_parameters_are_refused_at_construction():
+    with pytest.raises(ValueError, match="c2 > 0 and c3 > 0"):
+        SmallAngleModel(0.01, -5.0, 0.3)
+    with pytest.raises(ValueError, match="not finite"):
+        FlatPlateModel(float("nan"), 0.9)

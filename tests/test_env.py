@@ -88,10 +88,13 @@ def test_bad_actions_raise_with_a_message():
         ([[1.0, 2.0]], "shape"),
         ([float("nan"), 0.0], "finite"),
         ([0.0, float("inf")], "finite"),
-        (["a", "b"], "numeric"),
     ):
         with pytest.raises(ValueError, match=match):
-            env.step(np.array(bad) if not isinstance(bad[0], str) else bad)
+            env.step(np.array(bad))
+    # wrong types: TypeError naming what was expected, never OverflowError or a silent conversion
+    for bad in (["a", "b"], ["1.0", "2.0"], [1 + 2j, 0.0], np.array([1j, 0]), [10**400, 0], [True, False], None):
+        with pytest.raises(TypeError, match=r"2 real numbers \[thrust \(N\), torque \(N·m\)\]"):
+            env.step(bad)
 
 
 def test_out_of_bound_actions_are_clipped_and_reported():

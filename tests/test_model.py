@@ -22,7 +22,8 @@ def test_mass_inertia_gravity_equal_the_preset(name):
     np.testing.assert_array_equal(model.body_ipos[body], [0, 0, 0])
     np.testing.assert_array_equal(model.opt.gravity, [0, 0, -airframe.gravity])
     assert model.opt.timestep == 0.002
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert build_model(airframe, 0.002, "Euler").opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
     # total mass of the tree: the geoms carry no mass of their own
     assert model.body_subtreemass[body] == airframe.mass
 
@@ -36,6 +37,7 @@ def test_changed_airframe_changes_the_model():
 
 @pytest.mark.parametrize("theta", [0.0, math.pi / 2, -3 * math.pi / 4])
 def test_pitch_joint_is_nose_up_and_thrust_acts_along_the_nose(theta):
+    """At rest (no airspeed) only thrust (less Casau's slipstream drag, also along the nose) and gravity act."""
     model = build_model(CASAU, 0.002)
     data = mujoco.MjData(model)
     data.qpos[:] = (0.0, 10.0, theta)
@@ -44,8 +46,12 @@ def test_pitch_joint_is_nose_up_and_thrust_acts_along_the_nose(theta):
     body = model.body("aircraft").id
     nose = data.xmat[body].reshape(3, 3)[:, 0]
     np.testing.assert_allclose(nose, [math.cos(theta), 0.0, math.sin(theta)], atol=1e-12)
+    # Casau (4)-(5): ½ρ u_p² A_p,hs c_D(0) with u_p² = T/(ρ A_p): T A_p,hs c_D(0) / (2 A_p)
+    stabiliser = CASAU.surfaces[1]
+    net = 5.0 * (1.0 - stabiliser.slipstream_area * stabiliser.coefficients.cd0 / (2.0 * CASAU.propeller_disk_area))
     acc = data.qacc
-    np.testing.assert_allclose(acc[:2], [5.0 / CASAU.mass * math.cos(theta), 5.0 / CASAU.mass * math.sin(theta) - 9.81], atol=1e-9)
+    np.testing.assert_allclose(acc[:2], [net / CASAU.mass * math.cos(theta), net / CASAU.mass * math.sin(theta) - 9.81],
+                               atol=1e-9)
     assert abs(acc[2]) < 1e-9
 
 

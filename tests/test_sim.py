@@ -1,13 +1,15 @@
-"""The simulator against an independent reference: the same equations of motion integrated by scipy.
+"""The simulator against an independent reference: the same equations integrated by scipy.
 
-The reference writes the planar rigid-body equations directly (Newton-Euler in the world frame,
-forces from Pucci (2) at each surface's aerodynamic centre, the point's velocity including q × r,
-Casau's slipstream drag, Hauser's torque-force coupling for the PVTOL) and integrates them with
-``solve_ivp`` (RK45, rtol 1e-10). MuJoCo integrates with semi-implicit Euler, a first-order method:
-its global error grows like C·dt. We check (a) that the error at dt = 2 ms is below a bound that
-matters for control (centimetres after seconds of flight), and (b) that it shrinks by ≈ 4× when
-dt shrinks 4× — the signature of a first-order integrator of the *same* equations; a wrong force,
-sign, moment arm or frame would leave an error that does not converge to zero.
+The reference (``tests/reference_model.py``) writes the planar rigid-body equations directly
+(Newton–Euler in the world frame, forces from Pucci (2) at each surface's aerodynamic centre, the
+point's velocity including q × r, Casau's slipstream drag, Hauser's torque–force coupling) in
+plain Python and integrates them with ``solve_ivp`` (DOP853, rtol 1e-12). The simulator runs the
+compiled wrench inside MuJoCo's step. We check (a) that the default integrator and step (RK4,
+5 ms) fly open-loop flights to within 1e-5 of the distance flown over 5 s (the target is 1e-4),
+(b) that the error has the order of the integrator (4 for RK4, 1 for semi-implicit Euler) — a
+wrong force, sign, moment arm or frame would leave an error that does not converge — and (c)
+that one RK4 step equals a hand-written RK4 step of the reference equations, so the wrench is
+evaluated at every stage with that stage's state and time.
 """
 
 from __future__ import annotations
@@ -16,92 +18,106 @@ import math
 
 import numpy as np
 import pytest
+from reference_model import reference_rhs
 from scipy.integrate import solve_ivp
 
-from tailsitter.envs.airframes import CASAU, PUCCI, PVTOL, Airframe
+from tailsitter.envs.airframes import CASAU, PUCCI, PVTOL
 from tailsitter.envs.frames import pvtol_roll_to_pitch
-from tailsitter.envs.sim import Simulator
-from tailsitter.envs.wind import ConstantWind
+from tailsitter.envs.sim import STATE_KEYS, Simulator
+from tailsitter.envs.wind import ConstantWind, OneCosineGust
+
+DURATION = 5.0
 
 
-def reference_rhs(airframe: Airframe, thrust: float, torque: float, wind=(0.0, 0.0)):
-    m, inertia, g, rho = airframe.mass, airframe.inertia_yy, airframe.gravity, airframe.air_density
-    surfaces = [(s.x_ac, s.area, s.coefficients, s.slipstream_area) for s in airframe.surfaces]
-
-    def rhs(t, y):
-        x, z, th, vx, vz, q = y
-        n = np.array([math.cos(th), math.sin(th)])
-        b = np.array([-math.sin(th), math.cos(th)])
-        force = thrust * n + np.array([0.0, -m * g])
-        moment = torque
-        # Hauser/Consolini coupling: a torque also pushes along -b with epsilon * torque.
-        force = force - airframe.torque_force_coupling * torque * b
-        for x_ac, area, model, slip_area in surfaces:
-            r = x_ac * n
-            v_point = np.array([vx, vz]) + q * x_ac * b
-            va = v_point - np.asarray(wind)
-            speed = np.linalg.norm(va)
-            alpha = th - math.atan2(va[1], va[0])
-            cl, cd = model.coefficients_array(np.array([alpha]))
-            f = 0.5 * rho * area * speed * (cl[0] * np.array([-va[1], va[0]]) - cd[0] * va)
-            force = force + f
-            moment += r[0] * f[1] - r[1] * f[0]
-            if slip_area:
-                up2 = thrust / (rho * airframe.propeller_disk_area)
-                cd0 = model.coefficients_array(np.array([0.0]))[1][0]
-                force = force - 0.5 * rho * up2 * slip_area * cd0 * n
-        return [vx, vz, q, force[0] / m, force[1] / m, moment / inertia]
-
-    return rhs
-
-
-def simulate(airframe, state0, thrust, torque, duration, physics_dt, wind=(0.0, 0.0)):
-    sim = Simulator(airframe, ConstantWind(*wind), physics_dt, physics_dt * 10)
-    sim.reset(dict(zip(("x", "z", "theta", "vx", "vz", "q"), state0)), np.random.default_rng(0))
-    steps = int(round(duration / sim.control_dt))
-    for _ in range(steps):
+def simulate(airframe, state0, thrust, torque, duration, physics_dt, wind=(0.0, 0.0), integrator="RK4",
+             control_dt=0.02):
+    """Final state and distance flown [m]."""
+    sim = Simulator(airframe, ConstantWind(*wind), physics_dt, control_dt, integrator=integrator)
+    sim.reset(dict(zip(STATE_KEYS, state0)), np.random.default_rng(0))
+    distance, last = 0.0, np.array(state0[:2], dtype=float)
+    for _ in range(int(round(duration / sim.control_dt))):
         assert sim.step(thrust, torque)
-    s = sim.state
-    return np.array([s["x"], s["z"], sim.data.qpos[2], s["vx"], s["vz"], s["q"]])
+        pos = sim.data.qpos[:2].copy()
+        distance += float(np.hypot(*(pos - last)))
+        last = pos
+    return np.concatenate([sim.data.qpos, sim.data.qvel]), distance
 
 
 def reference(airframe, state0, thrust, torque, duration, wind=(0.0, 0.0)):
-    sol = solve_ivp(reference_rhs(airframe, thrust, torque, wind), (0, duration), state0, rtol=1e-10, atol=1e-10)
+    sol = solve_ivp(reference_rhs(airframe, thrust, torque, wind), (0, duration), state0, method="DOP853",
+                    rtol=1e-12, atol=1e-12)
     return sol.y[:, -1]
 
 
-CASES = {
-    # unpowered glide of the point-mass Pucci airframe from level flight at 15 m/s
-    "pucci_glide": (PUCCI, [0.0, 100.0, 0.1, 15.0, 0.0, 0.0], 0.0, 0.0, 3.0, (0.0, 0.0)),
-    # powered climb at 0.6 m g, nose 0.3 rad up, into a 3 m/s head wind
-    "pucci_climb": (PUCCI, [0.0, 100.0, 0.3, 20.0, 0.0, 0.0], 0.6 * PUCCI.weight, 0.0, 3.0, (-3.0, 0.0)),
-    # Casau airframe: wing + stabiliser (moment r x F, pitch damping from q x r), slipstream
-    "casau_pitching": (CASAU, [0.0, 50.0, 0.15, 14.0, 0.0, 0.0], 3.0, 0.05, 2.0, (0.0, 0.0)),
-    # Casau hovering into a gusty side: alpha sweeps through the post-stall range
-    "casau_hover_wind": (CASAU, [0.0, 50.0, math.pi / 2, 0.0, 0.0, 0.0], CASAU.weight, 0.0, 2.0, (4.0, -1.0)),
-    # normalised PVTOL with the torque-force coupling
-    "pvtol": (PVTOL, [0.0, 10.0, math.pi / 2 + 0.1, 0.2, 0.0, 0.0], 1.1, 0.05, 3.0, (0.0, 0.0)),
-}
+def _cases():
+    out = {}
+    for af, speed in ((PUCCI, 20.0), (CASAU, 13.0)):
+        out[f"{af.name}_glide"] = (af, [0, 500, 0.1, speed, 0, 0], 0.0, 0.0, (0.0, 0.0))
+        out[f"{af.name}_dive"] = (af, [0, 500, -0.6, speed * math.cos(0.6), -speed * math.sin(0.6), 0], 0.0, 0.0,
+                                  (0.0, 0.0))
+        out[f"{af.name}_powered_climb"] = (af, [0, 500, 0.3, speed, 0, 0], 0.6 * af.weight, 0.0, (-3.0, 0.0))
+        out[f"{af.name}_tumble"] = (af, [0, 500, 1.0, 5.0, 0, 8.0], 0.3 * af.weight, 0.0, (0.0, 0.0))
+    # hovering into a gusty side: α sweeps through the post-stall range, slipstream on
+    out["casau_hover_wind"] = (CASAU, [0, 500, math.pi / 2, 0, 0, 0], CASAU.weight, 0.02, (4.0, -1.0))
+    return out
+
+
+CASES = _cases()
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_matches_scipy_and_converges_first_order(case):
-    airframe, state0, thrust, torque, duration, wind = CASES[case]
-    ref = reference(airframe, state0, thrust, torque, duration, wind)
-    coarse = simulate(airframe, state0, thrust, torque, duration, 0.002, wind)
-    fine = simulate(airframe, state0, thrust, torque, duration, 0.0005, wind)
-    err_coarse = np.abs(coarse - ref)
-    err_fine = np.abs(fine - ref)
-    scale = max(1.0, float(np.max(np.abs(ref[3:5]))))  # velocities set the size of position errors
-    # (a) at the default 2 ms step: position within 5 cm per 10 m/s of speed, velocity 2 cm/s per 10 m/s,
-    #     pitch within 2 mrad after 2-3 s of flight
-    assert np.all(err_coarse[:2] < 0.005 * scale * duration), (coarse, ref)
-    assert np.all(err_coarse[3:5] < 0.002 * scale * duration), (coarse, ref)
-    assert err_coarse[2] < 2e-3 and err_coarse[5] < 5e-3, (coarse, ref)
-    # (b) first-order convergence: the error shrinks ~4x for a 4x smaller step (3x..5x allowed)
-    total_coarse, total_fine = np.linalg.norm(err_coarse), np.linalg.norm(err_fine)
-    if total_coarse > 1e-9:
-        assert 3.0 < total_coarse / total_fine < 5.0, (total_coarse, total_fine)
+def test_default_integration_matches_the_independent_reference(case):
+    airframe, state0, thrust, torque, wind = CASES[case]
+    ref = reference(airframe, state0, thrust, torque, DURATION, wind)
+    ours, distance = simulate(airframe, state0, thrust, torque, DURATION, 0.005, wind)
+    assert distance > 20.0  # the premise: a real flight
+    # measured: at most 2.5e-6 (the pucci tumble, q0 = 8 rad/s); the target is 1e-4
+    assert np.hypot(*(ours[:2] - ref[:2])) <= 1e-5 * distance, (ours, ref)
+    assert abs(ours[2] - ref[2]) < 1e-5 and np.all(np.abs(ours[3:] - ref[3:]) < 1e-4)
+
+
+def test_rk4_error_is_fourth_order_and_euler_first_order():
+    airframe, state0, thrust, torque, wind = CASES["pucci_dive"]
+    ref = reference(airframe, state0, thrust, torque, DURATION, wind)
+
+    def error(dt, integrator):
+        ours, _ = simulate(airframe, state0, thrust, torque, DURATION, dt, wind, integrator)
+        return float(np.linalg.norm(ours - ref))
+
+    rk4_ratio = error(0.01, "RK4") / error(0.005, "RK4")
+    euler_ratio = error(0.004, "Euler") / error(0.001, "Euler")
+    assert 12.0 < rk4_ratio < 20.0, rk4_ratio  # 2^4 = 16 (measured 16)
+    assert 3.0 < euler_ratio < 5.0, euler_ratio  # 4^1 = 4
+
+
+def test_one_rk4_step_is_rk4_of_the_reference_equations_with_a_gust():
+    """Every RK4 stage sees its own state and time: the wrench (and a gust, a function of time)
+    are re-evaluated at the 4 stages. Written out here as Runge–Kutta's classical tableau."""
+    gust = OneCosineGust(amplitude=6.0, direction=(0.6, 0.8), start=0.0, duration=0.05)
+    h = 0.01
+    sim = Simulator(CASAU, gust, h, h, integrator="RK4")
+    y0 = np.array([0.0, 50.0, 0.4, 11.0, -1.0, 2.0])
+    sim.reset(dict(zip(STATE_KEYS, y0)), np.random.default_rng(0))
+    thrust, torque = 6.0, 0.3
+    t0 = 0.012
+    sim.data.time = t0
+    for _ in range(3):  # into the gust, from a time that is not a step boundary
+        y = y0.copy() if _ == 0 else y
+        sim.data.qpos[:], sim.data.qvel[:] = y[:3], y[3:]
+
+        def f(t, s):
+            wx, wz = gust.velocity(t, 0.0, 0.0)
+            return np.array(reference_rhs(CASAU, thrust, torque, (wx, wz))(t, s))
+
+        t = sim.data.time
+        k1 = f(t, y)
+        k2 = f(t + h / 2, y + h / 2 * k1)
+        k3 = f(t + h / 2, y + h / 2 * k2)
+        k4 = f(t + h, y + h * k3)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        assert sim.step(thrust, torque)
+        np.testing.assert_allclose(np.concatenate([sim.data.qpos, sim.data.qvel]), y, rtol=1e-12, atol=1e-12)
+    assert gust.velocity(t0 + 0.02, 0, 0) != (0.0, 0.0)  # the premise: the gust acted
 
 
 def test_pvtol_matches_consolini_equations_in_hauser_coordinates():
@@ -115,27 +131,11 @@ def test_pvtol_matches_consolini_equations_in_hauser_coordinates():
                 -g + u1 * math.cos(x[4]) + eps * u2 * math.sin(x[4]), x[5], mu_over_inertia * u2]
 
     x0 = [0.0, 0.1, 10.0, 0.0, 0.05, 0.0]
-    sol = solve_ivp(rhs, (0, 3.0), x0, rtol=1e-11, atol=1e-11).y[:, -1]
+    sol = solve_ivp(rhs, (0, 3.0), x0, rtol=1e-12, atol=1e-12).y[:, -1]
     state0 = [x0[0], x0[2], pvtol_roll_to_pitch(x0[4]), x0[1], x0[3], x0[5]]
-    ours = simulate(PVTOL, state0, u1 * PVTOL.mass, u2, 3.0, 0.0005)
+    ours, _ = simulate(PVTOL, state0, u1 * PVTOL.mass, u2, 3.0, 0.005)
     hauser_as_ours = [sol[0], sol[2], pvtol_roll_to_pitch(sol[4]), sol[1], sol[3], sol[5]]
-    np.testing.assert_allclose(ours, hauser_as_ours, atol=3e-3)
-
-
-def test_forces_are_recomputed_every_substep():
-    """Holding the aerodynamic force over a control period (as MujocoEnv.do_simulation does) is
-    measurably different from recomputing it each substep; our result must match the per-substep
-    reference at dt, not the held-force one."""
-    airframe, state0, thrust, torque, duration, wind = CASES["casau_pitching"]
-    ref = reference(airframe, state0, thrust, torque, duration, wind)
-    sim = Simulator(airframe, ConstantWind(), 0.002, 0.04)  # 20 substeps per control step
-    sim.reset(dict(zip(("x", "z", "theta", "vx", "vz", "q"), state0)), np.random.default_rng(0))
-    for _ in range(int(round(duration / 0.04))):
-        sim.step(thrust, torque)
-    s = sim.state
-    # measured: per-substep forces 3.9e-5 rad and 0.018 m; forces held over the 40 ms control
-    # period (what do_simulation does) 1.3e-3 rad and 0.080 m
-    assert abs(s["theta"] - ref[2]) < 3e-4 and abs(s["z"] - ref[1]) < 0.035
+    np.testing.assert_allclose(ours, hauser_as_ours, atol=1e-9)
 
 
 def test_control_dt_must_be_a_multiple_of_physics_dt():
@@ -145,3 +145,5 @@ def test_control_dt_must_be_a_multiple_of_physics_dt():
         Simulator(PUCCI, ConstantWind(), 0.002, -0.02)
     with pytest.raises(ValueError, match="physics_dt"):
         Simulator(PUCCI, ConstantWind(), 0.0, 0.02)
+    with pytest.raises(ValueError, match="integrator"):
+        Simulator(PUCCI, ConstantWind(), 0.002, 0.02, integrator="rk4")

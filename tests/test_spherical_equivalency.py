@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from reference_model import ref_surface_force
 
 from tailsitter.envs import aero, frames
 from tailsitter.envs.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel, FlatPlateModel, SmallAngleModel
@@ -37,9 +38,17 @@ PLANT = PucciModel(mass=10.0, k_a=0.646, coefficients=NACA0021_RE160K)
 # --- analytic derivatives -----------------------------------------------------------------------
 
 
+def _formulas_17_19(model, a):
+    """(17) or (19) written with numpy, so that they take complex arguments (the complex step)."""
+    if isinstance(model, FlatPlateModel):
+        return model.c1 * np.sin(2 * a), model.c0 + 2 * model.c1 * np.sin(a) ** 2
+    den = (model.c2 - model.c3) * np.cos(a) ** 2 + model.c3
+    return 0.5 * model.c2**2 * np.sin(2 * a) / den, model.c0 + model.c2 * model.c3 * np.sin(a) ** 2 / den
+
+
 def _complex_step(model, a, h=1e-30):
     """Exact-to-rounding first derivative of the un-wrapped formulas (17), (19)."""
-    cl, cd = model._formula(a + 1j * h, np)
+    cl, cd = _formulas_17_19(model, a + 1j * h)
     return np.imag(cl) / h, np.imag(cd) / h
 
 
@@ -318,7 +327,7 @@ def test_project_conversion():
 
 
 def test_alpha_and_force_agree_with_project_frame():
-    """Pucci's (4) with δ = 0 is the project's α; Pucci's (2) maps to ``aero.aerodynamic_force``."""
+    """Pucci's (4) with δ = 0 is the project's α; Pucci's (2) maps to the project-frame force."""
     rng = np.random.default_rng(5)
     for _ in range(300):
         vx, vz = rng.normal(0, 10, 2)
@@ -327,7 +336,9 @@ def test_alpha_and_force_agree_with_project_frame():
         a_p = angle_of_attack(th_p, xa)
         a_w = frames.angle_of_attack(th, vx, vz)
         assert frames.wrap_angle(a_p - a_w) == pytest.approx(0.0, abs=1e-12)
-        fx, fz, _, _ = aero.aerodynamic_force(NACA0021_RE160K, 0.646, vx, vz, th)
+        lx, lz, dx, dz, _, _ = ref_surface_force(1.292, 0.646 / (0.5 * 1.292), 0.0, NACA0021_RE160K, th, vx, vz, 0.0,
+                                                 0.0, 0.0)
+        fx, fz = lx + dx, lz + dz
         np.testing.assert_allclose(aerodynamic_force(PLANT, xa, th_p), vector_from_project(fx, fz), atol=1e-10)
         # the thrust direction -i is the project's nose
         nose = frames.nose_axis(th)

@@ -1,0 +1,99 @@
+/* The per-aircraft state of the aerodynamics plugin (MuJoCo's plugin_state) and the wind it holds.
+ *
+ * Everything that varies per simulation lives here, not in module globals or plugin_data, so
+ * that mujoco.batch.Batch (which saves plugin_state with each simulation's state row) and
+ * several envs in one process each fly their own aircraft. Python writes the inputs between
+ * steps; the plugin writes the outputs. Slot names: ts_state_names() in aero_api.c.
+ *
+ * Wind [m/s], world frame, uniform in space, a function of simulation time t [s]:
+ *   w(t) = (wind_x, wind_z)                                   constant part
+ *        + sum_g a_g/2 (1 - cos(2 pi (t - start_g)/duration_g)) on [start_g, start_g + duration_g]
+ *                                                             one-cosine gusts (MIL-F-8785C 3.7.4)
+ *        + turbulence, linear in t between (turb_t0, turb_*0) and (turb_t1, turb_*1), held
+ *          outside that interval (Python advances the Dryden filter once per control step).
+ */
+#ifndef TAILSITTER_PLUGIN_STATE_H_
+#define TAILSITTER_PLUGIN_STATE_H_
+
+#include <math.h>
+
+#include "aero_model.h"
+
+#define TS_MAX_GUSTS 4
+#define TS_GUST_STRIDE 4      /* amplitude_x, amplitude_z [m/s], start [s], duration [s] */
+#define TS_SURFACE_OUT_STRIDE 6 /* alpha [rad], airspeed [m/s], lift_x, lift_z, drag_x, drag_z [N] */
+
+enum {
+  /* inputs, written by Python */
+  TS_S_THRUST = 0,      /* [N]    applied by the plugin when the model has no thrust actuator */
+  TS_S_TORQUE,          /* [N m]  idem, nose-up positive */
+  TS_S_AERO_SCALE,      /* [-]    multiplier of every aerodynamic force; 1 after reset */
+  TS_S_WIND_X,
+  TS_S_WIND_Z,
+  TS_S_TURB_T0,
+  TS_S_TURB_T1,
+  TS_S_TURB_X0,
+  TS_S_TURB_Z0,
+  TS_S_TURB_X1,
+  TS_S_TURB_Z1,
+  TS_S_NGUST,
+  TS_S_GUST,
+  /* outputs, written by the plugin */
+  TS_S_CONTACT_SPEED = TS_S_GUST + TS_MAX_GUSTS * TS_GUST_STRIDE, /* peak CoM speed in ground contact [m/s] */
+  TS_S_OUT_TIME,        /* time of the outputs below [s] */
+  TS_S_OUT_WIND_X,
+  TS_S_OUT_WIND_Z,
+  TS_S_OUT_FORCE_X,     /* aerodynamic force [N] (world) */
+  TS_S_OUT_FORCE_Z,
+  TS_S_OUT_MOMENT,      /* aerodynamic moment about the CoM, nose-up [N m] */
+  TS_S_OUT_SURFACE,
+  TS_NSTATE = TS_S_OUT_SURFACE + TS_MAX_SURFACES * TS_SURFACE_OUT_STRIDE
+};
+
+/* Wind (wx, wz) [m/s] at time t [s] from the state slots. */
+static inline void ts_wind_at(const double* st, double t, double* wx, double* wz) {
+  double x = st[TS_S_WIND_X], z = st[TS_S_WIND_Z];
+  int ngust = (int)st[TS_S_NGUST];
+  if (ngust > TS_MAX_GUSTS) ngust = TS_MAX_GUSTS;
+  for (int g = 0; g < ngust; g++) {
+    const double* gust = st + TS_S_GUST + g * TS_GUST_STRIDE;
+    double s = t - gust[2], duration = gust[3];
+    if (s >= 0.0 && s <= duration && duration > 0.0) {
+      double f = 0.5 * (1.0 - cos(TS_TWO_PI * s / duration));
+      x += gust[0] * f;
+      z += gust[1] * f;
+    }
+  }
+  double t0 = st[TS_S_TURB_T0], t1 = st[TS_S_TURB_T1];
+  double f = 0.0;
+  if (t1 > t0) {
+    f = (t - t0) / (t1 - t0);
+    f = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f);
+  }
+  x += st[TS_S_TURB_X0] + f * (st[TS_S_TURB_X1] - st[TS_S_TURB_X0]);
+  z += st[TS_S_TURB_Z0] + f * (st[TS_S_TURB_Z1] - st[TS_S_TURB_Z0]);
+  *wx = x;
+  *wz = z;
+}
+
+/* Write the outputs: wind, wrench and per-surface state at time t. */
+static inline void ts_write_outputs(double* st, double t, double wx, double wz, const double wrench[3],
+                                    const ts_surface_state* surfaces, int nsurface) {
+  st[TS_S_OUT_TIME] = t;
+  st[TS_S_OUT_WIND_X] = wx;
+  st[TS_S_OUT_WIND_Z] = wz;
+  st[TS_S_OUT_FORCE_X] = wrench[0];
+  st[TS_S_OUT_FORCE_Z] = wrench[1];
+  st[TS_S_OUT_MOMENT] = wrench[2];
+  for (int i = 0; i < nsurface; i++) {
+    double* o = st + TS_S_OUT_SURFACE + i * TS_SURFACE_OUT_STRIDE;
+    o[0] = surfaces[i].alpha;
+    o[1] = surfaces[i].airspeed;
+    o[2] = surfaces[i].lift[0];
+    o[3] = surfaces[i].lift[1];
+    o[4] = surfaces[i].drag[0];
+    o[5] = surfaces[i].drag[1];
+  }
+}
+
+#endif  /* TAILSITTER_PLUGIN_STATE_H_ */
