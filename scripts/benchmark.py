@@ -125,7 +125,7 @@ def sweep_conditions(sweep: str, gust_direction: tuple[float, float] = (0.0, 1.0
         elif sweep == "aero":
             out.append(Condition("aero", v, aero_scale=v))
         else:
-            from tailsitter.envs.env import SENSOR_NOISE_PRESETS
+            from tailsitter.envs.sensors import SENSOR_NOISE_PRESETS
 
             base = SENSOR_NOISE_PRESETS["casau"]
             noise = {k: v * getattr(base, k) for k in ("position", "velocity", "pitch", "pitch_rate")}

@@ -276,3 +276,14 @@ def test_episode_rows_are_on_disk_as_soon_as_each_episode_ends(tmp_path, monkeyp
     assert bench.main(["--tasks", "hover", "--baselines", "--agents", "--episodes", "3", "--out",
                        str(tmp_path / "results"), "--no-progress"]) == 0
     assert seen == [0, 1, 2]
+
+
+def test_noise_sweep_scales_the_casau_sensor_noise():
+    conditions = bench.sweep_conditions("noise")
+    assert [c.value for c in conditions] == list(bench.SWEEP_VALUES["noise"])
+    five = next(c for c in conditions if c.value == 5.0)
+    assert five.env_kwargs["sensor_noise"]["velocity"] == pytest.approx(0.5)  # 5 x Casau's 0.1 m/s
+    assert five.env_kwargs["sensor_noise"]["pitch"] == pytest.approx(5 * math.radians(0.1))
+    env = bench.make_env("hover", five)
+    obs, _ = env.reset(seed=0)
+    assert np.all(np.isfinite(obs))
