@@ -9,7 +9,11 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install test demo bench clean
 
-$(STAMP): pyproject.toml
+# the compiled aerodynamics (a MuJoCo engine plugin, gcc against the mujoco wheel's headers) are
+# built by the install; editing their C sources rebuilds them
+NATIVE := setup.py $(wildcard envs/native/*.c envs/native/*.h)
+
+$(STAMP): pyproject.toml $(NATIVE)
 	@if [ -f .ci/system-deps.sh ]; then bash .ci/system-deps.sh; fi
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
@@ -29,4 +33,4 @@ bench: $(STAMP)
 	$(PY) -m tailsitter.scripts.bench_throughput
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info out
+	rm -rf $(VENV) build dist *.egg-info out envs/_aero*.so

@@ -173,10 +173,12 @@ class TailSitterEnv(gym.Env):
         # normalised thrust of hover (zero torque), the reference of the effort term
         self._hover_normalised = (min(a.weight, a.thrust_max) - self._thrust_mid) / self._thrust_half
         self._max_steps = int(math.ceil(self.task.duration / self.sim.control_dt - 1e-9))
+        self._touchdown_speed = float(a.touchdown_speed)
+        self._has_surfaces = bool(a.surfaces)
         self._noise_rng = np.random.default_rng()
         self._steps = 0
         self._terminated = False
-        self._last_obs: np.ndarray | None = None
+        self._last_obs: list[float] | None = None
 
     @staticmethod
     def _periods(control_dt, physics_dt, frame_skip, integrator) -> tuple[float, float]:
@@ -263,11 +265,11 @@ class TailSitterEnv(gym.Env):
         self.task.reset(true_state)
         self._steps = 0
         self._terminated = False
-        obs = self._observation(true_state)
-        if not np.all(np.isfinite(obs)):
-            raise ValueError(f"the initial observation is not finite at state {true_state}")
-        self._last_obs = obs
-        return obs.copy(), self._info(true_state, 0.0, 0.0, 0.0, 0.0, False, {}, False, False)
+        values = self._observation_values(true_state)
+        if not math.isfinite(sum(values)):
+            raise ValueError(f"the initial observation {values} is not finite at state {true_state}")
+        self._last_obs = values
+        return np.array(values), self._info(true_state, 0.0, 0.0, 0.0, 0.0, False, {}, False, False)
 
     def step(self, action):
         if self._last_obs is None:
@@ -290,9 +292,9 @@ class TailSitterEnv(gym.Env):
         task = self.task
         task.advance(state)
 
-        t = sim.time
+        t = sim.data.time
         # a crash: ground contact, at any force evaluation of this step, faster than the touch-down speed
-        crashed = sim.contact_speed > self.airframe.touchdown_speed
+        crashed = sim.contact_speed > self._touchdown_speed
         out_of_envelope = not self.envelope.contains(state.x, state.z, state.vx, state.vz, state.q)
         terminated = crashed or out_of_envelope
         truncated = (not terminated) and self._steps >= self._max_steps
@@ -301,13 +303,13 @@ class TailSitterEnv(gym.Env):
         u1 = torque / self._torque_max
         terms = task.reward_terms(t, state, u0 * u0 + u1 * u1)
         terms["crash"] = -self.crash_penalty if terminated else 0.0
-        obs = self._observation(state)
-        if not math.isfinite(obs.sum()):
+        values = self._observation_values(state)
+        if not math.isfinite(sum(values)):
             return self._diverged_step(thrust_cmd, torque_cmd, thrust, torque, clipped, warn=True)
         self._terminated = terminated
-        self._last_obs = obs
+        self._last_obs = values
         info = self._info(state, thrust_cmd, torque_cmd, thrust, torque, clipped, terms, crashed, out_of_envelope)
-        return obs.copy(), float(sum(terms.values())), terminated, truncated, info
+        return np.array(values), float(sum(terms.values())), terminated, truncated, info
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -350,19 +352,18 @@ class TailSitterEnv(gym.Env):
             raise ValueError(f"action must be finite [thrust (N), torque (N·m)], got {[thrust, torque]}")
         return thrust, torque
 
-    def _observation(self, state) -> np.ndarray:
+    def _observation_values(self, state) -> list[float]:
+        """The observation as a list of floats (measured state: sensor noise added)."""
         noise = self.sensor_noise
         measured = state if noise is None else noise.apply(state, self._noise_rng.standard_normal(6).tolist())
         x, z, th, vx, vz, q = measured
-        block = self.task.observation(self.sim.time, measured)
-        return np.array([x, z, math.cos(th), math.sin(th), vx, vz, q, *block], dtype=np.float64)
+        return [x, z, math.cos(th), math.sin(th), vx, vz, q, *self.task.observation(self.sim.data.time, measured)]
 
     def _info(self, state, thrust_cmd, torque_cmd, thrust, torque, clipped, terms, crashed, out_of_envelope) -> dict:
-        t = self.sim.time
-        alpha, airspeed, lift, drag = self.sim.wing()
-        if not self.airframe.surfaces:  # no surfaces: the CoM's α and airspeed
-            wx, wz = self.sim.wind_velocity()
-            vx, vz = state[3] - wx, state[4] - wz
+        t = self.sim.data.time
+        wind, alpha, airspeed, lift, drag = self.sim.outputs()
+        if not self._has_surfaces:  # no surfaces: the CoM's α and airspeed
+            vx, vz = state[3] - wind[0], state[4] - wind[1]
             airspeed = math.hypot(vx, vz)
             alpha = (state[2] - math.atan2(vz, vx) + math.pi) % (2 * math.pi) - math.pi if airspeed else 0.0
         return {
@@ -372,7 +373,7 @@ class TailSitterEnv(gym.Env):
             "thrust": thrust,
             "torque": torque,
             "action_clipped": clipped,
-            "wind": self.sim.wind_velocity(),
+            "wind": wind,
             "reward_terms": terms,
             "tracking_error": self.task.tracking_error(t, state),
             "crashed": crashed,
@@ -398,7 +399,7 @@ class TailSitterEnv(gym.Env):
                 RuntimeWarning,
                 stacklevel=3,
             )
-        obs = self._last_obs.copy()
+        obs = np.array(self._last_obs)
         terms = {"crash": -self.crash_penalty}
         nan = math.nan
         info = {

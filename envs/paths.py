@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -57,8 +57,7 @@ _N_SEARCH = 512
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
 
-@dataclass(frozen=True)
-class Projection:
+class Projection(NamedTuple):
     """Closest point of a path to a query point p = (x, z).
 
     Attributes:
@@ -71,9 +70,9 @@ class Projection:
     """
 
     s: float
-    point: np.ndarray
-    tangent: np.ndarray
-    normal: np.ndarray
+    point: tuple[float, float]
+    tangent: tuple[float, float]
+    normal: tuple[float, float]
     curvature: float
     signed_distance: float
 
@@ -89,6 +88,9 @@ class _PeriodicHermite:
         self.r = np.append(values - slope * knots, values[0])  # residual, periodic
         self.dr = np.append(derivatives - slope, derivatives[0] - slope)
         self.slope = float(slope)
+        # Python floats for the scalar path (numpy scalars are slow in plain arithmetic)
+        self._r = self.r.tolist()
+        self._hdr = (self.h * self.dr).tolist()
 
     def __call__(self, u):
         u = np.asarray(u, dtype=float)
@@ -108,9 +110,10 @@ class _PeriodicHermite:
         k = min(int(um / self.h), self.n - 1)
         tau = um / self.h - k
         t1 = 1.0 - tau
-        r = ((1 + 2 * tau) * t1 * t1 * self.r[k] + tau * t1 * t1 * self.h * self.dr[k]
-             + tau * tau * (3 - 2 * tau) * self.r[k + 1] + tau * tau * (tau - 1) * self.h * self.dr[k + 1])
-        return self.slope * um + float(r)
+        r, hdr = self._r, self._hdr
+        value = ((1 + 2 * tau) * t1 * t1 * r[k] + tau * t1 * t1 * hdr[k]
+                 + tau * tau * (3 - 2 * tau) * r[k + 1] + tau * tau * (tau - 1) * hdr[k + 1])
+        return self.slope * um + value
 
 
 class Path(ABC):
@@ -260,6 +263,7 @@ class Path(ABC):
             t = self._t_of_s.scalar(s_guess)
         max_step = T / 32 if s_guess is not None else T / _N_SEARCH
         derivs = self._derivs
+        tol = 1e-13 * T
         for _ in range(30):
             d = derivs(t, math)
             ex, ez = x - d[0], z - d[1]
@@ -267,21 +271,22 @@ class Path(ABC):
             speed2 = d[2] * d[2] + d[3] * d[3]
             hess = speed2 - (ex * d[4] + ez * d[5])  # -d/dt of grad
             step = grad / hess if hess > 1e-3 * speed2 else grad / speed2
-            step = max(-max_step, min(max_step, step))
-            t += step
-            if abs(step) < 1e-13 * T:
+            step = -max_step if step < -max_step else (max_step if step > max_step else step)
+            if abs(step) < tol:  # converged: d is at t to within the tolerance
                 break
+            t += step
+        else:
+            d = derivs(t, math)
         t %= T
-        d = derivs(t, math)
         v = math.hypot(d[2], d[3])
         tx, tz = d[2] / v, d[3] / v
         dist = (x - d[0]) * (-tz) + (z - d[1]) * tx
         s = self._s_of_t.scalar(t) % self.length
         return Projection(
             s=s,
-            point=np.array([d[0], d[1]]),
-            tangent=np.array([tx, tz]),
-            normal=np.array([-tz, tx]),
+            point=(d[0], d[1]),
+            tangent=(tx, tz),
+            normal=(-tz, tx),
             curvature=_curvature(d),
             signed_distance=dist,
         )

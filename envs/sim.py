@@ -100,6 +100,8 @@ class Simulator:
         self._bind_views()
         self._plugin_wind: PluginWind = wind.plugin_wind().limit_gusts(native_aero.MAX_GUSTS)
         self._next_sample = (0.0, 0.0)
+        self._outputs = slice(Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6)
+        self._has_surfaces = bool(airframe.surfaces)
         self._thrust = 0.0
         self._torque = 0.0
 
@@ -189,9 +191,12 @@ class Simulator:
         self._sample_window(first=True)
 
     def _sampled_wind(self, t: float) -> tuple[float, float]:
-        x, z = self._qpos[0], self._qpos[1]
+        sampled = self._plugin_wind.sampled
+        x, z = self._qpos[:2].tolist()
+        if len(sampled) == 1:
+            return sampled[0].velocity(t, x, z)
         wx = wz = 0.0
-        for model in self._plugin_wind.sampled:
+        for model in sampled:
             a, b = model.velocity(t, x, z)
             wx += a
             wz += b
@@ -203,11 +208,20 @@ class Simulator:
         if not self._plugin_wind.sampled:
             return
         ps, t = self._ps, self.data.time
-        start = self._sampled_wind(t) if first else self._next_sample
-        self._next_sample = self._sampled_wind(t + self.control_dt)
-        ps[Slots.TURBULENCE_T] = (t, t + self.control_dt)
-        ps[Slots.TURBULENCE_0] = start
-        ps[Slots.TURBULENCE_1] = self._next_sample if self.turbulence == "linear" else start
+        x0, z0 = self._sampled_wind(t) if first else self._next_sample
+        t1 = t + self.control_dt
+        x1, z1 = self._next_sample = self._sampled_wind(t1)
+        if self.turbulence == "hold":
+            x1, z1 = x0, z0
+        i = Slots.TURBULENCE_T.start
+        ps[i] = t
+        ps[i + 1] = t1
+        i = Slots.TURBULENCE_0.start
+        ps[i] = x0
+        ps[i + 1] = z0
+        i = Slots.TURBULENCE_1.start
+        ps[i] = x1
+        ps[i + 1] = z1
 
     # --- stepping --------------------------------------------------------------------------
 
@@ -255,6 +269,14 @@ class Simulator:
         """Wind at the aircraft now [m/s] (world), as the aerodynamics see it."""
         wx, wz = self._ps[Slots.OUT_WIND].tolist()
         return wx, wz
+
+    def outputs(self) -> tuple[tuple[float, float], float, float, float, float]:
+        """What the plugin computed at the current state, in one read: ``(wind (wx, wz) [m/s],
+        main wing's alpha [rad], airspeed [m/s], |lift| [N], |drag| [N])`` (zeros without surfaces)."""
+        wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = self._ps[self._outputs].tolist()
+        if not self._has_surfaces:
+            return (wx, wz), 0.0, 0.0, 0.0, 0.0
+        return (wx, wz), alpha, speed, math.sqrt(lx * lx + lz * lz), math.sqrt(dx * dx + dz * dz)
 
     def aero_wrench(self) -> tuple[float, float, float]:
         """Aerodynamic force (F_x, F_z) [N] (world) and nose-up moment [N·m] about the CoM, now."""

@@ -1,10 +1,17 @@
-"""Throughput of env.step against a bare ``mj_step`` loop, side by side in one run.
+"""Throughput of ``env.step`` against bare ``mj_step`` loops, side by side in one run.
 
-Both loops use the same compiled model and timestep; the env is created with
-``gymnasium.make`` as users get it (with Gymnasium's default wrappers). Throughput is counted in
-physics substeps per second; the printed ratio is env / bare (1.0 = no overhead at all). Trials
-are interleaved and the median ratio is reported, because absolute times on a shared machine
-are noisy.
+For every id, made with ``gymnasium.make`` and its defaults (Gymnasium's wrappers included), the
+env is stepped with the hover thrust and zero torque, reset when an episode ends. It is compared
+with two bare loops that stay airborne (restarted from an airborne state every 200 substeps, so
+that ground contact, which makes MuJoCo slower, never enters the reference):
+
+- the *same-model* loop: the env's own compiled model, integrator and timestep, ``mj_step`` with
+  the aerodynamics plugin inside; ratio = env substeps/s ÷ bare substeps/s (1 = no overhead);
+- a bare semi-implicit Euler 2 ms loop of the same airframe (the old default): ratio in simulated
+  seconds per CPU second (accuracy-adjusted speed: what a user's wall clock sees).
+
+CPU time (``time.process_time``) of interleaved trials, median ratio; the fraction of the env's
+force evaluations in ground contact is printed too.
 
     python -m tailsitter.scripts.bench_throughput [--steps 2000] [--trials 5]
 """
@@ -18,83 +25,115 @@ import time
 import gymnasium as gym
 import mujoco
 import numpy as np
+from tqdm import tqdm
 
 import tailsitter  # noqa: F401
+from tailsitter.envs import ENV_IDS
+from tailsitter.envs.model import build_model
 
-CASES = (
-    ("TailSitter/Transition-v0", "pucci"),
-    ("TailSitter/Hover-v0", "casau"),
-    ("TailSitter/PathFollowing-v0", "pvtol"),
-)
+RESTART_EVERY = 200
 
 
-def _bare_rate(model: mujoco.MjModel, qpos, qvel, substeps: int) -> float:
+def bare_seconds_per_substep(model: mujoco.MjModel, airframe, substeps: int) -> float:
+    """CPU seconds per substep of a bare airborne ``mj_step`` loop on ``model``."""
     data = mujoco.MjData(model)
-    data.qpos[:] = qpos
-    data.qvel[:] = qvel
-    step = mujoco.mj_step
-    t0 = time.perf_counter()
-    for _ in range(substeps):
-        step(model, data)
-    return substeps / (time.perf_counter() - t0)
+    hover = (min(airframe.weight, airframe.thrust_max), 0.0)
+
+    def restart():
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = (0.0, 100.0, 1.2)
+        data.qvel[:] = (3.0, 0.0, 0.0)
+        data.ctrl[:] = hover
+
+    chunks = max(1, substeps // RESTART_EVERY)
+    start = time.process_time()
+    for _ in range(chunks):
+        restart()
+        mujoco.mj_step(model, data, RESTART_EVERY)
+    return (time.process_time() - start) / (chunks * RESTART_EVERY)
 
 
-def _env_rate(env, action, steps: int, frame_skip: int) -> float:
+def env_seconds_per_step(env, action, steps: int) -> tuple[float, float]:
+    """CPU seconds per env step, and the fraction of steps that touched the ground."""
     env.reset(seed=0)
     step = env.step
-    t0 = time.perf_counter()
-    done = 0
+    sim = env.unwrapped.sim
+    contact = 0
+    start = time.process_time()
     for _ in range(steps):
         _, _, terminated, truncated, _ = step(action)
-        done += 1
+        contact += sim.contact_speed > 0.0
         if terminated or truncated:
             env.reset(seed=0)
-    return done * frame_skip / (time.perf_counter() - t0)
+    return (time.process_time() - start) / steps, contact / steps
 
 
-def measure(env_id: str, airframe: str, steps: int, trials: int) -> dict:
-    env = gym.make(env_id, airframe=airframe)
-    env.reset(seed=0)
+def measure(env_id: str, steps: int, trials: int) -> dict:
+    env = gym.make(env_id)
     sim = env.unwrapped.sim
-    a = env.unwrapped.airframe
-    action = np.array([min(a.weight, a.thrust_max), 0.0], dtype=np.float32)
-    qpos, qvel = sim.data.qpos.copy(), sim.data.qvel.copy()
-    ratios, env_rates, bare_rates = [], [], []
+    airframe = env.unwrapped.airframe
+    euler = build_model(airframe, 0.002, "Euler")
+    action = np.array([min(airframe.weight, airframe.thrust_max), 0.0], dtype=np.float32)
+    same, accuracy, contact = [], [], []
     for _ in range(trials):
-        bare = _bare_rate(sim.model, qpos, qvel, steps * sim.frame_skip)
-        rate = _env_rate(env, action, steps, sim.frame_skip)
-        bare_rates.append(bare)
-        env_rates.append(rate)
-        ratios.append(rate / bare)
+        bare = bare_seconds_per_substep(sim.model, airframe, steps * sim.frame_skip)
+        per_step, touched = env_seconds_per_step(env, action, steps)
+        bare_euler = bare_seconds_per_substep(euler, airframe, steps * sim.frame_skip)
+        same.append(bare * sim.frame_skip / per_step)
+        # simulated seconds per CPU second, env / bare Euler 2 ms
+        accuracy.append((sim.control_dt / per_step) / (0.002 / bare_euler))
+        contact.append(touched)
     env.close()
     return {
         "env_id": env_id,
-        "airframe": airframe,
+        "airframe": airframe.name,
+        "integrator": sim.integrator,
+        "physics_dt": sim.physics_dt,
         "frame_skip": sim.frame_skip,
-        "bare_substeps_per_s": statistics.median(bare_rates),
-        "env_substeps_per_s": statistics.median(env_rates),
-        "ratio": statistics.median(ratios),
-        "ratio_min": min(ratios),
-        "ratio_max": max(ratios),
+        "ratio_same_model": statistics.median(same),
+        "ratio_same_model_range": (min(same), max(same)),
+        "ratio_vs_euler_2ms": statistics.median(accuracy),
+        "contact_fraction": statistics.median(contact),
     }
 
 
-def main(argv: list[str] | None = None) -> list[dict]:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def integrator_costs(airframe_name: str = "casau", substeps: int = 20000, trials: int = 5) -> dict[str, float]:
+    """CPU time per simulated second of bare loops, relative to Euler 2 ms (median of trials)."""
+    from tailsitter.envs.airframes import get_airframe
+
+    airframe = get_airframe(airframe_name)
+    configs = {"Euler 2 ms": ("Euler", 0.002), "Euler 1 ms": ("Euler", 0.001), "RK4 5 ms": ("RK4", 0.005),
+               "RK4 4 ms": ("RK4", 0.004), "RK4 2 ms": ("RK4", 0.002)}
+    models = {k: build_model(airframe, dt, integ) for k, (integ, dt) in configs.items()}
+    samples: dict[str, list[float]] = {k: [] for k in configs}
+    for _ in range(trials):
+        base = bare_seconds_per_substep(models["Euler 2 ms"], airframe, substeps) / 0.002
+        for k, (_, dt) in configs.items():
+            samples[k].append(bare_seconds_per_substep(models[k], airframe, substeps) / dt / base)
+    return {k: statistics.median(v) for k, v in samples.items()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--steps", type=int, default=2000, help="env steps per trial")
-    parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--trials", type=int, default=5, help="interleaved trials (median reported)")
     args = parser.parse_args(argv)
-    results = []
-    print(f"{'env id':30s} {'airframe':8s} {'skip':>4s} {'bare [substeps/s]':>18s} {'env [substeps/s]':>17s} {'ratio':>6s}  (min-max)")
-    for env_id, airframe in CASES:
-        r = measure(env_id, airframe, args.steps, args.trials)
-        results.append(r)
-        print(
-            f"{r['env_id']:30s} {r['airframe']:8s} {r['frame_skip']:4d} {r['bare_substeps_per_s']:18,.0f} "
-            f"{r['env_substeps_per_s']:17,.0f} {r['ratio']:6.2f}  ({r['ratio_min']:.2f}-{r['ratio_max']:.2f})"
-        )
-    return results
+    if args.steps < 1 or args.trials < 1:
+        parser.error("--steps and --trials must be >= 1")
+    results = [measure(env_id, args.steps, args.trials) for env_id in tqdm(ENV_IDS, desc="ids", leave=False)]
+    print(f"{'env id':30s} {'airframe':8s} {'integrator':10s} {'step':>8s} {'skip':>4s} "
+          f"{'env/bare same model':>20s} {'sim-s per CPU-s vs Euler 2 ms':>30s} {'contact':>8s}")
+    for r in results:
+        lo, hi = r["ratio_same_model_range"]
+        print(f"{r['env_id']:30s} {r['airframe']:8s} {r['integrator']:10s} {r['physics_dt'] * 1e3:6.2f}ms "
+              f"{r['frame_skip']:4d} {r['ratio_same_model']:12.2f} ({lo:.2f}-{hi:.2f}) {r['ratio_vs_euler_2ms']:30.2f} "
+              f"{r['contact_fraction']:8.1%}")
+    print("\nbare airborne loops, CPU time per simulated second relative to Euler 2 ms (casau):")
+    for name, cost in integrator_costs(trials=args.trials).items():
+        print(f"  {name:12s} {cost:5.2f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
