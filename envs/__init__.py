@@ -48,6 +48,6 @@ def register_envs() -> None:
             continue
         gymnasium.register(
             id=env_id,
-            entry_point="tailsitter.envs.env:TailSitterEnv",
+            entry_point="tailsitter.envs.env:make_env",
             kwargs={"task": ENV_TASKS[env_id]},
         )

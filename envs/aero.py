@@ -52,6 +52,10 @@ class _CompiledModel:
         kind, params = self.native
         native_aero.coefficients(kind, params, 0.0)  # ValueError naming the bad parameter
 
+    def __getstate__(self) -> dict:
+        """Pickle and copy without the cached ctypes buffers (rebuilt on first use)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_scalar_call"}
+
     @cached_property
     def _scalar_call(self) -> tuple[int, int, ctypes.Array]:
         kind, params = self.native

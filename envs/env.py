@@ -81,6 +81,16 @@ def default_physics_dt(control_dt: float, integrator: str) -> float:
     return control_dt / substeps
 
 
+def make_env(**kwargs) -> "TailSitterEnv":
+    """The entry point of the registered ids: a :class:`TailSitterEnv` built from ``kwargs``.
+
+    A function rather than the class, so that ``gymnasium.make`` hands every argument to the
+    env's own checks (``render_mode=1`` gets a clear ``ValueError``, ``render_mode="human"`` is
+    refused instead of silently wrapped).
+    """
+    return TailSitterEnv(**kwargs)
+
+
 class TailSitterEnv(gym.Env):
     """A planar tail-sitter flying one task. Create it with ``gymnasium.make``.
 
@@ -246,6 +256,8 @@ class TailSitterEnv(gym.Env):
     def _check_start(self, state: dict[str, float]) -> None:
         values = Simulator.check_state(state)
         x, z, _, vx, vz, q = values
+        if z < 0:
+            raise ValueError(f"initial altitude z must be >= 0 m (the ground is z = 0), got {z!r}")
         if not self.envelope.contains(x, z, vx, vz, q):
             raise ValueError(f"initial state {dict(zip(STATE_KEYS, values))} is outside the flight envelope {self.envelope}")
 

@@ -18,17 +18,32 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from .airframes import Airframe
+from .checks import finite
 from .frames import HOVER_PITCH, wrap_angle
 
 State = tuple[float, float, float, float, float, float]
 
 
 def _check_config(config, noise_keys: tuple[str, ...]) -> None:
+    """Types and values of a task config: numbers are finite reals, ``weights`` a :class:`RewardWeights`."""
     name = type(config).__name__
     for f in fields(config):
         value = getattr(config, f.name)
+        if isinstance(f.default, (int, float)) and not isinstance(f.default, bool):
+            finite(f"{name}.{f.name}", value)  # TypeError / ValueError naming the field
+        elif f.default is None and value is not None and f.name not in ("target", "start"):
+            finite(f"{name}.{f.name}", value)
         if isinstance(value, float | int) and not isinstance(value, bool) and not math.isfinite(value):
             raise ValueError(f"{name}.{f.name} must be finite, got {value}")
+    weights = getattr(config, "weights", RewardWeights())
+    if not isinstance(weights, RewardWeights):
+        raise ValueError(f"{name}.weights must be a RewardWeights, got {weights!r}")
+    target = getattr(config, "target", None)
+    if target is not None:
+        if isinstance(target, (str, bytes)) or not hasattr(target, "__len__") or len(target) != 2:
+            raise ValueError(f"{name}.target must be None or (x, z) in m, got {target!r}")
+        for v in target:
+            finite(f"{name}.target", v, "m")
     if getattr(config, "duration", 1.0) is not None and not getattr(config, "duration", 1.0) > 0:
         raise ValueError(f"{name}.duration must be a positive number of seconds, got {config.duration}")
     if getattr(config, "altitude", 0.0) is not None and getattr(config, "altitude", 0.0) < 0:
@@ -52,6 +67,10 @@ class RewardWeights:
     velocity: float = 0.1  # per m/s
     attitude: float = 0.5  # per rad
     effort: float = 0.05  # per squared normalised action
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            finite(f"RewardWeights.{f.name}", getattr(self, f.name))
 
 
 class Task(ABC):

@@ -74,8 +74,9 @@ int ts_wrench_array(const double* params, int nparams, long n, const double* sta
     ts_wrench(&af, s[2], s[3], s[4], s[5], wind[2 * i], wind[2 * i + 1], thrust[i], scale[i], wrench + 3 * i,
               surfaces ? out : NULL);
     if (surfaces) {
-      for (int k = 0; k < af.nsurface; k++) {
-        double* o = surfaces + (i * af.nsurface + k) * TS_SURFACE_OUT_STRIDE;
+      int ns = (int)af.nsurface;
+      for (int k = 0; k < ns; k++) {
+        double* o = surfaces + (i * ns + k) * TS_SURFACE_OUT_STRIDE;
         o[0] = out[k].alpha;
         o[1] = out[k].airspeed;
         o[2] = out[k].lift[0];

@@ -30,6 +30,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 #define TS_PARAMS_VERSION 1
 #define TS_MAX_SURFACES 4
@@ -46,8 +47,10 @@ enum {
   TS_MODEL_SMALL_ANGLE = 4,
 };
 
+/* The parsed parameters are plain doubles only (kinds and counts too), so that the plugin can
+ * keep them in MuJoCo's plugin_state, which is copied, pickled and batched by value. */
 typedef struct {
-  int kind;
+  double kind;
   double p[TS_MODEL_NPARAM];
   double norm_lift, norm_drag; /* blended NACA: 1 + tanh(k alpha_bar^2) of (21) */
 } ts_coefficient_model;
@@ -60,11 +63,14 @@ typedef struct {
 } ts_surface;
 
 typedef struct {
-  int nsurface;
-  ts_surface surface[TS_MAX_SURFACES];
+  double nsurface;
   double slip_drag_per_thrust; /* Casau (4)-(5): sum A_p,hs c_D(0) / (2 A_p) [-] */
   double coupling;             /* Hauser's epsilon [1/m] */
+  ts_surface surface[TS_MAX_SURFACES];
 } ts_airframe;
+
+#define TS_AIRFRAME_DOUBLES ((int)(sizeof(ts_airframe) / sizeof(double)))
+_Static_assert(sizeof(ts_airframe) % sizeof(double) == 0, "ts_airframe must be made of doubles only");
 
 /* Aerodynamic state of one surface (world frame). */
 typedef struct {
@@ -131,7 +137,7 @@ static inline void ts_coefficients(const ts_coefficient_model* model, double alp
   double a = ts_wrap(alpha);
   double s = sin(a), c = cos(a);
   double s2 = s * s, sin2a = 2.0 * s * c;
-  switch (model->kind) {
+  switch ((int)model->kind) {
     case TS_MODEL_BLENDED_NACA: {
       double c0 = p[0], c1 = p[1], c2 = p[2], c3 = p[3], ab = p[4], kl = p[5], kd = p[6];
       double d = (c2 - c3) * c * c + c3;
@@ -206,6 +212,7 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
              TS_HEADER + ns * TS_SURFACE_STRIDE, ns);
     return -1;
   }
+  memset(af, 0, sizeof(*af));
   af->nsurface = ns;
   af->coupling = coupling;
   af->slip_drag_per_thrust = 0.0;
@@ -261,7 +268,8 @@ static inline void ts_wrench(const ts_airframe* af, double theta, double vx, dou
   double c = cos(theta), s = sin(theta);
   double slip = af->slip_drag_per_thrust * thrust * scale;
   double fx = -slip * c, fz = -slip * s, moment = 0.0;
-  for (int i = 0; i < af->nsurface; i++) {
+  int nsurface = (int)af->nsurface;
+  for (int i = 0; i < nsurface; i++) {
     const ts_surface* sf = af->surface + i;
     double x_ac = sf->x_ac;
     double ax = vx - q * x_ac * s - wx;

@@ -16,26 +16,17 @@
  * rotation, and exactly three joints in this order: slide along world x, slide along world z,
  * hinge about world -y (positive = nose-up). Its generalized forces are then (F_x, F_z, M).
  *
- * No global state: parameters are parsed from the model into plugin_data (per MjData) and
- * re-parsed if the MjData is stepped with another model; per-simulation quantities live in
- * plugin_state. Other models and the mjcb_* callbacks are untouched.
+ * No global state and no plugin_data: init only checks the configuration; reset parses it into
+ * plugin_state (the ts_binding and ts_airframe blocks), which MuJoCo copies, saves, pickles and
+ * batches by value with the rest of the simulation's state. Other models and the mjcb_*
+ * callbacks are untouched.
  */
-#include <stdlib.h>
 #include <string.h>
 
 #include <mujoco/mujoco.h>
 
 #include "aero_model.h"
 #include "plugin_state.h"
-
-typedef struct {
-  const mjModel* model; /* the model the fields below were read from */
-  ts_airframe airframe;
-  int body;
-  int qadr[3];          /* qpos addresses of x, z, pitch */
-  int dadr[3];          /* dof addresses of x, z, pitch */
-  int thrust_actuator;  /* -1: the plugin applies TS_S_THRUST and TS_S_TORQUE */
-} ts_plugin_data;
 
 static const char* const ts_attributes[] = {"params", "thrust_actuator", "torque_actuator"};
 
@@ -76,32 +67,32 @@ static int ts_parse_params(const mjModel* m, int instance, ts_airframe* af, char
   return ts_airframe_init(af, values, n, err, errsz);
 }
 
-static int ts_actuator(const mjModel* m, int instance, const char* attribute) {
-  const char* name = mj_getPluginConfig(m, instance, attribute);
-  if (!name || !*name) return -1;
-  return mj_name2id(m, mjOBJ_ACTUATOR, name);
+/* Id of the actuator named by an attribute: -1 when the attribute is empty, -2 when unknown. */
+static int ts_actuator(const mjModel* m, int instance, const char* attribute, const char** name) {
+  *name = mj_getPluginConfig(m, instance, attribute);
+  if (!*name || !**name) return -1;
+  int id = mj_name2id(m, mjOBJ_ACTUATOR, *name);
+  return id < 0 ? -2 : id;
 }
 
 static int ts_is_axis(const mjtNum* a, double x, double y, double z) {
   return a[0] == x && a[1] == y && a[2] == z;
 }
 
-/* Read everything the plugin needs from the model; 0 on success, -1 with a message. */
-static int ts_bind(ts_plugin_data* pd, const mjModel* m, int instance, char* err, int errsz) {
-  pd->model = NULL;
-  if (ts_parse_params(m, instance, &pd->airframe, err, errsz) != 0) return -1;
-  pd->body = -1;
-  for (int b = 0; b < m->nbody; b++) {
-    if (m->body_plugin[b] == instance) {
-      pd->body = b;
+/* Read the configuration and the aircraft's place in the model; 0 on success, -1 with a message. */
+static int ts_bind(const mjModel* m, int instance, ts_binding* binding, ts_airframe* af, char* err, int errsz) {
+  if (ts_parse_params(m, instance, af, err, errsz) != 0) return -1;
+  int b = -1;
+  for (int i = 0; i < m->nbody; i++) {
+    if (m->body_plugin[i] == instance) {
+      b = i;
       break;
     }
   }
-  if (pd->body < 0) {
+  if (b < 0) {
     snprintf(err, errsz, "the instance is not attached to a body (<body><plugin instance=.../>)");
     return -1;
   }
-  int b = pd->body;
   const mjtNum* quat = m->body_quat + 4 * b;
   if (m->body_parentid[b] != 0 || m->body_jntnum[b] != 3 || m->body_ipos[3 * b] != 0 ||
       m->body_ipos[3 * b + 1] != 0 || m->body_ipos[3 * b + 2] != 0 ||
@@ -112,6 +103,7 @@ static int ts_bind(ts_plugin_data* pd, const mjModel* m, int instance, char* err
   }
   const int types[3] = {mjJNT_SLIDE, mjJNT_SLIDE, mjJNT_HINGE};
   const double axes[3][3] = {{1, 0, 0}, {0, 0, 1}, {0, -1, 0}};
+  binding->body = b;
   for (int k = 0; k < 3; k++) {
     int j = m->body_jntadr[b] + k;
     const mjtNum* pos = m->jnt_pos + 3 * j;
@@ -122,105 +114,101 @@ static int ts_bind(ts_plugin_data* pd, const mjModel* m, int instance, char* err
                k);
       return -1;
     }
-    pd->qadr[k] = m->jnt_qposadr[j];
-    pd->dadr[k] = m->jnt_dofadr[j];
+    binding->qadr[k] = m->jnt_qposadr[j];
+    binding->dadr[k] = m->jnt_dofadr[j];
   }
-  pd->thrust_actuator = ts_actuator(m, instance, "thrust_actuator");
-  int torque_actuator = ts_actuator(m, instance, "torque_actuator");
-  const char* thrust_name = mj_getPluginConfig(m, instance, "thrust_actuator");
-  const char* torque_name = mj_getPluginConfig(m, instance, "torque_actuator");
-  int thrust_given = thrust_name && *thrust_name, torque_given = torque_name && *torque_name;
-  if ((thrust_given && pd->thrust_actuator < 0) || (torque_given && torque_actuator < 0)) {
-    snprintf(err, errsz, "no actuator named '%s'", thrust_given && pd->thrust_actuator < 0 ? thrust_name : torque_name);
+  const char *thrust_name, *torque_name;
+  int thrust = ts_actuator(m, instance, "thrust_actuator", &thrust_name);
+  int torque = ts_actuator(m, instance, "torque_actuator", &torque_name);
+  if (thrust == -2 || torque == -2) {
+    snprintf(err, errsz, "no actuator named '%s'", thrust == -2 ? thrust_name : torque_name);
     return -1;
   }
-  if (thrust_given != torque_given) {
+  if ((thrust >= 0) != (torque >= 0)) {
     snprintf(err, errsz, "give both thrust_actuator and torque_actuator, or neither (inputs in plugin_state)");
     return -1;
   }
+  binding->thrust_actuator = thrust;
   if (mjDISABLED(mjDSBL_SPRING) && mjDISABLED(mjDSBL_DAMPER)) {
     snprintf(err, errsz, "passive forces are disabled (spring and damper), so the aerodynamics would not act");
     return -1;
   }
-  pd->model = m;
   return 0;
-}
-
-static void ts_bind_or_error(ts_plugin_data* pd, const mjModel* m, int instance) {
-  char err[300];
-  if (ts_bind(pd, m, instance, err, sizeof(err)) != 0) {
-    mju_error("tailsitter.aero plugin instance %d: %s", instance, err);
-  }
 }
 
 static int ts_init(const mjModel* m, mjData* d, int instance) {
-  ts_plugin_data* pd = (ts_plugin_data*)calloc(1, sizeof(ts_plugin_data));
-  if (!pd) return -1;
+  ts_binding binding;
+  ts_airframe af;
   char err[300];
-  if (ts_bind(pd, m, instance, err, sizeof(err)) != 0) {
-    free(pd);
+  if (ts_bind(m, instance, &binding, &af, err, sizeof(err)) != 0) {
     mju_error("tailsitter.aero plugin instance %d: %s", instance, err);
     return -1;
   }
-  d->plugin_data[instance] = (uintptr_t)pd;
+  d->plugin_data[instance] = 0;
   return 0;
 }
 
-static void ts_destroy(mjData* d, int instance) {
-  free((void*)d->plugin_data[instance]);
-  d->plugin_data[instance] = 0;
-}
-
 static void ts_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, int instance) {
-  (void)m;
   (void)plugin_data;
-  (void)instance;
   memset(plugin_state, 0, sizeof(mjtNum) * TS_NSTATE);
   plugin_state[TS_S_AERO_SCALE] = 1.0;
+  ts_binding binding;
+  ts_airframe af;
+  char err[300];
+  if (ts_bind(m, instance, &binding, &af, err, sizeof(err)) != 0) {
+    mju_error("tailsitter.aero plugin instance %d: %s", instance, err);
+    return;
+  }
+  memcpy(plugin_state + TS_S_BINDING, &binding, sizeof(binding));
+  memcpy(plugin_state + TS_S_AIRFRAME, &af, sizeof(af));
 }
 
-/* Wrench at the current qpos/qvel and time; returns the thrust it used [N]. */
-static double ts_evaluate(const mjModel* m, const mjData* d, const ts_plugin_data* pd, double* st,
-                          double* theta_out, double wrench[3]) {
-  double theta = d->qpos[pd->qadr[2]];
-  double vx = d->qvel[pd->dadr[0]], vz = d->qvel[pd->dadr[1]], q = d->qvel[pd->dadr[2]];
-  double thrust = pd->thrust_actuator >= 0 ? d->ctrl[pd->thrust_actuator] : st[TS_S_THRUST];
-  if (pd->thrust_actuator >= 0 && m->actuator_ctrllimited[pd->thrust_actuator]) {
-    const mjtNum* range = m->actuator_ctrlrange + 2 * pd->thrust_actuator;
+/* Wrench at the current qpos/qvel and time, written to the outputs; returns the thrust [N]. */
+static double ts_evaluate(const mjModel* m, const mjData* d, const ts_binding* b, const ts_airframe* af,
+                          double* st, double* theta, double wrench[3]) {
+  *theta = d->qpos[(int)b->qadr[2]];
+  double vx = d->qvel[(int)b->dadr[0]], vz = d->qvel[(int)b->dadr[1]], q = d->qvel[(int)b->dadr[2]];
+  int actuator = (int)b->thrust_actuator;
+  double thrust = actuator >= 0 ? d->ctrl[actuator] : st[TS_S_THRUST];
+  if (actuator >= 0 && m->actuator_ctrllimited[actuator]) {
+    const mjtNum* range = m->actuator_ctrlrange + 2 * actuator;
     thrust = thrust < range[0] ? range[0] : (thrust > range[1] ? range[1] : thrust);
   }
   double wx, wz;
   ts_wind_at(st, d->time, &wx, &wz);
   ts_surface_state surfaces[TS_MAX_SURFACES];
-  ts_wrench(&pd->airframe, theta, vx, vz, q, wx, wz, thrust, st[TS_S_AERO_SCALE], wrench, surfaces);
-  ts_write_outputs(st, d->time, wx, wz, wrench, surfaces, pd->airframe.nsurface);
-  *theta_out = theta;
+  ts_wrench(af, *theta, vx, vz, q, wx, wz, thrust, st[TS_S_AERO_SCALE], wrench, surfaces);
+  ts_write_outputs(st, d->time, wx, wz, wrench, surfaces, (int)af->nsurface);
   return thrust;
 }
 
 static void ts_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   (void)capability_bit;
-  ts_plugin_data* pd = (ts_plugin_data*)d->plugin_data[instance];
-  if (pd->model != m) ts_bind_or_error(pd, m, instance);
   double* st = d->plugin_state + m->plugin_stateadr[instance];
+  ts_binding b;
+  ts_airframe af;
+  memcpy(&b, st + TS_S_BINDING, sizeof(b));
+  memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
   double theta, wrench[3];
-  double thrust = ts_evaluate(m, d, pd, st, &theta, wrench);
+  double thrust = ts_evaluate(m, d, &b, &af, st, &theta, wrench);
   double fx = wrench[0], fz = wrench[1], moment = wrench[2];
-  if (pd->thrust_actuator < 0) {
+  if (b.thrust_actuator < 0) {
     /* thrust along the nose n; torque nose-up, pushing eps*tau along -b = (sin, -cos) */
-    double c = cos(theta), s = sin(theta), torque = st[TS_S_TORQUE], eps = pd->airframe.coupling;
+    double c = cos(theta), s = sin(theta), torque = st[TS_S_TORQUE], eps = af.coupling;
     fx += thrust * c + eps * torque * s;
     fz += thrust * s - eps * torque * c;
     moment += torque;
   }
-  d->qfrc_passive[pd->dadr[0]] += fx;
-  d->qfrc_passive[pd->dadr[1]] += fz;
-  d->qfrc_passive[pd->dadr[2]] += moment;
+  int dx = (int)b.dadr[0], dz = (int)b.dadr[1];
+  d->qfrc_passive[dx] += fx;
+  d->qfrc_passive[dz] += fz;
+  d->qfrc_passive[(int)b.dadr[2]] += moment;
   /* crash detection: the highest CoM speed at any evaluation in contact with this body */
+  int body = (int)b.body;
   for (int i = 0; i < d->ncon; i++) {
     const int* g = d->contact[i].geom;
-    if ((g[0] >= 0 && m->geom_bodyid[g[0]] == pd->body) || (g[1] >= 0 && m->geom_bodyid[g[1]] == pd->body)) {
-      double vx = d->qvel[pd->dadr[0]], vz = d->qvel[pd->dadr[1]];
+    if ((g[0] >= 0 && m->geom_bodyid[g[0]] == body) || (g[1] >= 0 && m->geom_bodyid[g[1]] == body)) {
+      double vx = d->qvel[dx], vz = d->qvel[dz];
       double speed = sqrt(vx * vx + vz * vz);
       if (speed > st[TS_S_CONTACT_SPEED]) st[TS_S_CONTACT_SPEED] = speed;
       break;
@@ -230,10 +218,13 @@ static void ts_compute(const mjModel* m, mjData* d, int instance, int capability
 
 /* After the state update of a step: outputs at the new state, as the next step will see it. */
 static void ts_advance(const mjModel* m, mjData* d, int instance) {
-  ts_plugin_data* pd = (ts_plugin_data*)d->plugin_data[instance];
-  if (pd->model != m) ts_bind_or_error(pd, m, instance);
+  double* st = d->plugin_state + m->plugin_stateadr[instance];
+  ts_binding b;
+  ts_airframe af;
+  memcpy(&b, st + TS_S_BINDING, sizeof(b));
+  memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
   double theta, wrench[3];
-  ts_evaluate(m, d, pd, d->plugin_state + m->plugin_stateadr[instance], &theta, wrench);
+  ts_evaluate(m, d, &b, &af, st, &theta, wrench);
 }
 
 mjPLUGIN_LIB_INIT(tailsitter_aero) {
@@ -245,7 +236,6 @@ mjPLUGIN_LIB_INIT(tailsitter_aero) {
   plugin.attributes = ts_attributes;
   plugin.nstate = ts_nstate;
   plugin.init = ts_init;
-  plugin.destroy = ts_destroy;
   plugin.reset = ts_reset;
   plugin.compute = ts_compute;
   plugin.advance = ts_advance;

@@ -47,8 +47,21 @@ enum {
   TS_S_OUT_FORCE_Z,
   TS_S_OUT_MOMENT,      /* aerodynamic moment about the CoM, nose-up [N m] */
   TS_S_OUT_SURFACE,
-  TS_NSTATE = TS_S_OUT_SURFACE + TS_MAX_SURFACES * TS_SURFACE_OUT_STRIDE
+  /* the model's configuration, written by the plugin at every reset (read-only for Python) */
+  TS_S_BINDING = TS_S_OUT_SURFACE + TS_MAX_SURFACES * TS_SURFACE_OUT_STRIDE, /* see ts_binding */
+  TS_S_AIRFRAME = TS_S_BINDING + 8,  /* the parsed ts_airframe */
+  TS_NSTATE = TS_S_AIRFRAME + TS_AIRFRAME_DOUBLES
 };
+
+/* Where the aircraft is in the model: body id, qpos and dof addresses of its x, z and pitch
+ * joints, the thrust actuator (-1: the plugin applies TS_S_THRUST and TS_S_TORQUE itself). */
+typedef struct {
+  double body;
+  double qadr[3];
+  double dadr[3];
+  double thrust_actuator;
+} ts_binding;
+_Static_assert(sizeof(ts_binding) == 8 * sizeof(double), "ts_binding is 8 doubles");
 
 /* Wind (wx, wz) [m/s] at time t [s] from the state slots. */
 static inline void ts_wind_at(const double* st, double t, double* wx, double* wz) {
