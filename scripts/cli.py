@@ -19,7 +19,17 @@ EXIT_INTERRUPTED = 130
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Every option's help ends with its default; descriptions and epilogs keep their line breaks."""
+    """Every option's help ends with its default (unless the help already says what the default
+    is); descriptions and epilogs keep their line breaks, without reStructuredText's double backquotes."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text.lower():
+            return text
+        return super()._get_help_string(action)
+
+    def _format_text(self, text):
+        return super()._format_text(text.replace("``", ""))
 
 
 def positive_int(text: str) -> int:

@@ -206,6 +206,7 @@ def viewer_problem(spawn: bool, connect: bool | str | None) -> str | None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``tailsitter-record`` argument parser (every option with its meaning and default)."""
+    from tailsitter.controllers.sb3_policy import shipped_agents
     from tailsitter.envs import ENV_ALIASES
 
     p = argparse.ArgumentParser(prog="tailsitter-record", description=__doc__.split("\n\n")[0],
@@ -214,8 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="env id or alias (" + ", ".join(ENV_ALIASES) + "); default: the env a saved agent was "
                         f"trained on, else {DEFAULT_ENV_ID}")
     p.add_argument("--policy", default="random",
-                   help="random | pucci | casau | consolini | a shipped agent (hover_ppo, hover_sac, transition_ppo) "
-                        "| a saved agent's folder or model.zip")
+                   help="random | pucci | casau | consolini | a shipped agent (" + ", ".join(shipped_agents())
+                        + ") | a saved agent's folder or model.zip")
     p.add_argument("--episodes", type=cli.positive_int, default=1, help="episodes to fly")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="episode i is reset with seed + i")
     p.add_argument("--airframe", help="pucci | casau | pvtol (default: the task's)")
@@ -226,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="passed to the policy's from_env (repeatable)")
     p.add_argument("--rrd", help="write a Rerun recording here (default: out/record/<env>_<policy>.rrd when "
                                  "no other output is given)")
-    p.add_argument("--mp4", help="write an MP4 video here")
+    p.add_argument("--mp4", help="write an MP4 video here (default: no video)")
     p.add_argument("--overwrite", action="store_true", help="replace existing --rrd / --mp4 files")
     p.add_argument("--spawn", action="store_true", help="stream to a newly spawned Rerun viewer (needs a display)")
     p.add_argument("--connect", nargs="?", const=True, default=None, metavar="URL",

@@ -154,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=Path("out/pucci"), help="output folder for PNGs")
     parser.add_argument("--control-dt", type=cli.positive_float, default=DEFAULT_CONTROL_DT, help="control period [s]")
     parser.add_argument("--torque-max", type=cli.positive_float, default=DEFAULT_TORQUE_MAX,
-                        help="pitch torque bound [N·m] (None: the pucci preset's)")
+                        help="pitch torque bound [N·m] (default: the pucci preset's)")
     parser.add_argument("--altitude-gain", type=cli.non_negative_float, default=0.0,
                         help="outer altitude loop k_z [1/s] (0 = off)")
     return parser

@@ -315,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: the config's)")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="seed of the model and of worker i (seed + i)")
     p.add_argument("--out", help="output folder (default: runs/<task>_<algo>)")
-    p.add_argument("--export", help="also copy the chosen agent to this folder (e.g. models/hover_ppo)")
+    p.add_argument("--export", help="also copy the chosen agent to this folder, e.g. models/hover_ppo (default: no copy)")
     p.add_argument("--export-which", choices=("best", "final"), default="best",
                    help="which agent --export copies (best evaluation, or the last)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out run and --export agent")
