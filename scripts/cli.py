@@ -121,19 +121,35 @@ def output_dir_problem(path: str | Path, overwrite: bool, option: str) -> str | 
     return f"{option} {path}: {problem}" if problem else None
 
 
-UNIT_LABELS = {
-    "SI": {"length": "m", "speed": "m/s", "time": "s", "force": "N", "torque": "N·m", "impulse": "N·s",
-           "torque_impulse": "N·m·s"},
-    "normalised": {k: "norm." for k in ("length", "speed", "time", "force", "torque", "impulse", "torque_impulse")},
-}
-"""Unit of each kind of quantity in each unit system (what goes inside ``[...]``)."""
+def _unit_table(labels) -> dict[str, str]:
+    """The unit of each kind of quantity a summary prints, from :mod:`tailsitter.envs.units`."""
+    table = {"length": labels.length, "speed": labels.speed, "time": labels.time, "force": labels.force,
+             "torque": labels.torque}
+    if labels.normalised:
+        table.update(impulse=labels.force, torque_impulse=labels.torque)
+    else:
+        table.update(impulse=f"{labels.force}·{labels.time}", torque_impulse=f"{labels.torque}·{labels.time}")
+    return table
+
+
+def _unit_labels_by_system() -> dict[str, dict[str, str]]:
+    from tailsitter.envs.units import NORMALISED, SI
+
+    return {"SI": _unit_table(SI), "normalised": _unit_table(NORMALISED)}
+
+
+UNIT_LABELS = _unit_labels_by_system()
+"""Unit of each kind of quantity in each unit system (what goes inside ``[...]``): the viewers'
+labels (:mod:`tailsitter.envs.units`), so summaries, tables, plots and videos agree."""
 
 
 def unit_system(airframe) -> str:
-    """``"normalised"`` for Hauser's normalised PVTOL (the ``pvtol`` preset, g = 1: lengths, speeds,
-    forces and times are not metres, m/s, newtons and seconds), else ``"SI"``. The same rule as
-    the viewers' labels: g = 1 exactly is that normalisation; a real airframe has g ≈ 9.81 m/s²."""
-    return "normalised" if float(airframe.gravity) == 1.0 else "SI"
+    """``"normalised"`` for Hauser's normalised PVTOL (the ``pvtol`` preset, g = 1: its lengths,
+    speeds, forces and times are not metres, m/s, newtons and seconds), else ``"SI"``; the rule
+    of :func:`tailsitter.envs.units.unit_labels`."""
+    from tailsitter.envs.units import unit_labels
+
+    return "normalised" if unit_labels(airframe).normalised else "SI"
 
 
 def report_interrupted(what: str) -> int:
