@@ -107,8 +107,11 @@ class _PeriodicHermite:
     def scalar(self, u: float) -> float:
         """Fast path for one float (no numpy overhead); u taken modulo the period."""
         um = u % self.period
-        k = min(int(um / self.h), self.n - 1)
-        tau = um / self.h - k
+        x = um / self.h
+        k = int(x)
+        if k >= self.n:
+            k = self.n - 1
+        tau = x - k
         t1 = 1.0 - tau
         r, hdr = self._r, self._hdr
         value = ((1 + 2 * tau) * t1 * t1 * r[k] + tau * t1 * t1 * hdr[k]
@@ -175,6 +178,14 @@ class Path(ABC):
         d = self._derivs(np.asarray(t, dtype=float), np)
         return np.hypot(d[2], d[3])
 
+    def _t_at(self, s: float) -> float:
+        """Raw parameter t of one arc length s (float fast path of :meth:`t_of_s`)."""
+        return self._t_of_s.scalar(s)
+
+    def _s_at(self, t: float) -> float:
+        """Arc length of one raw parameter t, not reduced modulo L (float fast path of :meth:`s_of_t`)."""
+        return self._s_of_t.scalar(t)
+
     def t_of_s(self, s):
         """Raw parameter t of arc length s (array or float)."""
         return self._t_of_s(s)
@@ -223,7 +234,7 @@ class Path(ABC):
 
     def geometry_at(self, s: float) -> tuple[float, float, float, float, float, float, float]:
         """Everything at one arc length s (float, fast): (x, z, t_x, t_z, φ, κ, dκ/ds)."""
-        t = self._t_of_s.scalar(float(s))
+        t = self._t_at(float(s))
         d = self._derivs(t, math)
         v = math.hypot(d[2], d[3])
         tx, tz = d[2] / v, d[3] / v
@@ -260,7 +271,7 @@ class Path(ABC):
             s_guess = float(s_guess)
             if not math.isfinite(s_guess):
                 raise ValueError(f"s_guess must be finite or None, got {s_guess}")
-            t = self._t_of_s.scalar(s_guess)
+            t = self._t_at(s_guess)
         max_step = T / 32 if s_guess is not None else T / _N_SEARCH
         derivs = self._derivs
         tol = 1e-13 * T
@@ -281,7 +292,7 @@ class Path(ABC):
         v = math.hypot(d[2], d[3])
         tx, tz = d[2] / v, d[3] / v
         dist = (x - d[0]) * (-tz) + (z - d[1]) * tx
-        s = self._s_of_t.scalar(t) % self.length
+        s = self._s_at(t) % self.length
         return Projection(
             s=s,
             point=(d[0], d[1]),
@@ -340,6 +351,12 @@ class Circle(Path):
         self._t_symmetry = 0.75 * self.period
         self.symmetry_axis_x = cx
         super().__init__()
+
+    def _t_at(self, s: float) -> float:
+        return s % self.period  # t is arc length
+
+    def _s_at(self, t: float) -> float:
+        return t % self.period
 
     def _derivs(self, t, xp):
         r = self.radius

@@ -174,8 +174,9 @@ def test_continuous_time_solve_ivp_circle():
 # --- flown in the environment -----------------------------------------------------------------
 
 DURATION = {"circle": 12.0, "spline": 20.0, "cassini": 30.0}
-# max |distance| after the transient: 2-3x the values measured (2.4e-3, 8.8e-3, 1.2e-2)
-DISTANCE_BOUND = {"circle": 0.006, "spline": 0.02, "cassini": 0.03}
+# max |distance| after the transient: 2-3x the values measured with the RK4 default physics
+# (2.6e-4, 3.0e-3, 2.3e-3; with semi-implicit Euler at 2 ms they were 2.4e-3, 8.8e-3, 1.2e-2)
+DISTANCE_BOUND = {"circle": 6e-4, "spline": 7e-3, "cassini": 6e-3}
 TRANSIENT = 4.0
 
 
