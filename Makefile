@@ -27,7 +27,7 @@ test: $(STAMP)
 	$(PY) -m pytest
 
 demo: $(STAMP)
-	$(PY) -m tailsitter.scripts.demo
+	$(PY) -m tailsitter.scripts.demo --overwrite
 
 bench: $(STAMP)
 	$(PY) -m tailsitter.scripts.bench_throughput

@@ -13,7 +13,7 @@ that ground contact, which makes MuJoCo slower, never enters the reference):
 CPU time (``time.process_time``) of interleaved trials, median ratio; the fraction of the env's
 force evaluations in ground contact is printed too.
 
-    python -m tailsitter.scripts.bench_throughput [--steps 2000] [--trials 5]
+    python -m tailsitter.scripts.bench_throughput [--steps 5000] [--trials 7]
 """
 
 from __future__ import annotations
@@ -116,8 +116,8 @@ def integrator_costs(airframe_name: str = "casau", substeps: int = 20000, trials
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--steps", type=int, default=2000, help="env steps per trial")
-    parser.add_argument("--trials", type=int, default=5, help="interleaved trials (median reported)")
+    parser.add_argument("--steps", type=int, default=5000, help="env steps per trial")
+    parser.add_argument("--trials", type=int, default=7, help="interleaved trials (median reported)")
     args = parser.parse_args(argv)
     if args.steps < 1 or args.trials < 1:
         parser.error("--steps and --trials must be >= 1")
