@@ -1,10 +1,14 @@
 <!-- Template of the planar tail-sitter world. tailsitter.envs.model fills in the airframe
      (mass, inertia, geometry, gravity, timestep) with mujoco.MjSpec; there is one template for
      every preset. World frame: x forward, z up. The aircraft body's frame is at its centre of
-     mass; body x is the nose (thrust, wing zero-lift line). -->
+     mass; body x is the nose (thrust, wing zero-lift line). There are no actuators: thrust and
+     pitch torque are userdata, applied by the tailsitter.aero plugin (tailsitter.envs.model). -->
 <mujoco model="tailsitter">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="0.002" integrator="Euler" gravity="0 0 -9.81"/>
+  <option timestep="0.005" integrator="RK4" gravity="0 0 -9.81"/>
+  <!-- userdata = (thrust [N] along the nose, pitch torque [N m] nose-up): the inputs of the
+       compiled aerodynamics plugin, which applies them with the aerodynamic wrench -->
+  <size nuserdata="2"/>
   <visual>
     <global offwidth="1280" offheight="720" azimuth="90" elevation="-10"/>
     <quality shadowsize="4096"/>
@@ -35,11 +39,4 @@
       <camera name="side" mode="track" pos="0 -6 0" xyaxes="1 0 0 0 0 1"/>
     </body>
   </worldbody>
-  <actuator>
-    <!-- thrust [N] along the nose, applied on the thrust line through the CoM -->
-    <general name="thrust" site="propeller" gear="1 0 0 0 0 0"/>
-    <!-- pitch torque [N m], nose-up positive (= about body -y); the force gear entry is
-         Hauser's torque-force coupling epsilon (zero for real airframes), set from the airframe -->
-    <general name="torque" site="cog" gear="0 0 0 0 -1 0"/>
-  </actuator>
 </mujoco>

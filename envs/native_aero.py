@@ -83,8 +83,6 @@ def state_slot(name: str) -> int:
 class Slots:
     """Indices of the plugin_state slots by name (inputs, then outputs)."""
 
-    THRUST = state_slot("thrust")
-    TORQUE = state_slot("torque")
     AERO_SCALE = state_slot("aero_scale")
     WIND = slice(state_slot("wind_x"), state_slot("wind_x") + 2)
     TURBULENCE_T = slice(state_slot("turbulence_t0"), state_slot("turbulence_t0") + 2)

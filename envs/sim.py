@@ -3,7 +3,7 @@
 The aerodynamics run compiled inside MuJoCo's step (the engine plugin ``tailsitter.aero``,
 ``envs/native/``), at every integrator stage: one ``mujoco.mj_step(model, data, frame_skip)``
 per control step, no Python per substep. Python writes the inputs between control steps (thrust
-and torque into ``ctrl``; the wind into the plugin's state) and reads the outputs after (state,
+and torque into ``userdata``; the wind into the plugin's state) and reads the outputs after (state,
 the peak CoM speed in ground contact, and the aerodynamic state the plugin computed at the
 final state).
 
@@ -105,7 +105,7 @@ class Simulator:
         self._thrust = 0.0
         self._torque = 0.0
 
-    _VIEWS = ("_ps", "_qpos", "_qvel", "_ctrl", "_warnings")
+    _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings")
 
     def __getstate__(self) -> dict:
         """Pickle and deepcopy without the cached views (rebuilt on the copy's own MjData)."""
@@ -122,7 +122,7 @@ class Simulator:
         self._ps = data.plugin_state[adr : adr + native_aero.STATE_SIZE]
         self._qpos = data.qpos
         self._qvel = data.qvel
-        self._ctrl = data.ctrl
+        self._inputs = data.userdata  # (thrust [N], pitch torque [N·m]), applied by the plugin
         self._warnings = tuple(data.warning[w] for w in _BAD_WARNINGS)
 
     # --- state -----------------------------------------------------------------------------
@@ -174,7 +174,7 @@ class Simulator:
         self._qvel[:] = (vx, vz, q)
         self.wind.reset(rng)
         self._thrust = self._torque = 0.0
-        self._ctrl[:] = 0.0
+        self._inputs[:] = 0.0
         self._write_wind()
         mujoco.mj_forward(model, data)  # the plugin's outputs at the initial state
         self._ps[Slots.CONTACT_SPEED] = 0.0
@@ -235,9 +235,9 @@ class Simulator:
         counts from 1 after a reset.
         """
         self._thrust, self._torque = thrust, torque
-        ctrl = self._ctrl
-        ctrl[0] = thrust
-        ctrl[1] = torque
+        inputs = self._inputs
+        inputs[0] = thrust
+        inputs[1] = torque
         self._ps[Slots.CONTACT_SPEED] = 0.0
         w_pos, w_vel, w_acc = self._warnings
         before = w_pos.number + w_vel.number + w_acc.number

@@ -88,7 +88,7 @@ def _loop_time(model, integrator: str, physics_dt: float, steps: int) -> float:
         mujoco.mj_resetData(m, d)
         d.qpos[:] = (0.0, 500.0, 0.2)
         d.qvel[:] = (15.0, 0.0, 0.0)
-        d.ctrl[:] = (0.3 * model.weight, 0.0)
+        d.userdata[:] = (0.3 * model.weight, 0.0)
 
     restart()
     start = time.process_time()

@@ -43,7 +43,7 @@ def bare_seconds_per_substep(model: mujoco.MjModel, airframe, substeps: int) -> 
         mujoco.mj_resetData(model, data)
         data.qpos[:] = (0.0, 100.0, 1.2)
         data.qvel[:] = (3.0, 0.0, 0.0)
-        data.ctrl[:] = hover
+        data.userdata[:] = hover
 
     chunks = max(1, substeps // RESTART_EVERY)
     start = time.process_time()

@@ -41,7 +41,7 @@ def test_pitch_joint_is_nose_up_and_thrust_acts_along_the_nose(theta):
     model = build_model(CASAU, 0.002)
     data = mujoco.MjData(model)
     data.qpos[:] = (0.0, 10.0, theta)
-    data.ctrl[:] = (5.0, 0.0)
+    data.userdata[:] = (5.0, 0.0)
     mujoco.mj_forward(model, data)
     body = model.body("aircraft").id
     nose = data.xmat[body].reshape(3, 3)[:, 0]
@@ -59,7 +59,7 @@ def test_torque_actuator_is_nose_up_positive():
     model = build_model(CASAU, 0.002)
     data = mujoco.MjData(model)
     data.qpos[:] = (0.0, 10.0, 0.3)
-    data.ctrl[:] = (0.0, 0.4)
+    data.userdata[:] = (0.0, 0.4)
     mujoco.mj_forward(model, data)
     assert data.qacc[2] == pytest.approx(0.4 / CASAU.inertia_yy, rel=1e-9)
 

@@ -106,7 +106,7 @@ def _model_and_state(airframe=CASAU, dt=0.005):
     gust = adr + Slots.GUST
     data.plugin_state[adr + Slots.NGUST] = 1
     data.plugin_state[gust : gust + 4] = (0.0, 5.0, 0.1, 0.3)
-    data.ctrl[:] = (6.0, 0.2)
+    data.userdata[:] = (6.0, 0.2)  # thrust [N], torque [N·m]
     mujoco.mj_forward(model, data)
     return model, data
 
@@ -120,16 +120,24 @@ def _step_alone(model, data, nstep):
     return np.array(out), d
 
 
-def test_rollout_runs_the_plugin_exactly_as_mj_step():
+def test_rollout_runs_the_plugin_exactly_as_mj_step_with_a_control_sequence():
+    """Thrust and torque are userdata: mujoco.rollout feeds them per step (control_spec=USERDATA)."""
     model, data = _model_and_state()
-    alone, _ = _step_alone(model, data, 100)
+    controls = np.column_stack([np.linspace(2.0, 12.0, 100), 0.3 * np.sin(np.arange(100) / 7.0)])
+    d = copy.copy(data)
+    alone = []
+    for u in controls:
+        d.userdata[:] = u
+        mujoco.mj_step(model, d)
+        alone.append(np.concatenate([d.qpos, d.qvel]))
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.empty(mujoco.mj_stateSize(model, spec))
     mujoco.mj_getState(model, data, state0, spec)
-    states, _ = mujoco.rollout.rollout(model, mujoco.MjData(model), state0[None], np.tile(data.ctrl, (1, 100, 1)))
+    states, _ = mujoco.rollout.rollout(model, mujoco.MjData(model), state0[None], controls[None],
+                                       control_spec=mujoco.mjtState.mjSTATE_USERDATA)
     nq, nv = model.nq, model.nv
     qpos_qvel = states[0][:, 1 : 1 + nq + nv]  # FULLPHYSICS = time, qpos, qvel, act, ..., plugin
-    assert np.array_equal(qpos_qvel, alone)
+    assert np.array_equal(qpos_qvel, np.array(alone))
 
 
 @pytest.mark.parametrize("nthread", [1, 2])
@@ -137,21 +145,21 @@ def test_batch_runs_the_plugin_exactly_as_one_mjdata_each(nthread):
     model, data = _model_and_state()
     nsim = 8
     batch = mujoco.batch.Batch(model, nsim=nsim, nthread=nthread)
-    qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
+    qpos, qvel, inputs = batch.bind("qpos"), batch.bind("qvel"), batch.bind("userdata")
     plugin_state = batch.bind("plugin_state")
     rng = np.random.default_rng(0)
     starts = []
     for i in range(nsim):  # per-simulation state, controls and wind
         qpos[i] = data.qpos + rng.normal(0, [0.0, 1.0, 0.3])
         qvel[i] = data.qvel + rng.normal(0, [2.0, 1.0, 0.5])
-        ctrl[i] = data.ctrl * (1 + 0.1 * i)
+        inputs[i] = data.userdata * (1 + 0.1 * i)
         plugin_state[i] = data.plugin_state
         plugin_state[i, Slots.WIND.start] = -i
-        starts.append((qpos[i].copy(), qvel[i].copy(), ctrl[i].copy(), plugin_state[i].copy()))
+        starts.append((qpos[i].copy(), qvel[i].copy(), inputs[i].copy(), plugin_state[i].copy()))
     batch.step(nstep=60)
     for i, (q0, v0, u, ps) in enumerate(starts):
         d = mujoco.MjData(model)
-        d.qpos[:], d.qvel[:], d.ctrl[:], d.plugin_state[:] = q0, v0, u, ps
+        d.qpos[:], d.qvel[:], d.userdata[:], d.plugin_state[:] = q0, v0, u, ps
         mujoco.mj_step(model, d, 60)
         assert np.array_equal(qpos[i], d.qpos) and np.array_equal(qvel[i], d.qvel), i
         assert np.array_equal(plugin_state[i], d.plugin_state), i
@@ -189,8 +197,8 @@ def test_bad_plugin_configurations_fail_with_a_message():
     with pytest.raises(Exception, match="tailsitter.aero.*parameter array"):
         mujoco.MjData(spec.compile())
     spec = build_spec(CASAU, 0.005)
-    spec.plugins[0].config = {**spec.plugins[0].config, "thrust_actuator": "nope"}
-    with pytest.raises(Exception, match="no actuator named 'nope'"):
+    spec.plugins[0].config = {**spec.plugins[0].config, "userdata": "1"}  # (1, 2) is past nuserdata = 2
+    with pytest.raises(Exception, match="'userdata' must be the index"):
         mujoco.MjData(spec.compile())
     spec = build_spec(CASAU, 0.005)
     spec.body("aircraft").ipos = [0.1, 0.0, 0.0]

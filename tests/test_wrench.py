@@ -77,7 +77,7 @@ def test_scalar_and_surface_forms_agree_with_the_array_form(name):
 
 @pytest.mark.parametrize("name", sorted(AIRFRAMES))
 def test_plugin_forces_and_mujoco_accelerations_match_the_reference(name):
-    """The plugin adds exactly the reference wrench to qfrc_passive; with thrust, torque and gravity
+    """The plugin adds exactly the reference wrench, thrust and torque to qfrc_passive; with gravity,
     MuJoCo's accelerations are the reference equations of motion's."""
     airframe = AIRFRAMES[name]
     rng = np.random.default_rng(7)
@@ -88,11 +88,16 @@ def test_plugin_forces_and_mujoco_accelerations_match_the_reference(name):
     derivative = state_derivative(airframe, states, thrust, torque, wind)
     for i, state in enumerate(states):
         sim.reset(dict(zip(STATE_KEYS, state)), np.random.default_rng(0))
-        sim.data.ctrl[:] = (thrust, torque)
+        sim.data.userdata[:] = (thrust, torque)
         mujoco.mj_forward(sim.model, sim.data)
         ref = ref_wrench(airframe, *state[2:], *wind, thrust)
-        np.testing.assert_allclose(sim.data.qfrc_passive, ref, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(sim.aero_wrench(), ref, rtol=1e-12, atol=1e-9)
+        # the plugin applies the whole wrench: aerodynamics, thrust along the nose n, the torque and
+        # Hauser's coupling ε τ along -b, b = (-sin θ, cos θ)
+        th, eps = state[2], airframe.torque_force_coupling
+        total = (ref[0] + thrust * math.cos(th) + eps * torque * math.sin(th),
+                 ref[1] + thrust * math.sin(th) - eps * torque * math.cos(th), ref[2] + torque)
+        np.testing.assert_allclose(sim.data.qfrc_passive, total, rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(sim.data.qacc, derivative[i, 3:], rtol=1e-10, atol=1e-8)
 
 

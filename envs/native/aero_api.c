@@ -22,8 +22,6 @@ int ts_state_slot(const char* name) {
     const char* name;
     int slot;
   } slots[] = {
-      {"thrust", TS_S_THRUST},
-      {"torque", TS_S_TORQUE},
       {"aero_scale", TS_S_AERO_SCALE},
       {"wind_x", TS_S_WIND_X},
       {"wind_z", TS_S_WIND_Z},

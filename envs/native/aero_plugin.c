@@ -3,14 +3,16 @@
  * A passive-force plugin, one instance per aircraft body. MuJoCo calls compute() wherever it
  * evaluates forces: once per Euler or implicit step, at each of the 4 stages of an RK4 step,
  * under mj_forward, mujoco.rollout and mujoco.batch.Batch. It reads the body's planar state from
- * qpos/qvel, the wind from plugin_state (plugin_state.h), the thrust from the thrust actuator's
- * ctrl (or from plugin_state when the model has no thrust actuator, in which case the plugin
- * also applies thrust and pitch torque itself), and adds the wrench to qfrc_passive.
+ * qpos/qvel, the wind from plugin_state (plugin_state.h) and the thrust and pitch torque from the
+ * aircraft's two entries of mjData.userdata (MuJoCo's user input: rollout and Batch set it per
+ * step and per simulation), and adds to qfrc_passive the whole wrench: thrust along the nose,
+ * the torque (with Hauser's torque-force coupling), the aerodynamic forces and their moments.
+ * (No actuators: with one site actuator pair per aircraft, a model of many aircraft ran 2-5x
+ * slower, the actuator moment matrix growing with the square of their number.)
  *
  * Configuration (plugin attributes):
- *   params           the flat parameter array of aero_model.h, as space-separated numbers
- *   thrust_actuator  name of the thrust actuator ("" or absent: inputs in plugin_state)
- *   torque_actuator  name of the pitch-torque actuator (needed iff thrust_actuator is given)
+ *   params    the flat parameter array of aero_model.h, as space-separated numbers
+ *   userdata  index of this aircraft's thrust in mjData.userdata (its torque is the next entry)
  *
  * The body must be a child of the world with its centre of mass at its frame origin, no
  * rotation, and exactly three joints in this order: slide along world x, slide along world z,
@@ -21,6 +23,7 @@
  * batches by value with the rest of the simulation's state. Other models and the mjcb_*
  * callbacks are untouched.
  */
+#include <stdlib.h>
 #include <string.h>
 
 #include <mujoco/mujoco.h>
@@ -28,7 +31,7 @@
 #include "aero_model.h"
 #include "plugin_state.h"
 
-static const char* const ts_attributes[] = {"params", "thrust_actuator", "torque_actuator"};
+static const char* const ts_attributes[] = {"params", "userdata"};
 
 static int ts_nstate(const mjModel* m, int instance) {
   (void)m;
@@ -65,14 +68,6 @@ static int ts_parse_params(const mjModel* m, int instance, ts_airframe* af, char
     cursor = end;
   }
   return ts_airframe_init(af, values, n, err, errsz);
-}
-
-/* Id of the actuator named by an attribute: -1 when the attribute is empty, -2 when unknown. */
-static int ts_actuator(const mjModel* m, int instance, const char* attribute, const char** name) {
-  *name = mj_getPluginConfig(m, instance, attribute);
-  if (!*name || !**name) return -1;
-  int id = mj_name2id(m, mjOBJ_ACTUATOR, *name);
-  return id < 0 ? -2 : id;
 }
 
 static int ts_is_axis(const mjtNum* a, double x, double y, double z) {
@@ -117,18 +112,15 @@ static int ts_bind(const mjModel* m, int instance, ts_binding* binding, ts_airfr
     binding->qadr[k] = m->jnt_qposadr[j];
     binding->dadr[k] = m->jnt_dofadr[j];
   }
-  const char *thrust_name, *torque_name;
-  int thrust = ts_actuator(m, instance, "thrust_actuator", &thrust_name);
-  int torque = ts_actuator(m, instance, "torque_actuator", &torque_name);
-  if (thrust == -2 || torque == -2) {
-    snprintf(err, errsz, "no actuator named '%s'", thrust == -2 ? thrust_name : torque_name);
+  const char* text = mj_getPluginConfig(m, instance, "userdata");
+  char* end = NULL;
+  long adr = text && *text ? strtol(text, &end, 10) : -1;
+  if (!text || !*text || *end || adr < 0 || adr + 2 > m->nuserdata) {
+    snprintf(err, errsz, "'userdata' must be the index of this aircraft's (thrust, torque) in userdata "
+             "(nuserdata = %d), got '%s'", m->nuserdata, text ? text : "");
     return -1;
   }
-  if ((thrust >= 0) != (torque >= 0)) {
-    snprintf(err, errsz, "give both thrust_actuator and torque_actuator, or neither (inputs in plugin_state)");
-    return -1;
-  }
-  binding->thrust_actuator = thrust;
+  binding->userdata = adr;
   if (mjDISABLED(mjDSBL_SPRING) && mjDISABLED(mjDSBL_DAMPER)) {
     snprintf(err, errsz, "passive forces are disabled (spring and damper), so the aerodynamics would not act");
     return -1;
@@ -163,23 +155,15 @@ static void ts_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
   memcpy(plugin_state + TS_S_AIRFRAME, &af, sizeof(af));
 }
 
-/* Wrench at the current qpos/qvel and time, written to the outputs; returns the thrust [N]. */
-static double ts_evaluate(const mjModel* m, const mjData* d, const ts_binding* b, const ts_airframe* af,
-                          double* st, double* theta, double wrench[3]) {
-  *theta = d->qpos[(int)b->qadr[2]];
+/* Aerodynamic wrench at the current qpos/qvel, time and thrust, written to the outputs. */
+static void ts_evaluate(const mjData* d, const ts_binding* b, const ts_airframe* af, double* st, double theta,
+                        double thrust, double wrench[3]) {
   double vx = d->qvel[(int)b->dadr[0]], vz = d->qvel[(int)b->dadr[1]], q = d->qvel[(int)b->dadr[2]];
-  int actuator = (int)b->thrust_actuator;
-  double thrust = actuator >= 0 ? d->ctrl[actuator] : st[TS_S_THRUST];
-  if (actuator >= 0 && m->actuator_ctrllimited[actuator]) {
-    const mjtNum* range = m->actuator_ctrlrange + 2 * actuator;
-    thrust = thrust < range[0] ? range[0] : (thrust > range[1] ? range[1] : thrust);
-  }
   double wx, wz;
   ts_wind_at(st, d->time, &wx, &wz);
   ts_surface_state surfaces[TS_MAX_SURFACES];
-  ts_wrench(af, *theta, vx, vz, q, wx, wz, thrust, st[TS_S_AERO_SCALE], wrench, surfaces);
+  ts_wrench(af, theta, vx, vz, q, wx, wz, thrust, st[TS_S_AERO_SCALE], wrench, surfaces);
   ts_write_outputs(st, d->time, wx, wz, wrench, surfaces, (int)af->nsurface);
-  return thrust;
 }
 
 static void ts_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
@@ -189,20 +173,16 @@ static void ts_compute(const mjModel* m, mjData* d, int instance, int capability
   ts_airframe af;
   memcpy(&b, st + TS_S_BINDING, sizeof(b));
   memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
-  double theta, wrench[3];
-  double thrust = ts_evaluate(m, d, &b, &af, st, &theta, wrench);
-  double fx = wrench[0], fz = wrench[1], moment = wrench[2];
-  if (b.thrust_actuator < 0) {
-    /* thrust along the nose n; torque nose-up, pushing eps*tau along -b = (sin, -cos) */
-    double c = cos(theta), s = sin(theta), torque = st[TS_S_TORQUE], eps = af.coupling;
-    fx += thrust * c + eps * torque * s;
-    fz += thrust * s - eps * torque * c;
-    moment += torque;
-  }
+  double theta = d->qpos[(int)b.qadr[2]];
+  const mjtNum* input = d->userdata + (int)b.userdata;
+  double thrust = input[0], torque = input[1], wrench[3];
+  ts_evaluate(d, &b, &af, st, theta, thrust, wrench);
+  /* thrust along the nose n; torque nose-up, pushing eps*tau along -b = (sin, -cos) */
+  double c = cos(theta), s = sin(theta), eps = af.coupling;
   int dx = (int)b.dadr[0], dz = (int)b.dadr[1];
-  d->qfrc_passive[dx] += fx;
-  d->qfrc_passive[dz] += fz;
-  d->qfrc_passive[(int)b.dadr[2]] += moment;
+  d->qfrc_passive[dx] += wrench[0] + thrust * c + eps * torque * s;
+  d->qfrc_passive[dz] += wrench[1] + thrust * s - eps * torque * c;
+  d->qfrc_passive[(int)b.dadr[2]] += wrench[2] + torque;
   /* crash detection: the highest CoM speed at any evaluation in contact with this body */
   int body = (int)b.body;
   for (int i = 0; i < d->ncon; i++) {
@@ -223,8 +203,8 @@ static void ts_advance(const mjModel* m, mjData* d, int instance) {
   ts_airframe af;
   memcpy(&b, st + TS_S_BINDING, sizeof(b));
   memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
-  double theta, wrench[3];
-  ts_evaluate(m, d, &b, &af, st, &theta, wrench);
+  double wrench[3];
+  ts_evaluate(d, &b, &af, st, d->qpos[(int)b.qadr[2]], d->userdata[(int)b.userdata], wrench);
 }
 
 mjPLUGIN_LIB_INIT(tailsitter_aero) {

@@ -3,7 +3,9 @@
  * Everything that varies per simulation lives here, not in module globals or plugin_data, so
  * that mujoco.batch.Batch (which saves plugin_state with each simulation's state row) and
  * several envs in one process each fly their own aircraft. Python writes the inputs between
- * steps; the plugin writes the outputs. Slot names: ts_state_names() in aero_api.c.
+ * steps; the plugin writes the outputs. Slot names: ts_state_slot() in aero_api.c. (Thrust and
+ * torque are not here: they are the aircraft's two entries of mjData.userdata, MuJoCo's own
+ * user input, which mujoco.rollout and mujoco.batch.Batch set per step and per simulation.)
  *
  * Wind [m/s], world frame, uniform in space, a function of simulation time t [s]:
  *   w(t) = (wind_x, wind_z)                                   constant part
@@ -25,9 +27,7 @@
 
 enum {
   /* inputs, written by Python */
-  TS_S_THRUST = 0,      /* [N]    applied by the plugin when the model has no thrust actuator */
-  TS_S_TORQUE,          /* [N m]  idem, nose-up positive */
-  TS_S_AERO_SCALE,      /* [-]    multiplier of every aerodynamic force; 1 after reset */
+  TS_S_AERO_SCALE = 0,  /* [-]    multiplier of every aerodynamic force; 1 after reset */
   TS_S_WIND_X,
   TS_S_WIND_Z,
   TS_S_TURB_T0,
@@ -54,12 +54,12 @@ enum {
 };
 
 /* Where the aircraft is in the model: body id, qpos and dof addresses of its x, z and pitch
- * joints, the thrust actuator (-1: the plugin applies TS_S_THRUST and TS_S_TORQUE itself). */
+ * joints, and the index of its (thrust [N], torque [N m]) in mjData.userdata. */
 typedef struct {
   double body;
   double qadr[3];
   double dadr[3];
-  double thrust_actuator;
+  double userdata;
 } ts_binding;
 _Static_assert(sizeof(ts_binding) == 8 * sizeof(double), "ts_binding is 8 doubles");
 
