@@ -42,7 +42,9 @@ setup(
             sources=[str(NATIVE / "aero_api.c"), str(NATIVE / "aero_plugin.c")],
             depends=[str(NATIVE / "aero_model.h"), str(NATIVE / "plugin_state.h")],
             include_dirs=[str(NATIVE)],
-            extra_compile_args=["-std=c11", "-O2", "-Wall", "-Wextra"],
+            # no -ffast-math (IEEE arithmetic: the same results in the plugin and the ctypes calls);
+            # -fno-strict-aliasing: the plugin reads its parsed configuration in place
+            extra_compile_args=["-std=c11", "-O2", "-Wall", "-Wextra", "-fno-strict-aliasing"],
             libraries=["m"],
         )
     ],

@@ -49,5 +49,6 @@ def register_envs() -> None:
         gymnasium.register(
             id=env_id,
             entry_point="tailsitter.envs.env:make_env",
+            vector_entry_point="tailsitter.envs.vector_env:make_vector_env",
             kwargs={"task": ENV_TASKS[env_id]},
         )

@@ -60,6 +60,8 @@ LIBRARY.ts_wrench_array.argtypes = [
 ]
 LIBRARY.ts_wind_array.argtypes = [_double_p, ctypes.c_long, _double_p, _double_p]
 LIBRARY.ts_wind_array.restype = None
+LIBRARY.ts_refresh_outputs.argtypes = [ctypes.c_long, _double_p, _double_p, _double_p, _double_p]
+LIBRARY.ts_refresh_outputs.restype = None
 LIBRARY.ts_coefficients_one.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
 LIBRARY.ts_coefficients_one.restype = None
 
@@ -84,6 +86,9 @@ class Slots:
     """Indices of the plugin_state slots by name (inputs, then outputs)."""
 
     AERO_SCALE = state_slot("aero_scale")
+    LOCAL_TIME = state_slot("local_time")
+    STEP_START = state_slot("step_start")
+    OUTPUTS_AT = state_slot("outputs_at")
     WIND = slice(state_slot("wind_x"), state_slot("wind_x") + 2)
     TURBULENCE_T = slice(state_slot("turbulence_t0"), state_slot("turbulence_t0") + 2)
     TURBULENCE_0 = slice(state_slot("turbulence_x0"), state_slot("turbulence_x0") + 2)
@@ -95,6 +100,7 @@ class Slots:
     OUT_WIND = slice(state_slot("out_wind_x"), state_slot("out_wind_x") + 2)
     OUT_WRENCH = slice(state_slot("out_force_x"), state_slot("out_force_x") + 3)
     OUT_SURFACE = state_slot("out_surface")
+    BINDING_START = state_slot("binding")  # from here on: the model's configuration, parsed at reset
 
 
 def _error_buffer() -> ctypes.Array:
@@ -186,6 +192,19 @@ def wrench(params: np.ndarray, states, wind=(0.0, 0.0), thrust=0.0, scale=1.0, s
     if surfaces:
         return out.reshape(shape + (3,)), per_surface.reshape(shape + (nsurface, 6))
     return out.reshape(shape + (3,))
+
+
+def refresh_outputs(plugin_state: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, thrust: np.ndarray) -> None:
+    """Recompute, in place, the outputs of n aircraft (plugin_state ``(n, STATE_SIZE)``, C-contiguous)
+    at their state (``qpos``, ``qvel`` ``(n, 3)``) and ``thrust`` ``(n,)`` [N], at their own clocks;
+    the same compiled code as the plugin's, for aircraft reset outside ``mj_resetData``."""
+    if plugin_state.ndim != 2 or plugin_state.shape[1] != STATE_SIZE or not plugin_state.flags.c_contiguous:
+        raise ValueError(f"plugin_state must be a C-contiguous (n, {STATE_SIZE}) array, got {plugin_state.shape}")
+    n = plugin_state.shape[0]
+    q = np.ascontiguousarray(qpos, dtype=np.float64).reshape(n, 3)
+    v = np.ascontiguousarray(qvel, dtype=np.float64).reshape(n, 3)
+    t = np.ascontiguousarray(thrust, dtype=np.float64).reshape(n)
+    LIBRARY.ts_refresh_outputs(n, plugin_state, q, v, t)
 
 
 def wind_at(plugin_state: np.ndarray, times) -> np.ndarray:

@@ -186,6 +186,12 @@ class Path(ABC):
         """Arc length of one raw parameter t, not reduced modulo L (float fast path of :meth:`s_of_t`)."""
         return self._s_of_t.scalar(t)
 
+    def _t_at_array(self, s: np.ndarray) -> np.ndarray:
+        return np.asarray(self._t_of_s(s), dtype=float)
+
+    def _s_at_array(self, t: np.ndarray) -> np.ndarray:
+        return np.asarray(self._s_of_t(t), dtype=float)
+
     def t_of_s(self, s):
         """Raw parameter t of arc length s (array or float)."""
         return self._t_of_s(s)
@@ -302,6 +308,48 @@ class Path(ABC):
             signed_distance=dist,
         )
 
+    def project_many(self, x: np.ndarray, z: np.ndarray, s_guess: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`project` of ``n`` points at once, each warm-started at its ``s_guess`` [m] (numpy).
+
+        The same Newton iteration on t, vectorised: returns arrays ``(n,)`` ``s``,
+        ``signed_distance``, ``curvature`` and ``(n, 2)`` ``point``, ``tangent``, ``normal``.
+        """
+        x = np.asarray(x, dtype=float)
+        z = np.asarray(z, dtype=float)
+        T = self.period
+        t = self._t_at_array(np.asarray(s_guess, dtype=float))
+        max_step, tol = T / 32, 1e-13 * T
+        d_out = np.empty((8, len(t)))
+        active = np.arange(len(t))
+        for _ in range(30):
+            if not len(active):
+                break
+            d = np.array(self._derivs(t[active], np))
+            ex, ez = x[active] - d[0], z[active] - d[1]
+            grad = ex * d[2] + ez * d[3]
+            speed2 = d[2] * d[2] + d[3] * d[3]
+            hess = speed2 - (ex * d[4] + ez * d[5])
+            step = np.where(hess > 1e-3 * speed2, grad / hess, grad / speed2)
+            step = np.clip(step, -max_step, max_step)
+            done = np.abs(step) < tol
+            d_out[:, active[done]] = d[:, done]
+            t[active[~done]] += step[~done]
+            active = active[~done]
+        if len(active):
+            d_out[:, active] = np.array(self._derivs(t[active], np))
+        d = d_out
+        t = np.mod(t, T)
+        v = np.hypot(d[2], d[3])
+        tx, tz = d[2] / v, d[3] / v
+        return {
+            "s": np.mod(self._s_at_array(t), self.length),
+            "point": np.column_stack([d[0], d[1]]),
+            "tangent": np.column_stack([tx, tz]),
+            "normal": np.column_stack([-tz, tx]),
+            "curvature": (d[2] * d[5] - d[3] * d[4]) / (d[2] * d[2] + d[3] * d[3]) ** 1.5,
+            "signed_distance": (x - d[0]) * (-tz) + (z - d[1]) * tx,
+        }
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, length={self.length:.6g})"
 
@@ -357,6 +405,12 @@ class Circle(Path):
 
     def _s_at(self, t: float) -> float:
         return t % self.period
+
+    def _t_at_array(self, s: np.ndarray) -> np.ndarray:
+        return np.mod(s, self.period)
+
+    def _s_at_array(self, t: np.ndarray) -> np.ndarray:
+        return np.mod(t, self.period)
 
     def _derivs(self, t, xp):
         r = self.radius

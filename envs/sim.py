@@ -238,7 +238,9 @@ class Simulator:
         inputs = self._inputs
         inputs[0] = thrust
         inputs[1] = torque
-        self._ps[Slots.CONTACT_SPEED] = 0.0
+        ps = self._ps
+        ps[Slots.CONTACT_SPEED] = 0.0
+        ps[Slots.OUTPUTS_AT] = self.data.time + self.control_dt  # the plugin's outputs: at the end
         w_pos, w_vel, w_acc = self._warnings
         before = w_pos.number + w_vel.number + w_acc.number
         mujoco.mj_step(self.model, self.data, self.frame_skip)

@@ -23,6 +23,7 @@ from scipy.integrate import solve_ivp
 
 from tailsitter.envs.airframes import CASAU, PUCCI, PVTOL
 from tailsitter.envs.frames import pvtol_roll_to_pitch
+from tailsitter.envs.native_aero import Slots
 from tailsitter.envs.sim import STATE_KEYS, Simulator
 from tailsitter.envs.wind import ConstantWind, OneCosineGust
 
@@ -100,7 +101,8 @@ def test_one_rk4_step_is_rk4_of_the_reference_equations_with_a_gust():
     sim.reset(dict(zip(STATE_KEYS, y0)), np.random.default_rng(0))
     thrust, torque = 6.0, 0.3
     t0 = 0.012
-    sim.data.time = t0
+    sim.data.time = t0  # and the aircraft's own clock, which the plugin reads
+    sim.plugin_state[Slots.LOCAL_TIME] = sim.plugin_state[Slots.STEP_START] = t0
     for _ in range(3):  # into the gust, from a time that is not a step boundary
         y = y0.copy() if _ == 0 else y
         sim.data.qpos[:], sim.data.qvel[:] = y[:3], y[3:]

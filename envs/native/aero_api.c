@@ -23,6 +23,9 @@ int ts_state_slot(const char* name) {
     int slot;
   } slots[] = {
       {"aero_scale", TS_S_AERO_SCALE},
+      {"local_time", TS_S_LOCAL_TIME},
+      {"step_start", TS_S_STEP_START},
+      {"outputs_at", TS_S_OUTPUTS_AT},
       {"wind_x", TS_S_WIND_X},
       {"wind_z", TS_S_WIND_Z},
       {"turbulence_t0", TS_S_TURB_T0},
@@ -41,6 +44,8 @@ int ts_state_slot(const char* name) {
       {"out_force_z", TS_S_OUT_FORCE_Z},
       {"out_moment", TS_S_OUT_MOMENT},
       {"out_surface", TS_S_OUT_SURFACE},
+      {"binding", TS_S_BINDING},
+      {"airframe", TS_S_AIRFRAME},
   };
   for (size_t i = 0; i < sizeof(slots) / sizeof(slots[0]); i++) {
     if (strcmp(slots[i].name, name) == 0) return slots[i].slot;
@@ -85,6 +90,24 @@ int ts_wrench_array(const double* params, int nparams, long n, const double* sta
     }
   }
   return 0;
+}
+
+/* The outputs of n aircraft at their current state, as the plugin writes them after a step:
+ * plugin_state (n, TS_NSTATE) blocks, qpos and qvel (n, 3) = (x, z, theta), (vx, vz, q), thrust (n),
+ * at the aircraft's own clock. For an aircraft just reset outside mj_resetData. */
+void ts_refresh_outputs(long n, double* plugin_state, const double* qpos, const double* qvel, const double* thrust) {
+  for (long i = 0; i < n; i++) {
+    double* st = plugin_state + i * TS_NSTATE;
+    ts_airframe af;
+    memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
+    double t = st[TS_S_LOCAL_TIME], wx, wz, wrench[3];
+    ts_wind_at(st, t, &wx, &wz);
+    ts_surface_state surfaces[TS_MAX_SURFACES];
+    const double* q = qpos + 3 * i;
+    const double* v = qvel + 3 * i;
+    ts_wrench(&af, q[2], v[0], v[1], v[2], wx, wz, thrust[i], st[TS_S_AERO_SCALE], wrench, surfaces);
+    ts_write_outputs(st, t, wx, wz, wrench, surfaces, (int)af.nsurface);
+  }
 }
 
 /* Wind (n, 2) at times t (n) from one plugin_state block (TS_NSTATE slots). */

@@ -131,11 +131,10 @@ static inline int ts_model_init(ts_coefficient_model* model, int kind, const dou
   return 0;
 }
 
-/* (c_L, c_D) at angle of attack alpha [rad] (any real; wrapped to [-pi, pi)). */
-static inline void ts_coefficients(const ts_coefficient_model* model, double alpha, double* cl, double* cd) {
+/* (c_L, c_D) at angle of attack a [rad] in [-pi, pi), given s = sin a and c = cos a. */
+static inline void ts_coefficients_sc(const ts_coefficient_model* model, double a, double s, double c, double* cl,
+                                      double* cd) {
   const double* p = model->p;
-  double a = ts_wrap(alpha);
-  double s = sin(a), c = cos(a);
   double s2 = s * s, sin2a = 2.0 * s * c;
   switch ((int)model->kind) {
     case TS_MODEL_BLENDED_NACA: {
@@ -177,6 +176,12 @@ static inline void ts_coefficients(const ts_coefficient_model* model, double alp
     default:
       *cl = *cd = NAN;
   }
+}
+
+/* (c_L, c_D) at angle of attack alpha [rad] (any real; wrapped to [-pi, pi)). */
+static inline void ts_coefficients(const ts_coefficient_model* model, double alpha, double* cl, double* cd) {
+  double a = ts_wrap(alpha);
+  ts_coefficients_sc(model, a, sin(a), cos(a), cl, cd);
 }
 
 /* Parse the flat parameter array into an airframe; 0 on success, -1 with a message otherwise. */
@@ -279,7 +284,10 @@ static inline void ts_wrench(const ts_airframe* af, double theta, double vx, dou
     if (speed > TS_MIN_AIRSPEED) {
       double cl, cd;
       alpha = ts_wrap(theta - atan2(az, ax));
-      ts_coefficients(&sf->model, alpha, &cl, &cd);
+      /* sin and cos of alpha = theta - gamma from those of theta and of the air's direction */
+      double inv = 1.0 / speed;
+      double sa = (s * ax - c * az) * inv, ca = (c * ax + s * az) * inv;
+      ts_coefficients_sc(&sf->model, alpha, sa, ca, &cl, &cd);
       double k = sf->half_rho_area * speed * scale;
       lx = -k * cl * az;
       lz = k * cl * ax;

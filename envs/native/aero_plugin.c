@@ -155,36 +155,36 @@ static void ts_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
   memcpy(plugin_state + TS_S_AIRFRAME, &af, sizeof(af));
 }
 
-/* Aerodynamic wrench at the current qpos/qvel, time and thrust, written to the outputs. */
-static void ts_evaluate(const mjData* d, const ts_binding* b, const ts_airframe* af, double* st, double theta,
-                        double thrust, double wrench[3]) {
+/* Aerodynamic wrench at the current qpos/qvel, the aircraft's time and the thrust, written to the outputs. */
+static void ts_evaluate(const mjModel* m, const mjData* d, const ts_binding* b, const ts_airframe* af, double* st,
+                        double theta, double thrust, double wrench[3]) {
   double vx = d->qvel[(int)b->dadr[0]], vz = d->qvel[(int)b->dadr[1]], q = d->qvel[(int)b->dadr[2]];
+  double t = ts_local_time(st, d->time, m->opt.timestep);
   double wx, wz;
-  ts_wind_at(st, d->time, &wx, &wz);
+  ts_wind_at(st, t, &wx, &wz);
   ts_surface_state surfaces[TS_MAX_SURFACES];
   ts_wrench(af, theta, vx, vz, q, wx, wz, thrust, st[TS_S_AERO_SCALE], wrench, surfaces);
-  ts_write_outputs(st, d->time, wx, wz, wrench, surfaces, (int)af->nsurface);
+  ts_write_outputs(st, t, wx, wz, wrench, surfaces, (int)af->nsurface);
 }
 
 static void ts_compute(const mjModel* m, mjData* d, int instance, int capability_bit) {
   (void)capability_bit;
   double* st = d->plugin_state + m->plugin_stateadr[instance];
-  ts_binding b;
-  ts_airframe af;
-  memcpy(&b, st + TS_S_BINDING, sizeof(b));
-  memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
-  double theta = d->qpos[(int)b.qadr[2]];
-  const mjtNum* input = d->userdata + (int)b.userdata;
+  /* the configuration blocks are doubles only: read in place (compiled with -fno-strict-aliasing) */
+  const ts_binding* b = (const ts_binding*)(st + TS_S_BINDING);
+  const ts_airframe* af = (const ts_airframe*)(st + TS_S_AIRFRAME);
+  double theta = d->qpos[(int)b->qadr[2]];
+  const mjtNum* input = d->userdata + (int)b->userdata;
   double thrust = input[0], torque = input[1], wrench[3];
-  ts_evaluate(d, &b, &af, st, theta, thrust, wrench);
+  ts_evaluate(m, d, b, af, st, theta, thrust, wrench);
   /* thrust along the nose n; torque nose-up, pushing eps*tau along -b = (sin, -cos) */
-  double c = cos(theta), s = sin(theta), eps = af.coupling;
-  int dx = (int)b.dadr[0], dz = (int)b.dadr[1];
+  double c = cos(theta), s = sin(theta), eps = af->coupling;
+  int dx = (int)b->dadr[0], dz = (int)b->dadr[1];
   d->qfrc_passive[dx] += wrench[0] + thrust * c + eps * torque * s;
   d->qfrc_passive[dz] += wrench[1] + thrust * s - eps * torque * c;
-  d->qfrc_passive[(int)b.dadr[2]] += wrench[2] + torque;
+  d->qfrc_passive[(int)b->dadr[2]] += wrench[2] + torque;
   /* crash detection: the highest CoM speed at any evaluation in contact with this body */
-  int body = (int)b.body;
+  int body = (int)b->body;
   for (int i = 0; i < d->ncon; i++) {
     const int* g = d->contact[i].geom;
     if ((g[0] >= 0 && m->geom_bodyid[g[0]] == body) || (g[1] >= 0 && m->geom_bodyid[g[1]] == body)) {
@@ -196,15 +196,19 @@ static void ts_compute(const mjModel* m, mjData* d, int instance, int capability
   }
 }
 
-/* After the state update of a step: outputs at the new state, as the next step will see it. */
+/* After the state update of a step: the aircraft's clock moves on as mjData.time did, and the
+ * outputs are computed at the new state, as the next step will see it (from TS_S_OUTPUTS_AT on:
+ * the last substep of a control step). */
 static void ts_advance(const mjModel* m, mjData* d, int instance) {
   double* st = d->plugin_state + m->plugin_stateadr[instance];
-  ts_binding b;
-  ts_airframe af;
-  memcpy(&b, st + TS_S_BINDING, sizeof(b));
-  memcpy(&af, st + TS_S_AIRFRAME, sizeof(af));
+  double h = m->opt.timestep;
+  st[TS_S_LOCAL_TIME] += h;
+  st[TS_S_STEP_START] = d->time;
+  if (st[TS_S_LOCAL_TIME] < st[TS_S_OUTPUTS_AT] - 0.5 * h) return;
+  const ts_binding* b = (const ts_binding*)(st + TS_S_BINDING);
+  const ts_airframe* af = (const ts_airframe*)(st + TS_S_AIRFRAME);
   double wrench[3];
-  ts_evaluate(d, &b, &af, st, d->qpos[(int)b.qadr[2]], d->userdata[(int)b.userdata], wrench);
+  ts_evaluate(m, d, b, af, st, d->qpos[(int)b->qadr[2]], d->userdata[(int)b->userdata], wrench);
 }
 
 mjPLUGIN_LIB_INIT(tailsitter_aero) {

@@ -7,7 +7,10 @@
  * torque are not here: they are the aircraft's two entries of mjData.userdata, MuJoCo's own
  * user input, which mujoco.rollout and mujoco.batch.Batch set per step and per simulation.)
  *
- * Wind [m/s], world frame, uniform in space, a function of simulation time t [s]:
+ * Each aircraft keeps its own clock t [s] (local_time, 0 at its reset, advanced by the timestep
+ * after every step exactly as MuJoCo advances mjData.time, and at the RK4 stages offset exactly
+ * as MuJoCo offsets mjData.time), so that many aircraft in one model, each reset at its own
+ * moment, see the same times as one aircraft alone. Wind [m/s], world frame, uniform in space:
  *   w(t) = (wind_x, wind_z)                                   constant part
  *        + sum_g a_g/2 (1 - cos(2 pi (t - start_g)/duration_g)) on [start_g, start_g + duration_g]
  *                                                             one-cosine gusts (MIL-F-8785C 3.7.4)
@@ -28,6 +31,10 @@
 enum {
   /* inputs, written by Python */
   TS_S_AERO_SCALE = 0,  /* [-]    multiplier of every aerodynamic force; 1 after reset */
+  TS_S_LOCAL_TIME,      /* [s]    the aircraft's clock at the start of the current step */
+  TS_S_STEP_START,      /* [s]    mjData.time at the start of the current step */
+  TS_S_OUTPUTS_AT,      /* [s]    after a step, the outputs are refreshed only from this clock time
+                                  on (Python sets the end of its control step; 0: after every step) */
   TS_S_WIND_X,
   TS_S_WIND_Z,
   TS_S_TURB_T0,
@@ -62,6 +69,13 @@ typedef struct {
   double userdata;
 } ts_binding;
 _Static_assert(sizeof(ts_binding) == 8 * sizeof(double), "ts_binding is 8 doubles");
+
+/* The aircraft's time [s] at this force evaluation: its clock plus the stage offset c h, with c
+ * = 0 (Euler, implicit, RK4 stage 1), 1/2 or 1 (RK4 stages 2-4) read off mjData.time. */
+static inline double ts_local_time(const double* st, double model_time, double timestep) {
+  double c = 0.5 * round(2.0 * (model_time - st[TS_S_STEP_START]) / timestep);
+  return c == 0.0 ? st[TS_S_LOCAL_TIME] : st[TS_S_LOCAL_TIME] + c * timestep;
+}
 
 /* Wind (wx, wz) [m/s] at time t [s] from the state slots. */
 static inline void ts_wind_at(const double* st, double t, double* wx, double* wz) {

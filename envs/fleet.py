@@ -1,0 +1,194 @@
+"""Many aircraft stepped together by MuJoCo: fleets of aircraft bodies on ``mujoco.batch.Batch``.
+
+``N`` aircraft live as ``nsim`` simulations of ``N / nsim`` aircraft bodies each
+(:func:`tailsitter.envs.model.build_fleet_spec`), stepped by one ``Batch.step`` on MuJoCo's C
+thread pool: no Python per aircraft or per substep. Each aircraft has its own plugin instance,
+state, inputs (``userdata``), wind and clock, so aircraft ``i`` flies exactly as a single
+:class:`tailsitter.envs.sim.Simulator` would with the same inputs: bit for bit in the air; in a
+step with ground contact (a crash, which ends the episode), where MuJoCo's constraint solver
+works on the whole simulation (its tolerances scale with the model's size), to about 1e-15.
+
+Measured (``scripts/bench_scaling.py``): aircraft bodies in one model scale with their number only
+if they are spread along y (the axis the planar dynamics never use), and two simulations on two
+threads run about 1.7x one; hence the default: one simulation per thread.
+
+Arrays are indexed by aircraft: ``(N, ...)``. Units SI, frames of :mod:`tailsitter.envs.frames`.
+"""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from . import native_aero
+from .airframes import Airframe
+from .model import build_fleet_model
+from .native_aero import Slots
+
+_MAX_VALUE = 1e10
+"""|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""
+
+
+def fleet_layout(n: int, nthread: int) -> tuple[int, int]:
+    """``(nsim, per)``: the most simulations, at most ``nthread``, that split ``n`` aircraft evenly."""
+    if n < 1 or nthread < 1:
+        raise ValueError(f"need n >= 1 aircraft and nthread >= 1, got {n}, {nthread}")
+    nsim = max(d for d in range(1, min(n, nthread) + 1) if n % d == 0)
+    return nsim, n // nsim
+
+
+def default_threads() -> int:
+    """Threads for the fleet: the CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+class Fleet:
+    """``n`` aircraft of one airframe, stepped ``frame_skip`` substeps per call.
+
+    Args:
+        airframe: the aircraft (every aircraft starts with its parameters; per-aircraft mass,
+            inertia and aerodynamic scale can be changed at each reset).
+        n: number of aircraft.
+        physics_dt: MuJoCo timestep [s]; frame_skip: substeps per :meth:`step`.
+        integrator: MuJoCo integrator name.
+        nthread: threads of the batch (default: the usable CPUs).
+    """
+
+    def __init__(self, airframe: Airframe, n: int, physics_dt: float, frame_skip: int, integrator: str = "RK4",
+                 nthread: int | None = None):
+        self.n = int(n)
+        self.nthread = default_threads() if nthread is None else int(nthread)
+        self.nsim, self.per = fleet_layout(self.n, self.nthread)
+        self.airframe = airframe
+        self.frame_skip = int(frame_skip)
+        self.physics_dt = float(physics_dt)
+        self.model = build_fleet_model([airframe] * self.per, physics_dt, integrator)
+        self.batch = mujoco.batch.Batch(self.model, nsim=self.nsim, nthread=min(self.nthread, self.nsim))
+        self.batch.reset()
+        b = self.batch
+        self._qpos = b.bind("qpos").reshape(self.nsim, self.per, 3)
+        self._qvel = b.bind("qvel").reshape(self.nsim, self.per, 3)
+        self._inputs = b.bind("userdata").reshape(self.nsim, self.per, 2)
+        self._ps = b.bind("plugin_state").reshape(self.nsim, self.per, native_aero.STATE_SIZE)
+        self._time = b.bind("time")
+        self._bodies = np.array([self.model.body(f"aircraft_{j}").id for j in range(self.per)])
+        self._mass = None  # per-simulation body masses and inertias, expanded on first change
+        self._inertia = None
+        self._states = self.states()
+
+    # --- indexing ------------------------------------------------------------------------------
+
+    def _where(self, ids) -> tuple[np.ndarray, np.ndarray]:
+        ids = np.asarray(ids, dtype=np.intp)
+        return ids // self.per, ids % self.per
+
+    # --- state ---------------------------------------------------------------------------------
+
+    def states(self) -> np.ndarray:
+        """``(N, 6)`` = (x, z, theta, vx, vz, q), θ not wrapped (a copy)."""
+        return np.concatenate([self._qpos.reshape(self.n, 3), self._qvel.reshape(self.n, 3)], axis=1)
+
+    def plugin_state(self, ids=None) -> np.ndarray:
+        """Plugin state blocks ``(N or len(ids), STATE_SIZE)`` (a copy)."""
+        flat = self._ps.reshape(self.n, native_aero.STATE_SIZE)
+        return flat if ids is None else flat[np.asarray(ids)]
+
+    def local_times(self) -> np.ndarray:
+        """Each aircraft's clock [s] (0 at its reset)."""
+        return self._ps[..., Slots.LOCAL_TIME].reshape(self.n)
+
+    def contact_speeds(self) -> np.ndarray:
+        """Highest CoM speed [m/s] in ground contact during the last step, per aircraft."""
+        return self._ps[..., Slots.CONTACT_SPEED].reshape(self.n)
+
+    def outputs(self) -> np.ndarray:
+        """``(N, 11)``: wind (wx, wz) [m/s], wrench (F_x, F_z, M) and the main wing's
+        (alpha, airspeed, lift_x, lift_z, drag_x, drag_z), as the plugin computed them now."""
+        start, stop = Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6
+        return self._ps[..., start:stop].reshape(self.n, stop - start)
+
+    # --- writing -------------------------------------------------------------------------------
+
+    def reset_aircraft(self, ids, states: np.ndarray, plugin_writes=None) -> None:
+        """Put aircraft ``ids`` at ``states`` ``(k, 6)`` with a fresh clock and zero inputs.
+
+        ``plugin_writes(block)`` may then write the wind and scale slots of their plugin-state
+        blocks ``(k, STATE_SIZE)`` (a copy, written back); the outputs are then recomputed at
+        the new state with the plugin's own code.
+        """
+        s, j = self._where(ids)
+        states = np.asarray(states, dtype=np.float64).reshape(len(s), 6)
+        self._qpos[s, j] = states[:, :3]
+        self._qvel[s, j] = states[:, 3:]
+        self._inputs[s, j] = 0.0
+        block = np.array(self._ps[s, j])
+        keep = block[:, Slots.BINDING_START:].copy()  # the model's configuration, parsed at reset
+        block[:] = 0.0
+        block[:, Slots.BINDING_START:] = keep
+        block[:, Slots.AERO_SCALE] = 1.0
+        block[:, Slots.STEP_START] = self._time[s]
+        if plugin_writes is not None:
+            plugin_writes(block)
+        native_aero.refresh_outputs(block, states[:, :3], states[:, 3:], np.zeros(len(s)))
+        self._ps[s, j] = block
+
+    def set_mass(self, ids, mass: np.ndarray, inertia_yy: np.ndarray) -> None:
+        """Per-aircraft mass [kg] and pitch inertia [kg·m²] (MuJoCo's constants follow)."""
+        if self._mass is None:
+            self._mass = self.batch.expand("body_mass")
+            self._inertia = self.batch.expand("body_inertia")
+        s, j = self._where(ids)
+        body = self._bodies[j]
+        self._mass[s, body] = mass
+        self._inertia[s, body] = np.asarray(inertia_yy)[:, None]
+        self.batch.set_const(np.unique(s))
+
+    def step(self, thrust: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        """One control step of every aircraft with ``thrust``, ``torque`` ``(N,)`` held; returns
+        ``(N,)`` booleans: the aircraft whose state diverged (non-finite or beyond 1e10)."""
+        self._inputs[..., 0] = np.reshape(thrust, (self.nsim, self.per))
+        self._inputs[..., 1] = np.reshape(torque, (self.nsim, self.per))
+        ps = self._ps
+        ps[..., Slots.CONTACT_SPEED] = 0.0
+        ps[..., Slots.OUTPUTS_AT] = ps[..., Slots.LOCAL_TIME] + self.frame_skip * self.physics_dt
+        self.batch.step(nstep=self.frame_skip)
+        self._states = self.states()
+        # NaN fails every comparison: one test for non-finite and huge values
+        return ~(np.abs(self._states) <= _MAX_VALUE).all(axis=1)
+
+    @property
+    def last_states(self) -> np.ndarray:
+        """``states()`` right after the last :meth:`step` (not updated by resets since)."""
+        return self._states
+
+    def set_turbulence(self, ids, t0: np.ndarray, t1: np.ndarray, w0: np.ndarray, w1: np.ndarray) -> None:
+        """The sampled-wind window of aircraft ``ids`` (``None``: all): ``w0`` ``(k, 2)`` at their
+        time ``t0``, ``w1`` at ``t1`` [s], linear in between."""
+        ps = self._ps
+        t, a, b = Slots.TURBULENCE_T.start, Slots.TURBULENCE_0.start, Slots.TURBULENCE_1.start
+        if ids is None:  # every aircraft: plain slices
+            shape = (self.nsim, self.per)
+            ps[..., t] = np.reshape(t0, shape)
+            ps[..., t + 1] = np.reshape(t1, shape)
+            ps[..., a : a + 2] = np.reshape(w0, shape + (2,))
+            ps[..., b : b + 2] = np.reshape(w1, shape + (2,))
+            return
+        s, j = self._where(ids)
+        ps[s, j, t] = t0
+        ps[s, j, t + 1] = t1
+        ps[s, j, a] = w0[:, 0]
+        ps[s, j, a + 1] = w0[:, 1]
+        ps[s, j, b] = w1[:, 0]
+        ps[s, j, b + 1] = w1[:, 1]
+
+    def data_of(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        """One simulation materialised (model, data) holding aircraft ``i`` (for rendering)."""
+        s = int(i) // self.per
+        return self.batch.get_model(s), self.batch.get_data(s)
+

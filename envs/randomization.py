@@ -1,0 +1,105 @@
+"""Per-aircraft randomisation for robustness sweeps and domain-randomised training.
+
+At each sub-env's reset, the vector env draws its aircraft's mass, pitch inertia, aerodynamic
+scale, a steady wind and an offset of the start state from a :class:`Randomization`, with a
+generator of its own per sub-env (seeded from the sub-env's seed, so that the rest of the episode
+— start state, turbulence, sensor noise — is exactly the un-randomised one's). The values drawn
+are reported in ``info["randomization"]`` at reset.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from .checks import finite
+
+_STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")
+
+
+def _range(name: str, value) -> tuple[float, float]:
+    try:
+        low, high = value
+    except (TypeError, ValueError):
+        raise ValueError(f"Randomization.{name} must be a (low, high) pair, got {value!r}") from None
+    low, high = finite(f"Randomization.{name}[0]", low), finite(f"Randomization.{name}[1]", high)
+    if low > high:
+        raise ValueError(f"Randomization.{name} must have low <= high, got {value!r}")
+    return low, high
+
+
+@dataclass(frozen=True)
+class Randomization:
+    """Uniform ranges ``(low, high)`` drawn per aircraft at each reset.
+
+    Attributes:
+        mass: factor on the airframe's mass [-] (> 0).
+        inertia: factor on its pitch inertia [-] (> 0).
+        aero_scale: factor on every aerodynamic force [-] (> 0).
+        wind_x, wind_z: a steady wind added to the task's wind [m/s], world frame.
+        start: half-widths added uniformly to the start state, by key of ``x, z, theta, vx, vz,
+            q`` [SI].
+    """
+
+    mass: tuple[float, float] = (1.0, 1.0)
+    inertia: tuple[float, float] = (1.0, 1.0)
+    aero_scale: tuple[float, float] = (1.0, 1.0)
+    wind_x: tuple[float, float] = (0.0, 0.0)
+    wind_z: tuple[float, float] = (0.0, 0.0)
+    start: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            if f.name == "start":
+                continue
+            low, high = _range(f.name, getattr(self, f.name))
+            if f.name in ("mass", "inertia", "aero_scale") and not low > 0:
+                raise ValueError(f"Randomization.{f.name} factors must be > 0, got {(low, high)}")
+            object.__setattr__(self, f.name, (low, high))
+        if not isinstance(self.start, dict) or set(self.start) - set(_STATE_KEYS):
+            raise ValueError(f"Randomization.start must be a dict with keys among {_STATE_KEYS}, got {self.start!r}")
+        for key, width in self.start.items():
+            if not finite(f"Randomization.start[{key!r}]", width) >= 0:
+                raise ValueError(f"Randomization.start[{key!r}] must be a half-width >= 0, got {width!r}")
+
+    @property
+    def active(self) -> bool:
+        """Whether anything differs from the nominal aircraft."""
+        return self != Randomization()
+
+    def draw(self, rng: np.random.Generator) -> dict[str, float]:
+        """One aircraft's values: mass, inertia, aero_scale (factors), wind_x, wind_z [m/s] and
+        the start offsets ``start_<key>``."""
+        out = {name: float(rng.uniform(*getattr(self, name))) for name in ("mass", "inertia", "aero_scale",
+                                                                            "wind_x", "wind_z")}
+        for key in _STATE_KEYS:
+            width = float(self.start.get(key, 0.0))
+            out[f"start_{key}"] = float(rng.uniform(-width, width)) if width > 0 else 0.0
+        return out
+
+    @staticmethod
+    def nominal() -> dict[str, float]:
+        """The values of an un-randomised aircraft."""
+        return {"mass": 1.0, "inertia": 1.0, "aero_scale": 1.0, "wind_x": 0.0, "wind_z": 0.0,
+                **{f"start_{k}": 0.0 for k in _STATE_KEYS}}
+
+
+def make_randomization(spec) -> Randomization:
+    """``None`` | a dict of :class:`Randomization` fields | a :class:`Randomization`."""
+    if spec is None:
+        return Randomization()
+    if isinstance(spec, Randomization):
+        return spec
+    if isinstance(spec, dict):
+        known = {f.name for f in fields(Randomization)}
+        if set(spec) - known:
+            raise ValueError(f"unknown randomization keys {sorted(set(spec) - known)}; expected some of {sorted(known)}")
+        return Randomization(**spec)
+    raise ValueError(f"randomization must be None, a dict or a Randomization, got {spec!r}")
+
+
+def randomization_rng(seed: int | None) -> np.random.Generator:
+    """The randomisation generator of a sub-env seeded ``seed``: a stream of its own, so that the
+    env's other draws are those of an un-randomised env."""
+    return np.random.default_rng(None if seed is None else [int(seed), 0x7A11])
