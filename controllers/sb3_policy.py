@@ -226,6 +226,23 @@ class SB3Policy(Policy):
         # float32 rounding of the affine map may overshoot a bound by one ulp
         return np.clip(action, self._low, self._high), state
 
+    def predict_batch(self, observations: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """Actions ``(N, 2)`` [thrust N, torque N·m] for observations ``(N, obs)`` in one network call
+        (the same transform as :meth:`predict`, row by row)."""
+        obs = np.asarray(observations, dtype=np.float64)
+        if obs.ndim != 2 or obs.shape[1] != self._n_obs:
+            raise ValueError(f"observations must have shape (N, {self._n_obs}), got {obs.shape}")
+        if not np.all(np.isfinite(obs)):
+            rows = np.flatnonzero(~np.isfinite(obs).all(axis=1)).tolist()
+            raise ValueError(f"observations must be finite; rows {rows[:10]} are not")
+        agent_obs = obs[:, self._kept]
+        if self._normalizer is not None:
+            agent_obs = self._normalizer.normalize_obs(agent_obs)
+        normalised, _ = self.model.predict(agent_obs.astype(np.float32), deterministic=deterministic)
+        normalised = np.clip(np.asarray(normalised, dtype=np.float32).reshape(len(obs), 2), -1.0, 1.0)
+        action = np.asarray(self._to_physical(normalised), dtype=np.float64)
+        return np.clip(action, self._low, self._high)
+
 
 def load_sb3_policy(path: str | Path, env) -> SB3Policy:
     """Load a saved agent (its folder, its ``model.zip`` or a shipped agent's name) to act in ``env``.
