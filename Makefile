@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 
 # the compiled aerodynamics (a MuJoCo engine plugin, gcc against the mujoco wheel's headers) are
 # built by the install; editing their C sources rebuilds them
-NATIVE := setup.py $(wildcard envs/native/*.c envs/native/*.h)
+NATIVE := setup.py $(wildcard envs/physics/native/*.c envs/physics/native/*.h)
 
 $(STAMP): pyproject.toml $(NATIVE)
 	@if [ -f .ci/system-deps.sh ]; then bash .ci/system-deps.sh; fi
@@ -33,4 +33,4 @@ bench: $(STAMP)
 	$(PY) -m tailsitter.scripts.bench_throughput
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info out envs/_aero*.so
+	rm -rf $(VENV) build dist *.egg-info out envs/physics/_aero*.so

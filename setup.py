@@ -1,9 +1,9 @@
-"""Build of the compiled aerodynamics (``tailsitter.envs._aero``): a MuJoCo engine plugin.
+"""Build of the compiled aerodynamics (``tailsitter.envs.physics._aero``): a MuJoCo engine plugin.
 
-The plugin is plain C (``envs/native/``) compiled against the headers that ship in the ``mujoco``
+The plugin is plain C (``envs/physics/native/``) compiled against the headers that ship in the ``mujoco``
 wheel and linked to that wheel's ``libmujoco.so.<version>``; the version is pinned in
 ``pyproject.toml`` (build and run time), because a plugin sees MuJoCo's structs directly.
-It is loaded with ctypes (:mod:`tailsitter.envs.native_aero`), not imported as a Python module.
+It is loaded with ctypes (:mod:`tailsitter.envs.physics.native_aero`), not imported as a Python module.
 """
 
 from pathlib import Path
@@ -11,7 +11,7 @@ from pathlib import Path
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
 
-NATIVE = Path("envs") / "native"
+NATIVE = Path("envs") / "physics" / "native"
 
 
 class BuildMujocoPlugin(build_ext):
@@ -38,7 +38,7 @@ class BuildMujocoPlugin(build_ext):
 setup(
     ext_modules=[
         Extension(
-            "tailsitter.envs._aero",
+            "tailsitter.envs.physics._aero",
             sources=[str(NATIVE / "aero_api.c"), str(NATIVE / "aero_plugin.c")],
             depends=[str(NATIVE / "aero_model.h"), str(NATIVE / "plugin_state.h")],
             include_dirs=[str(NATIVE)],

@@ -42,9 +42,9 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..envs.airframes import Airframe, get_airframe
-from ..envs.frames import wrap_angle
-from ..envs.layout import ObservationLayout
+from tailsitter.envs.physics.airframes import Airframe, get_airframe
+from tailsitter.envs.frames import wrap_angle
+from tailsitter.envs.layout import ObservationLayout
 from .base import Policy
 from .casau_model import Q, TH, U, W, XC, ZC, NominalModel, casau_to_world_state, world_to_casau_state
 from .lqr import LinearRegulator, Trim, design_regulator, hover_trim, level_trim

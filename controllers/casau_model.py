@@ -1,7 +1,7 @@
 """The controllers' nominal model of a planar tail-sitter, and Casau's state variables.
 
 The model is the simulator's equations without wind (or with a constant wind, for offline
-validation), written from an :class:`~tailsitter.envs.airframes.Airframe`:
+validation), written from an :class:`~tailsitter.envs.physics.airframes.Airframe`:
 
 - thrust ``T`` along the nose ``n = (cos θ, sin θ)``, gravity ``-m g ẑ``;
 - every lifting surface at ``r = x_ac n`` sees ``v + q x_ac b - wind`` (``b = (-sin θ, cos θ)``),
@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..envs.airframes import Airframe
-from ..envs.frames import casau_body_to_world_velocity, world_to_casau, world_velocity_to_casau_body
-from ..envs.wrench import aerodynamic_wrench_at
+from tailsitter.envs.physics.airframes import Airframe
+from tailsitter.envs.frames import casau_body_to_world_velocity, world_to_casau, world_velocity_to_casau_body
+from tailsitter.envs.physics.wrench import aerodynamic_wrench_at
 
 # Indices of Casau's state vector ξ.
 U, W, Q, TH, XC, ZC = range(6)

@@ -36,12 +36,12 @@ from typing import Any
 
 import numpy as np
 
-from ..envs.airframes import Airframe, get_airframe
-from ..envs.frames import pitch_to_pvtol_roll, wrap_angle
-from ..envs.layout import STATE_NAMES, ObservationLayout
-from ..envs.paths import Path, make_path
-from ..envs.tasks import PathFollowingTask
-from ..envs.roll_manifold import RollDynamicsManifold, manifold_start_state  # noqa: F401 (re-exported)
+from tailsitter.envs.physics.airframes import Airframe, get_airframe
+from tailsitter.envs.frames import pitch_to_pvtol_roll, wrap_angle
+from tailsitter.envs.layout import STATE_NAMES, ObservationLayout
+from tailsitter.envs.tasks.paths import Path, make_path
+from tailsitter.envs.tasks import PathFollowingTask
+from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_start_state  # noqa: F401 (re-exported)
 from .base import Policy
 
 PATH_FOLLOWING_TASK_NAMES = PathFollowingTask.observation_names

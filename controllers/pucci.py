@@ -1,7 +1,7 @@
 """Pucci et al.'s thrust-direction velocity controller (34) with the smooth switch μ_τ (33).
 
 Pucci, Hamel, Morin, Samson, "Nonlinear Control of Aerial Vehicles Subjected to Aerodynamic
-Forces", Section IV-A. In Pucci's coordinates (:mod:`tailsitter.envs.spherical_equivalency`)::
+Forces", Section IV-A. In Pucci's coordinates (:mod:`tailsitter.controllers.spherical_equivalency`)::
 
     T = F̄_1 + k1 |F_p| ṽ_1                                                           (34a)
     ω = k2 |F_p| ṽ_2 + μτ(|F_p| + F̄_p1) k3 |F_p| F̄_p2 / (|F_p| + F̄_p1)²
@@ -28,10 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from ..envs.aero import BlendedNacaModel
-from ..envs.airframes import Airframe
-from ..envs.layout import ObservationLayout
-from ..envs.spherical_equivalency import (
+from tailsitter.envs.physics.aero import BlendedNacaModel
+from tailsitter.envs.physics.airframes import Airframe
+from tailsitter.envs.layout import ObservationLayout
+from .spherical_equivalency import (
     PucciModel,
     aerodynamic_force,
     forces,

@@ -54,12 +54,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .airframes import Airframe, FlightEnvelope, get_airframe
+from tailsitter.envs.physics.airframes import Airframe, FlightEnvelope, get_airframe
 from .checks import positive, positive_int, real
 from .layout import ObservationLayout
-from .model import INTEGRATORS
+from tailsitter.envs.physics.model import INTEGRATORS
 from .sensors import SensorNoise, make_sensor_noise
-from .sim import STATE_KEYS, Simulator
+from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from .tasks import make_task
 from .wind import make_wind
 
@@ -327,7 +327,7 @@ class TailSitterEnv(gym.Env):
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            from .render import OffscreenRenderer
+            from tailsitter.envs.viewers.render import OffscreenRenderer
 
             self._renderer = OffscreenRenderer(self.sim.model, *self._render_size, camera=self._camera)
         return self._renderer.render(self.sim.data)

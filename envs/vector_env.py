@@ -1,7 +1,7 @@
 """N aircraft stepped together: a native ``gymnasium.vector.VectorEnv`` for every id.
 
 ``gymnasium.make_vec("TailSitter/Hover-v0", num_envs=N)`` (the ids' ``vector_entry_point``)
-returns N aircraft in a :class:`tailsitter.envs.fleet.Fleet`: one ``mujoco.batch.Batch.step`` per
+returns N aircraft in a :class:`tailsitter.envs.physics.fleet.Fleet`: one ``mujoco.batch.Batch.step`` per
 control step moves them all, and observations, rewards, references and terminations are computed
 in numpy over all N (:class:`tailsitter.envs.tasks.TaskBatch`). Python loops over aircraft only
 where an aircraft resets (its seeded draws) and for user-defined wind models.
@@ -30,11 +30,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .env import TailSitterEnv
-from .fleet import Fleet
-from .fleet_wind import FleetWind
-from .native_aero import Slots
+from tailsitter.envs.physics.fleet import Fleet
+from tailsitter.envs.wind.batch import FleetWind
+from tailsitter.envs.physics.native_aero import Slots
 from .randomization import Randomization, make_randomization, randomization_rng
-from .sim import STATE_KEYS
+from tailsitter.envs.physics.sim import STATE_KEYS
 
 _NOISE_BLOCK = 256
 """Sensor-noise draws kept per sub-env (6 normals per observation, as the single env draws them)."""

@@ -2,7 +2,7 @@
 
 Each case flies 5 s open loop (constant thrust and torque) from a given state, in the
 simulator (compiled aerodynamics inside ``mj_step``) and with scipy's ``solve_ivp`` (DOP853,
-rtol 1e-12) on the same equations (:func:`tailsitter.envs.wrench.state_derivative`). The error is
+rtol 1e-12) on the same equations (:func:`tailsitter.envs.physics.wrench.state_derivative`). The error is
 the final position error divided by the distance flown. The cost is the CPU time per simulated
 second, as a ratio to a bare semi-implicit Euler 2 ms ``mj_step`` loop on the same model, timed
 side by side in this run (median of interleaved trials). (The equations themselves are checked
@@ -23,11 +23,11 @@ import mujoco
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from tailsitter.envs.airframes import CASAU, PUCCI, Airframe
-from tailsitter.envs.model import build_model
-from tailsitter.envs.sim import STATE_KEYS, Simulator
+from tailsitter.envs.physics.airframes import CASAU, PUCCI, Airframe
+from tailsitter.envs.physics.model import build_model
+from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from tailsitter.envs.wind import ConstantWind
-from tailsitter.envs.wrench import state_derivative
+from tailsitter.envs.physics.wrench import state_derivative
 
 DURATION = 5.0
 CONTROL_DT = 0.02

@@ -50,8 +50,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import gymnasium as gym
 
-    from tailsitter.envs.recording import RerunRecorder
-    from tailsitter.envs.video import VideoRecorder
+    from tailsitter.envs.viewers.recording import RerunRecorder
+    from tailsitter.envs.viewers.video import VideoRecorder
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_recording_"))
     vkw = {"width": args.width, "height": args.height}

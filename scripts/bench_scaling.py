@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 import tailsitter  # noqa: F401
 from tailsitter.envs import resolve_env_id
-from tailsitter.envs.fleet import default_threads
+from tailsitter.envs.physics.fleet import default_threads
 
 RESTART_EVERY = 200
 

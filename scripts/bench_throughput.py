@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 import tailsitter  # noqa: F401
 from tailsitter.envs import ENV_IDS
-from tailsitter.envs.model import build_model
+from tailsitter.envs.physics.model import build_model
 
 RESTART_EVERY = 200
 
@@ -99,7 +99,7 @@ def measure(env_id: str, steps: int, trials: int) -> dict:
 
 def integrator_costs(airframe_name: str = "casau", substeps: int = 20000, trials: int = 5) -> dict[str, float]:
     """CPU time per simulated second of bare loops, relative to Euler 2 ms (median of trials)."""
-    from tailsitter.envs.airframes import get_airframe
+    from tailsitter.envs.physics.airframes import get_airframe
 
     airframe = get_airframe(airframe_name)
     configs = {"Euler 2 ms": ("Euler", 0.002), "Euler 1 ms": ("Euler", 0.001), "RK4 5 ms": ("RK4", 0.005),

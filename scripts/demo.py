@@ -59,8 +59,8 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
     import gymnasium as gym
 
     from tailsitter.controllers.registry import make_policy
-    from tailsitter.envs.recording import RerunRecorder, has_modes
-    from tailsitter.envs.video import VideoRecorder
+    from tailsitter.envs.viewers.recording import RerunRecorder, has_modes
+    from tailsitter.envs.viewers.video import VideoRecorder
 
     from .record import fly
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tailsitter.envs.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel
+from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel
 
 DEFAULT_DATA_DIR = Path("/work/shared/data/airfoils")
 CASES = {"Re = 160e3": ("naca0021_re160k.csv", NACA0021_RE160K), "Re = 5e6": ("naca0021_re5e6.csv", NACA0021_RE5E6)}

@@ -147,8 +147,8 @@ def make_recorded_env(env_id: str, policy_name: str, *, seed: int | None = 0, rr
     import gymnasium as gym
 
     from tailsitter.controllers.registry import make_policy, policy_env_kwargs
-    from tailsitter.envs.recording import RerunRecorder, has_modes
-    from tailsitter.envs.video import VideoRecorder
+    from tailsitter.envs.viewers.recording import RerunRecorder, has_modes
+    from tailsitter.envs.viewers.video import VideoRecorder
 
     env = gym.make(env_id, **{**policy_env_kwargs(policy_name), **(env_kwargs or {})})
     try:

@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controllers.casau import CasauController, MODES
-from ..controllers.casau_model import NominalModel, world_to_casau_state
-from ..controllers.lqr import level_trim
-from ..envs.airframes import CASAU, Airframe
+from tailsitter.controllers.casau import CasauController, MODES
+from tailsitter.controllers.casau_model import NominalModel, world_to_casau_state
+from tailsitter.controllers.lqr import level_trim
+from tailsitter.envs.physics.airframes import CASAU, Airframe
 
 PAPER_LEVEL_TRIM = {"u": 13.4, "w": 2.4, "theta_deg": 10.0}
 """Casau VII-A level equilibrium (u ≈ 13.4 m/s, w ≈ 2.4 m/s, θ ≈ 10°)."""
@@ -67,7 +67,7 @@ def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noi
     import gymnasium as gym
 
     import tailsitter  # noqa: F401  (registers the ids)
-    from ..envs.wind import OneCosineGust
+    from tailsitter.envs.wind import OneCosineGust
 
     wind = None
     if spec.gust_start is not None:

@@ -206,7 +206,7 @@ def plot_time(name: str, run: dict, ivp: dict | None, out: Path) -> Path:
 def plot_curvature(out: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from tailsitter.envs.paths import make_path
+    from tailsitter.envs.tasks.paths import make_path
 
     fig, ax = plt.subplots(figsize=(8, 4))
     for i, name in enumerate(("circle", "spline", "cassini")):
@@ -256,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
 
     from tailsitter.controllers.consolini import RollDynamicsManifold
-    from tailsitter.envs.paths import make_path
+    from tailsitter.envs.tasks.paths import make_path
 
     sp, ca = make_path("spline"), make_path("cassini")
     print("Consolini Section 5           paper        ours")

@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run_steps(out: Path, names: list[str]) -> None:
     """Run the named reproductions, each writing under ``out/<name>``."""
-    from . import plot_aerodynamics, reproduce_casau, reproduce_consolini, reproduce_pucci
+    from tailsitter.scripts import plot_aerodynamics, reproduce_casau, reproduce_consolini, reproduce_pucci
 
     steps = {
         "pucci": lambda: reproduce_pucci.main(["--out", str(out / "pucci")]),

@@ -51,7 +51,7 @@ def fly_section_v(
 
     import tailsitter  # noqa: F401  (registers the ids)
     from tailsitter.controllers.pucci import PucciController
-    from tailsitter.envs.airframes import PUCCI
+    from tailsitter.envs.physics.airframes import PUCCI
     from tailsitter.envs.frames import pitch_to_pucci, world_to_pucci
 
     airframe = PUCCI if torque_max is None else PUCCI.with_changes(torque_max=torque_max)

@@ -60,7 +60,7 @@ def ref_beard_mclain(a, M=8.9372, a0=0.1426, cl0=0.0, cla=5.5370, cd0=0.0196, k=
 
 
 def ref_coefficients(model, alpha: float) -> tuple[float, float]:
-    """The reference formula for a model of ``tailsitter.envs.aero``, chosen by its class name and
+    """The reference formula for a model of ``tailsitter.envs.physics.aero``, chosen by its class name and
     fed with its public parameters (not its code)."""
     name = type(model).__name__
     if name == "BlendedNacaModel":

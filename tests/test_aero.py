@@ -14,8 +14,8 @@ import pytest
 
 from reference_model import DEG, ref_17, ref_19, ref_21, ref_22, ref_beard_mclain, ref_surface_force, ref_wrap
 
-from tailsitter.envs import aero
-from tailsitter.envs.aero import (
+from tailsitter.envs.physics import aero
+from tailsitter.envs.physics.aero import (
     CASAU_NACA0025,
     NACA0021_RE5E6,
     NACA0021_RE160K,
@@ -24,8 +24,8 @@ from tailsitter.envs.aero import (
     FlatPlateModel,
     SmallAngleModel,
 )
-from tailsitter.envs.airframes import Airframe, Geometry, LiftingSurface
-from tailsitter.envs.wrench import surface_forces
+from tailsitter.envs.physics.airframes import Airframe, Geometry, LiftingSurface
+from tailsitter.envs.physics.wrench import surface_forces
 
 # Pucci (23): (c0, c1, c2, c3, alpha_bar [deg], k_L, k_D) at Re = 160e3 and Re = 5e6.
 PARAMS_23 = {

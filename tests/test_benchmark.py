@@ -103,7 +103,7 @@ def test_t_interval_skips_undefined_values():
 
 
 def test_scaled_airframe_scales_mass_inertia_and_aerodynamic_forces():
-    from tailsitter.envs.wrench import aerodynamic_wrench
+    from tailsitter.envs.physics.wrench import aerodynamic_wrench
 
     base = gym.make("TailSitter/Transition-v0").unwrapped.airframe
     changed = bench.scaled_airframe(base, mass_scale=1.2, aero_scale=0.5)

@@ -16,7 +16,7 @@ from tailsitter.controllers.casau_model import (
     NominalModel, casau_to_world_state, world_to_casau_state,
 )
 from tailsitter.controllers.lqr import hover_trim, level_trim, linearize, lqr_gain
-from tailsitter.envs.airframes import CASAU
+from tailsitter.envs.physics.airframes import CASAU
 from tailsitter.envs.layout import ObservationLayout
 from tailsitter.scripts import reproduce_casau as rc
 

@@ -17,10 +17,10 @@ from scipy.integrate import solve_ivp
 import tailsitter  # noqa: F401
 from tailsitter.controllers.base import Policy
 from tailsitter.controllers.pucci import PucciConfig, PucciController
-from tailsitter.envs.aero import NACA0021_RE160K
-from tailsitter.envs.airframes import PUCCI
+from tailsitter.envs.physics.aero import NACA0021_RE160K
+from tailsitter.envs.physics.airframes import PUCCI
 from tailsitter.envs.layout import ObservationLayout
-from tailsitter.envs.spherical_equivalency import PucciModel, aerodynamic_force, from_project, rotation
+from tailsitter.controllers.spherical_equivalency import PucciModel, aerodynamic_force, from_project, rotation
 from tailsitter.scripts.reproduce_pucci import fly_section_v, summary
 
 MG = PUCCI.mass * PUCCI.gravity

@@ -11,7 +11,7 @@ import pytest
 
 import tailsitter  # noqa: F401  (registers the ids)
 from tailsitter.envs import ENV_IDS
-from tailsitter.envs.airframes import CASAU, PUCCI
+from tailsitter.envs.physics.airframes import CASAU, PUCCI
 from tailsitter.envs.env import TailSitterEnv
 from tailsitter.envs.layout import STATE_NAMES
 

@@ -17,7 +17,7 @@ import pytest
 
 import tailsitter  # noqa: F401
 from tailsitter.envs import ENV_IDS
-from tailsitter.envs.airframes import FlightEnvelope
+from tailsitter.envs.physics.airframes import FlightEnvelope
 
 
 def _actions(env, n, seed=3):

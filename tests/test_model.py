@@ -8,8 +8,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from tailsitter.envs.airframes import AIRFRAMES, CASAU, PUCCI, Airframe, get_airframe
-from tailsitter.envs.model import build_model
+from tailsitter.envs.physics.airframes import AIRFRAMES, CASAU, PUCCI, Airframe, get_airframe
+from tailsitter.envs.physics.model import build_model
 
 
 @pytest.mark.parametrize("name", sorted(AIRFRAMES))

@@ -1,4 +1,4 @@
-"""Tests of tailsitter.envs.paths (Consolini et al. Section 5 paths)."""
+"""Tests of tailsitter.envs.tasks.paths (Consolini et al. Section 5 paths)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tailsitter.envs.paths import (
+from tailsitter.envs.tasks.paths import (
     PATH_NAMES,
     CassiniOval,
     Circle,

@@ -20,10 +20,10 @@ import numpy as np
 import pytest
 
 import tailsitter  # noqa: F401
-from tailsitter.envs import native_aero
-from tailsitter.envs.airframes import CASAU, PUCCI
-from tailsitter.envs.model import build_model, build_spec
-from tailsitter.envs.native_aero import Slots
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.airframes import CASAU, PUCCI
+from tailsitter.envs.physics.model import build_model, build_spec
+from tailsitter.envs.physics.native_aero import Slots
 
 PENDULUM = """
 <mujoco>

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from tailsitter.controllers.base import Policy
 from tailsitter.controllers.registry import make_policy
-from tailsitter.envs.recording import (
+from tailsitter.envs.viewers.recording import (
     FlightLogger,
     RerunRecorder,
     maybe_record_rerun,
@@ -307,8 +307,8 @@ def record_one(env_id, path, **env_kwargs):
 
 
 def test_blueprint_frames_the_aircraft_from_the_start(tmp_path):
-    from tailsitter.envs.render import aircraft_radius
-    from tailsitter.envs.rerun_blueprint import CHASE_RADII, RERUN_ORBIT_FACTOR, SIDE_RADII
+    from tailsitter.envs.viewers.render import aircraft_radius
+    from tailsitter.envs.viewers.rerun_blueprint import CHASE_RADII, RERUN_ORBIT_FACTOR, SIDE_RADII
 
     data, reader, env = record_one("TailSitter/Transition-v0", tmp_path / "framed.rrd", duration=0.1)
     start = np.array(data["/world/aircraft"]["rows"]["Transform3D:translation"][0][0])
@@ -365,7 +365,7 @@ def test_pvtol_labels_are_normalised_units(tmp_path):
 
 NEVER_CLOSED = """
 import tailsitter, gymnasium as gym, numpy as np, sys
-from tailsitter.envs.recording import RerunRecorder
+from tailsitter.envs.viewers.recording import RerunRecorder
 env = RerunRecorder(gym.make("TailSitter/Hover-v0", duration=10.0, wind="calm"), sys.argv[1], flush_every=1000)
 env.reset(seed=0)
 w = env.unwrapped.airframe.weight

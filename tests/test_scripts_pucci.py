@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tailsitter.envs.aero import NACA0021_RE5E6, NACA0021_RE160K
+from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K
 from tailsitter.scripts import plot_aerodynamics, reproduce_pucci
 
 

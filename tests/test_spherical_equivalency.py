@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from reference_model import ref_surface_force
 
-from tailsitter.envs import aero, frames
-from tailsitter.envs.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel, FlatPlateModel, SmallAngleModel
-from tailsitter.envs.spherical_equivalency import (
+from tailsitter.envs import frames
+from tailsitter.envs.physics import aero
+from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel, FlatPlateModel, SmallAngleModel
+from tailsitter.controllers.spherical_equivalency import (
     S,
     PucciModel,
     aerodynamic_force,

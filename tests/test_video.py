@@ -8,8 +8,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from tailsitter.controllers.registry import make_policy
-from tailsitter.envs.render import OffscreenRenderer
-from tailsitter.envs.video import VideoRecorder, real_time_frame_skip, record_video
+from tailsitter.envs.viewers.render import OffscreenRenderer
+from tailsitter.envs.viewers.video import VideoRecorder, real_time_frame_skip, record_video
 
 imageio = pytest.importorskip("imageio.v2")
 
@@ -149,9 +149,9 @@ def exact_color_pixels(region: np.ndarray, rgba) -> int:
 
 
 def test_legend_names_every_arrow_colour(tmp_path):
-    from tailsitter.envs.flight_scene import COLORS
-    from tailsitter.envs.frame_text import font_size, legend_top
-    from tailsitter.envs.video import FlightVideo
+    from tailsitter.envs.viewers.flight_scene import COLORS
+    from tailsitter.envs.viewers.frame_text import font_size, legend_top
+    from tailsitter.envs.viewers.video import FlightVideo
 
     w, h = 640, 360
     env = gym.make("TailSitter/Hover-v0", wind="calm")
@@ -177,7 +177,7 @@ def test_legend_names_every_arrow_colour(tmp_path):
 
 
 def test_legend_and_status_in_the_airframes_units(tmp_path):
-    from tailsitter.envs.video import FlightVideo
+    from tailsitter.envs.viewers.video import FlightVideo
 
     texts = {}
     for env_id in ("TailSitter/PathFollowing-v0", "TailSitter/Hover-v0"):

@@ -10,9 +10,9 @@ import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is impo
 import gymnasium as gym
 import numpy as np
 import pytest
-from tailsitter.envs.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors, rgb8
-from tailsitter.envs.reference_geometry import PATH_POINTS, reference_geometry, reference_values
-from tailsitter.envs.units import NORMALISED, SI, unit_labels
+from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors, rgb8
+from tailsitter.envs.viewers.reference_geometry import PATH_POINTS, reference_geometry, reference_values
+from tailsitter.envs.viewers.units import NORMALISED, SI, unit_labels
 
 
 def made(env_id, **kwargs):

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from reference_model import ref_surface_force, ref_wrench
 
-from tailsitter.envs import native_aero
-from tailsitter.envs.airframes import AIRFRAMES
-from tailsitter.envs.sim import STATE_KEYS, Simulator
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.airframes import AIRFRAMES
+from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from tailsitter.envs.wind import ConstantWind
-from tailsitter.envs.wrench import aerodynamic_wrench, aerodynamic_wrench_at, state_derivative, surface_forces
+from tailsitter.envs.physics.wrench import aerodynamic_wrench, aerodynamic_wrench_at, state_derivative, surface_forces
 
 
 def _random_states(rng, n):

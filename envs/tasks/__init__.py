@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-from ..airframes import Airframe
+from tailsitter.envs.physics.airframes import Airframe
 from .base import RewardWeights, State, Task, TaskBatch
 from .hover import HoverBatch, HoverConfig, HoverTask
 from .path_following import PathFollowingBatch, PathFollowingConfig, PathFollowingTask

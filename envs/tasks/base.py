@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..airframes import Airframe
-from ..checks import finite
+from tailsitter.envs.physics.airframes import Airframe
+from tailsitter.envs.checks import finite
 
 State = tuple[float, float, float, float, float, float]
 

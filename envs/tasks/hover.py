@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..airframes import Airframe
-from ..frames import HOVER_PITCH, wrap_angle
-from .base import RewardWeights, State, Task, TaskBatch, wrap_array
+from tailsitter.envs.frames import HOVER_PITCH, wrap_angle
+from tailsitter.envs.physics.airframes import Airframe
+
+from .base import RewardWeights, Task, TaskBatch, wrap_array
 
 
 # --- Hover -----------------------------------------------------------------------------------

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..airframes import Airframe
-from ..frames import HOVER_PITCH, wrap_angle
-from .base import RewardWeights, State, Task, TaskBatch, wrap_array
+from tailsitter.envs.frames import HOVER_PITCH
+from tailsitter.envs.physics.airframes import Airframe
+
+from .base import RewardWeights, State, Task, TaskBatch
 
 
 # --- Path following --------------------------------------------------------------------------
@@ -26,7 +26,7 @@ class PathFollowingConfig:
 
     - ``start="manifold"`` (default when the airframe has Hauser's torque-force coupling, i.e.
       the PVTOL): flying on the roll-dynamics manifold with the energy ``start_energy_margin``
-      above the separatrix (:func:`tailsitter.envs.roll_manifold.manifold_start_state`), the
+      above the separatrix (:func:`tailsitter.envs.tasks.roll_manifold.manifold_start_state`), the
       paper's setting, from which the whole path can be traversed;
     - ``start="rest"``: hovering at rest (below the separatrix: Consolini's controller then
       oscillates about the lowest point instead of traversing, Remark 3.11).
@@ -69,7 +69,7 @@ class PathFollowingTask(Task):
     )
 
     def __init__(self, airframe: Airframe, config: PathFollowingConfig | None = None):
-        from ..paths import make_path
+        from .paths import make_path
 
         config = config or PathFollowingConfig()
         start = config.start or ("manifold" if airframe.torque_force_coupling > 0 else "rest")
@@ -84,7 +84,7 @@ class PathFollowingTask(Task):
         self.origin = (0.0, self.config.altitude)
         self._manifold = None
         if start == "manifold":
-            from ..roll_manifold import RollDynamicsManifold
+            from .roll_manifold import RollDynamicsManifold
 
             mu_over_eps = (1.0 / airframe.inertia_yy) / (airframe.torque_force_coupling / airframe.mass)
             self._manifold = RollDynamicsManifold(self.path, mu_over_eps, airframe.gravity)
@@ -101,7 +101,7 @@ class PathFollowingTask(Task):
         c = self.config
         s0 = self.path.theta0 if c.start_progress is None else c.start_progress * self.path.length
         if self._manifold is not None:
-            from ..roll_manifold import manifold_start_state
+            from .roll_manifold import manifold_start_state
 
             return manifold_start_state(self._manifold, s0, offset, c.start_energy_margin, self.origin)
         px, pz = self.path.point(s0)

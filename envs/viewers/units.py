@@ -5,7 +5,7 @@ its lengths, speeds, forces and times are not metres, m/s, newtons and seconds. 
 viewer prints (video text and legend, Rerun plot titles and event lines) takes its unit from
 :func:`unit_labels`. Angles are degrees or radians either way.
 
-The :class:`~tailsitter.envs.airframes.Airframe` has no unit field, so the choice is made from
+The :class:`~tailsitter.envs.physics.airframes.Airframe` has no unit field, so the choice is made from
 gravity: g = 1 exactly is Hauser's normalisation; any real airframe has g ≈ 9.81 m/s².
 """
 

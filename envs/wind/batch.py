@@ -16,9 +16,9 @@ import copy
 
 import numpy as np
 
-from . import native_aero
-from .native_aero import Slots
-from .wind import DrydenTurbulence, PluginWind, WindModel
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.native_aero import Slots
+from tailsitter.envs.wind import DrydenTurbulence, PluginWind, WindModel
 
 
 class DrydenBank:

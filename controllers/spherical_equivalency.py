@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .aero import BlendedNacaModel, CoefficientModel, FlatPlateModel, SmallAngleModel
-from .frames import pitch_to_pucci, world_to_pucci
+from tailsitter.envs.physics.aero import BlendedNacaModel, CoefficientModel, FlatPlateModel, SmallAngleModel
+from tailsitter.envs.frames import pitch_to_pucci, world_to_pucci
 
 S = np.array([[0.0, -1.0], [1.0, 0.0]])
 """Pucci's unitary skew-symmetric matrix S = R(π/2)."""

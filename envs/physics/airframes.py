@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from . import native_aero
-from .checks import positive
+from tailsitter.envs.checks import positive
 from .aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
 
 

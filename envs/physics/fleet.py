@@ -1,10 +1,10 @@
 """Many aircraft stepped together by MuJoCo: fleets of aircraft bodies on ``mujoco.batch.Batch``.
 
 ``N`` aircraft live as ``nsim`` simulations of ``N / nsim`` aircraft bodies each
-(:func:`tailsitter.envs.model.build_fleet_spec`), stepped by one ``Batch.step`` on MuJoCo's C
+(:func:`tailsitter.envs.physics.model.build_fleet_spec`), stepped by one ``Batch.step`` on MuJoCo's C
 thread pool: no Python per aircraft or per substep. Each aircraft has its own plugin instance,
 state, inputs (``userdata``), wind and clock, so aircraft ``i`` flies exactly as a single
-:class:`tailsitter.envs.sim.Simulator` would with the same inputs: bit for bit in the air; in a
+:class:`tailsitter.envs.physics.sim.Simulator` would with the same inputs: bit for bit in the air; in a
 step with ground contact (a crash, which ends the episode), where MuJoCo's constraint solver
 works on the whole simulation (its tolerances scale with the model's size), to about 1e-15.
 

@@ -26,10 +26,10 @@ import numpy as np
 
 from . import native_aero
 from .airframes import Airframe
-from .frames import wrap_angle
+from tailsitter.envs.frames import wrap_angle
 from .model import build_model
 from .native_aero import Slots
-from .wind import PluginWind, WindModel
+from tailsitter.envs.wind import PluginWind, WindModel
 from .wrench import SurfaceState, surface_states
 
 STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")

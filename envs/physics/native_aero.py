@@ -2,7 +2,7 @@
 
 One C implementation of the aerodynamic wrench serves the MuJoCo engine plugin
 ``tailsitter.aero`` (inside every integrator stage of ``mj_step``) and the Python functions of
-:mod:`tailsitter.envs.aero` and :mod:`tailsitter.envs.wrench` (through the array functions
+:mod:`tailsitter.envs.physics.aero` and :mod:`tailsitter.envs.physics.wrench` (through the array functions
 here). Loading this module registers the plugin with MuJoCo, so a model that uses it compiles.
 
 The library is built at install time (``setup.py``) against the headers and ``libmujoco`` of
@@ -28,10 +28,10 @@ PLUGIN_NAME = "tailsitter.aero"
 
 
 def _load() -> ctypes.CDLL:
-    spec = importlib.util.find_spec("tailsitter.envs._aero")
+    spec = importlib.util.find_spec("tailsitter.envs.physics._aero")
     if spec is None or not spec.origin:
         raise ImportError(
-            "tailsitter's compiled aerodynamics (tailsitter/envs/_aero*.so) are not built; "
+            "tailsitter's compiled aerodynamics (tailsitter/envs/physics/_aero*.so) are not built; "
             "install the package with `pip install -e .` (or `make install`), which compiles them with gcc"
         )
     library = ctypes.CDLL(spec.origin)  # its constructor registers the plugin with MuJoCo
@@ -145,7 +145,7 @@ def native_model(model) -> tuple[int, tuple[float, ...]]:
     except AttributeError:
         raise ValueError(
             f"coefficient model {model!r} has no compiled form; the simulator runs the models of "
-            "tailsitter.envs.aero (BlendedNacaModel, BeardMcLainModel, FlatPlateModel, SmallAngleModel)"
+            "tailsitter.envs.physics.aero (BlendedNacaModel, BeardMcLainModel, FlatPlateModel, SmallAngleModel)"
         ) from None
 
 

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .frames import pvtol_roll_to_pitch, wrap_angle
+from tailsitter.envs.frames import pvtol_roll_to_pitch, wrap_angle
 from .paths import Path, make_path
 
 

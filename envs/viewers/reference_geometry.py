@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frames import HOVER_PITCH
+from tailsitter.envs.frames import HOVER_PITCH
 
 Vec2 = tuple[float, float]
 PATH_POINTS = 401

@@ -5,7 +5,7 @@ Each model is a frozen dataclass of its parameters; its formula is compiled, wri
 floats (``model.coefficients(alpha)``) or arrays (``model.coefficients_array(alpha)``). α is in
 radians, in the convention of :mod:`tailsitter.envs.frames`; coefficients are dimensionless and
 refer to the surface's reference area. Forces follow Pucci et al. (2):
-``F = ½ ρ |v_a| A [c_L(α) v_a⊥ - c_D(α) v_a]`` (:mod:`tailsitter.envs.wrench`).
+``F = ½ ρ |v_a| A [c_L(α) v_a⊥ - c_D(α) v_a]`` (:mod:`tailsitter.envs.physics.wrench`).
 
 Sources
 - Pucci, Hamel, Morin, Samson, "Nonlinear Control of Aerial Vehicles Subjected to Aerodynamic

@@ -1,0 +1,25 @@
+"""Wind models: constant wind, one-cosine gust, Dryden turbulence, their sums, and the wind of N aircraft.
+
+Frame: the project's world frame (:mod:`tailsitter.envs.frames`), x forward (horizontal), z up;
+velocities [m/s]. :func:`make_wind` builds a model from a spec; :mod:`.models` holds the
+interface and how the compiled step sees a model (:class:`PluginWind`); :mod:`.dryden` the
+MIL-F-8785C turbulence; :mod:`.batch` the wind of the vector env's aircraft.
+"""
+
+from .dryden import (
+    FT,
+    KNOT,
+    LOW_ALTITUDE_W20,
+    DrydenParameters,
+    DrydenTurbulence,
+    dryden_vertical_discretisation,
+    mil_f_8785c_low_altitude,
+)
+from .models import ConstantWind, OneCosineGust, PluginWind, SumWind, WindModel
+from .specs import CASAU_GUST_START, PRESETS, make_wind
+
+__all__ = [
+    "FT", "KNOT", "LOW_ALTITUDE_W20", "CASAU_GUST_START", "PRESETS", "DrydenParameters", "DrydenTurbulence",
+    "dryden_vertical_discretisation", "mil_f_8785c_low_altitude", "ConstantWind", "OneCosineGust", "PluginWind",
+    "SumWind", "WindModel", "make_wind",
+]
