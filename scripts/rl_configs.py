@@ -5,6 +5,13 @@ Reward shaping is NOT here: it lives in the env's task config (``envs/tasks.py``
 hyper-parameters, the budget, the vectorisation, the observation normalisation and which
 observation entries the agent sees.
 
+Vectorisation: ``vec_env="native"`` (the default) trains on the batched
+:class:`tailsitter.envs.vector_env.TailSitterVectorEnv` (``gymnasium.make_vec``, all aircraft in
+one MuJoCo batch) through :class:`tailsitter.controllers.sb3_vec_env.SB3VecEnv`; ``"dummy"`` and
+``"subproc"`` are SB3's ``DummyVecEnv`` / ``SubprocVecEnv`` of single envs. PPO's ``n_steps`` is
+per worker: :meth:`TrainConfig.with_n_envs` keeps the steps per update (``n_steps * n_envs``) of
+the config when the number of workers changes.
+
 ``drop_observations`` names entries of the env's observation layout (``envs/layout.py``) that
 the agent does not see. Absolute position is dropped where the task block already carries the
 error to the reference: the tasks are invariant to where the aircraft is, and an unbounded
@@ -21,6 +28,7 @@ from tailsitter.envs import ENV_ALIASES, ENV_IDS  # noqa: F401  (the one table o
 from tailsitter.envs import resolve_env_id as _resolve_env_id
 
 ALGORITHMS = ("ppo", "sac", "td3")
+VEC_ENVS = ("native", "dummy", "subproc")
 
 
 @dataclass(frozen=True)
@@ -31,7 +39,8 @@ class TrainConfig:
         env_id: Gymnasium id; ``env_kwargs`` go to ``gymnasium.make`` (airframe, wind, task options).
         algo: ``"ppo"``, ``"sac"`` or ``"td3"``.
         total_timesteps: environment steps over all workers.
-        n_envs: parallel workers; ``vec_env``: ``"dummy"`` (one process) or ``"subproc"``.
+        n_envs: parallel workers (aircraft); ``vec_env``: ``"native"`` (one batched vector env),
+            ``"dummy"`` (single envs in one process) or ``"subproc"`` (one process each).
         norm_obs, norm_reward: VecNormalize switches; ``clip_obs``: clip of the normalised obs.
         drop_observations: observation entries (layout names) hidden from the agent.
         hyperparams: keyword arguments of the SB3 algorithm (``policy_kwargs`` included).
@@ -43,7 +52,7 @@ class TrainConfig:
     algo: str
     total_timesteps: int
     n_envs: int = 2
-    vec_env: str = "dummy"
+    vec_env: str = "native"
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     norm_obs: bool = True
     norm_reward: bool = True
@@ -57,14 +66,37 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.algo not in ALGORITHMS:
             raise ValueError(f"unknown algorithm {self.algo!r}; expected one of {ALGORITHMS}")
-        if self.vec_env not in ("dummy", "subproc"):
-            raise ValueError(f"vec_env must be 'dummy' or 'subproc', got {self.vec_env!r}")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
         for name in ("total_timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
             if not getattr(self, name) >= 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
 
     def with_changes(self, **changes: Any) -> "TrainConfig":
         return replace(self, **changes)
+
+    @property
+    def steps_per_update(self) -> int | None:
+        """PPO's rollout over all workers (``n_steps * n_envs``); ``None`` for off-policy algorithms."""
+        n_steps = self.hyperparams.get("n_steps")
+        return None if n_steps is None else int(n_steps) * self.n_envs
+
+    def with_n_envs(self, n_envs: int, n_steps: int | None = None) -> "TrainConfig":
+        """This config on ``n_envs`` workers. PPO: ``n_steps`` per worker as given, or (``None``) the
+        smallest that keeps at least this config's steps per update, ``ceil(n_steps * n_envs /
+        new n_envs)`` (1024 x 2 -> 32 x 64). ``n_steps`` is refused for off-policy algorithms."""
+        if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+            raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
+        rollout = self.steps_per_update
+        if rollout is None:
+            if n_steps is not None:
+                raise ValueError(f"n_steps is a PPO hyper-parameter; {self.algo} has none")
+            return replace(self, n_envs=n_envs)
+        if n_steps is None:
+            n_steps = -(-rollout // n_envs)
+        elif isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1:
+            raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+        return replace(self, n_envs=n_envs, hyperparams={**self.hyperparams, "n_steps": n_steps})
 
 
 # --- shared defaults -------------------------------------------------------------------------

@@ -4,16 +4,18 @@ Example::
 
     tailsitter-train --env hover --algo ppo --out runs/hover_ppo --export models/hover_ppo
 
-Pipeline per worker: ``gymnasium.make(env_id, **env_kwargs)`` -> drop the observation entries
-the config names -> ``RescaleAction(-1, 1)`` -> ``Monitor``; the workers run in a
-``DummyVecEnv`` or ``SubprocVecEnv`` under ``VecNormalize``. No ``ClipAction``: its action space
-is unbounded, which would hide the [-1, 1] bounds from SB3 (PPO clips to them, SAC/TD3 squash);
-the env clips anything outside its bounds itself. Callbacks: EvalCallback (the best model and its
+The env (:mod:`tailsitter.scripts.train_envs`): by default the native batched vector env
+(``gymnasium.make_vec``, ``--n-envs`` aircraft in one MuJoCo batch) through the SB3 adapter
+:class:`tailsitter.controllers.sb3_vec_env.SB3VecEnv`, or ``--vec-env dummy|subproc`` single envs;
+either way the config's observation entries dropped, actions in [-1, 1], under ``VecNormalize``.
+PPO keeps the config's steps per update when ``--n-envs`` changes (``n_steps`` per worker scaled,
+or ``--n-steps``). Evaluation runs ``--eval-episodes`` episodes at once on as many native sub-envs
+(one env on the dummy/subproc paths). Callbacks: EvalCallback (the best model and its
 normalisation statistics are kept), CheckpointCallback (with statistics), a tqdm progress bar.
 Outputs in ``--out``: ``final/`` and ``best/`` agents (each ``model.zip`` + ``vecnormalize.pkl``
-+ ``meta.json``, loadable by :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`),
-``checkpoints/``, ``monitor/``, ``eval/evaluations.npz``, ``training_curve.png``.
-Hyper-parameters: :mod:`tailsitter.scripts.rl_configs`.
++ ``meta.json``, loadable by :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`; meta.json
+records the vectorisation used), ``checkpoints/``, ``monitor/``, ``eval/evaluations.npz``,
+``training_curve.png``. Hyper-parameters: :mod:`tailsitter.scripts.rl_configs`.
 """
 
 from __future__ import annotations
@@ -32,66 +34,18 @@ import gymnasium as gym
 import numpy as np
 
 import tailsitter  # noqa: F401  (registers the env ids)
-from tailsitter.controllers.sb3_policy import (
-    META_FILE,
-    MODEL_FILE,
-    VECNORMALIZE_FILE,
-    kept_observation_indices,
-)
+from tailsitter.controllers.sb3_policy import META_FILE, MODEL_FILE, VECNORMALIZE_FILE
 from tailsitter.envs import ENV_ALIASES, ENV_TASKS
 from tailsitter.scripts import cli
 from tailsitter.scripts.cli import HelpFormatter
-from tailsitter.scripts.rl_configs import ALGORITHMS, TrainConfig, get_config
-
-
-class SelectObservation(gym.ObservationWrapper):
-    """Keep the observation entries an agent sees (all but ``drop``, by layout name)."""
-
-    def __init__(self, env: gym.Env, drop: tuple[str, ...]):
-        super().__init__(env)
-        self.kept = kept_observation_indices(tuple(env.unwrapped.observation_layout.names), drop)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(len(self.kept),), dtype=np.float64)
-
-    def observation(self, observation):
-        return observation[self.kept]
-
-
-def make_training_env(config: TrainConfig, monitor_file: str | None = None) -> gym.Env:
-    """One worker: the env as the agent sees it (selected observation, actions in [-1, 1])."""
-    from stable_baselines3.common.monitor import Monitor
-
-    env = gym.make(config.env_id, **config.env_kwargs)
-    env = SelectObservation(env, tuple(config.drop_observations))
-    env = gym.wrappers.RescaleAction(env, np.float32(-1.0), np.float32(1.0))
-    return Monitor(env, monitor_file, info_keywords=("is_success",))
-
-
-class _EnvFactory:
-    """Picklable worker constructor (SubprocVecEnv)."""
-
-    def __init__(self, config: TrainConfig, monitor_file: str | None):
-        self.config = config
-        self.monitor_file = monitor_file
-
-    def __call__(self):
-        import torch
-
-        torch.set_num_threads(1)
-        return make_training_env(self.config, self.monitor_file)
-
-
-def make_vec_env(config: TrainConfig, seed: int, monitor_dir: Path | None, n_envs: int | None = None, vec_env: str | None = None):
-    """The (un-normalised) vectorised env: ``n_envs`` workers seeded ``seed, seed + 1, ...``."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-
-    n = n_envs or config.n_envs
-    kind = vec_env or config.vec_env
-    factories = [
-        _EnvFactory(config, str(monitor_dir / f"worker{i}") if monitor_dir is not None else None) for i in range(n)
-    ]
-    venv = SubprocVecEnv(factories, start_method="forkserver") if kind == "subproc" and n > 1 else DummyVecEnv(factories)
-    venv.seed(seed)
-    return venv
+from tailsitter.scripts.rl_configs import ALGORITHMS, VEC_ENVS, TrainConfig, get_config
+from tailsitter.scripts.train_envs import (  # noqa: F401  (SelectObservation, make_training_env: public here too)
+    SelectObservation,
+    describe_vec_env,
+    find_adapter,
+    make_training_env,
+    make_vec_env,
+)
 
 
 def _algorithm(name: str):
@@ -238,7 +192,10 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
     (out / "monitor").mkdir(parents=True, exist_ok=True)
 
     train_env = make_vec_env(config, seed, out / "monitor")
-    eval_env = make_vec_env(config, seed + 10_000, None, n_envs=1, vec_env="dummy")
+    # evaluation: all episodes at once on the native env; one env otherwise (as before)
+    native = config.vec_env == "native"
+    eval_env = make_vec_env(config, seed + 10_000, None, n_envs=config.eval_episodes if native else 1,
+                            vec_env=config.vec_env if native else "dummy")
     normalise = config.norm_obs or config.norm_reward
     if normalise:
         gamma = config.hyperparams.get("gamma", 0.99)
@@ -246,6 +203,8 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
                                  clip_obs=config.clip_obs, gamma=gamma)
         eval_env = VecNormalize(eval_env, training=False, norm_obs=config.norm_obs, norm_reward=False,
                                 clip_obs=config.clip_obs, gamma=gamma)
+    vectorization = {"vec_env": config.vec_env, **describe_vec_env(train_env),
+                     "eval": describe_vec_env(eval_env)["stack"]}
 
     probe = gym.make(config.env_id, **config.env_kwargs)
     base = probe.unwrapped
@@ -260,6 +219,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         "drop_observations": list(config.drop_observations),
         "action_bounds": [base.action_space.low.tolist(), base.action_space.high.tolist()],
         "seed": seed,
+        "vectorization": vectorization,
         "config": asdict(config),
         "stable_baselines3": stable_baselines3.__version__,
         "torch": torch.__version__,
@@ -274,6 +234,9 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
 
     record = {**meta, "timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
               "steps_per_s": round(model.num_timesteps / wall, 1)}
+    adapter = find_adapter(train_env)
+    if adapter is not None:  # time inside the training env's step (the rest: policy, update, callbacks)
+        record["env_step_time_s"] = round(adapter.env_seconds + adapter.info_seconds, 1)
     save_agent(model, train_env if normalise else None, out / "final", record)
     best = out / "best" / META_FILE
     if best.is_file():  # add the wall time of the whole run to the best agent's record
@@ -307,8 +270,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", default="ppo", choices=ALGORITHMS, help="stable-baselines3 algorithm")
     p.add_argument("--timesteps", type=cli.positive_int, help="environment steps in total (default: the config's, "
                    "scripts/rl_configs.py)")
-    p.add_argument("--n-envs", type=cli.positive_int, help="parallel workers (default: the config's)")
-    p.add_argument("--vec-env", choices=("dummy", "subproc"), help="vectorisation (default: the config's)")
+    p.add_argument("--n-envs", type=cli.positive_int, help="parallel workers: aircraft of the native vector env, "
+                   "or single envs (default: the config's)")
+    p.add_argument("--vec-env", choices=VEC_ENVS, help="native: one batched vector env (gymnasium.make_vec, "
+                   "all aircraft in one MuJoCo batch); dummy/subproc: SB3's DummyVecEnv/SubprocVecEnv of single "
+                   "envs (default: the config's, native)")
+    p.add_argument("--n-steps", type=cli.positive_int, help="PPO: steps per worker per update (default: the "
+                   "config's steps per update, n_steps x n_envs, divided over --n-envs)")
     p.add_argument("--eval-freq", type=cli.positive_int, help="evaluate every this many env steps (default: the config's)")
     p.add_argument("--eval-episodes", type=cli.positive_int, help="episodes per evaluation (default: the config's)")
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="checkpoint every this many env steps "
@@ -333,10 +301,11 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     args = parser.parse_args(argv)
     try:
         config = get_config(args.env, args.algo)
-        overrides = {"total_timesteps": args.timesteps, "n_envs": args.n_envs, "vec_env": args.vec_env,
-                     "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes,
-                     "checkpoint_freq": args.checkpoint_freq}
+        overrides = {"total_timesteps": args.timesteps, "vec_env": args.vec_env, "eval_freq": args.eval_freq,
+                     "eval_episodes": args.eval_episodes, "checkpoint_freq": args.checkpoint_freq}
         config = config.with_changes(**{k: v for k, v in overrides.items() if v is not None})
+        if args.n_envs is not None or args.n_steps is not None:
+            config = config.with_n_envs(args.n_envs or config.n_envs, n_steps=args.n_steps)
     except ValueError as error:
         parser.error(str(error))
     short = ENV_TASKS[config.env_id]
@@ -348,8 +317,9 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
         if problem:
             parser.error(problem)
     record = train(config, out, seed=args.seed, progress=not args.no_progress, verbose=args.verbose)
-    print(f"trained {config.algo} on {config.env_id}: {record['timesteps']} steps in {record['wall_time_s']} s "
-          f"({record['steps_per_s']} steps/s); agent in {out / 'final'}; curve {record['curve']}")
+    print(f"trained {config.algo} on {config.env_id} ({config.vec_env}, {config.n_envs} envs): "
+          f"{record['timesteps']} steps in {record['wall_time_s']} s ({record['steps_per_s']} steps/s); "
+          f"agent in {out / 'final'}; curve {record['curve']}")
     if args.export:
         source = out / args.export_which
         if not (source / MODEL_FILE).is_file():

@@ -1,4 +1,5 @@
-"""tailsitter-train: a short run saves an agent that flies through the Policy interface."""
+"""tailsitter-train: short runs (SB3's DummyVecEnv, and the native vector env through SB3VecEnv)
+save agents that fly single envs through the Policy interface."""
 
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ from tailsitter.scripts.rl_configs import CONFIGS, get_config  # noqa: E402
 def hover_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("hover_ppo")
     code = train_script.main([
-        "--env", "hover", "--algo", "ppo", "--timesteps", "2048", "--eval-freq", "1024", "--eval-episodes", "1",
+        "--env", "hover", "--algo", "ppo", "--vec-env", "dummy", "--timesteps", "2048", "--eval-freq", "1024",
+        "--eval-episodes", "1",
         "--checkpoint-freq", "1024", "--no-progress", "--out", str(out), "--export", str(out / "exported"),
     ])
     assert code == 0  # the console script's exit status: sys.exit(main())
@@ -166,3 +168,89 @@ def test_interrupted_training_exits_130_without_traceback(tmp_path, monkeypatch,
     assert train_script.main(["--env", "hover", "--out", str(tmp_path / "run"), "--no-progress"]) == 130
     err = capsys.readouterr().err
     assert "interrupted" in err and "Traceback" not in err
+
+
+@pytest.fixture(scope="module")
+def native_run(tmp_path_factory):
+    """PPO on 8 aircraft of the native vector env, through the command line."""
+    out = tmp_path_factory.mktemp("hover_ppo_native")
+    code = train_script.main([
+        "--env", "hover", "--n-envs", "8", "--timesteps", "2048", "--eval-freq", "1024", "--eval-episodes", "2",
+        "--checkpoint-freq", "1024", "--no-progress", "--out", str(out),
+    ])
+    assert code == 0
+    return out, json.loads((out / "final" / "meta.json").read_text())
+
+
+def test_native_run_records_its_vectorisation(native_run):
+    out, record = native_run
+    vec = record["vectorization"]
+    assert vec["vec_env"] == "native" and vec["n_envs"] == 8 and record["config"]["n_envs"] == 8
+    assert vec["stack"].startswith("VecNormalize > VecMonitor > SB3VecEnv >")
+    assert vec["stack"].endswith("KeepObservationEntries > TailSitterVectorEnv")
+    assert "SameStep" not in vec["autoreset"] and vec["nthread"] >= 1
+    assert vec["eval"].endswith("TailSitterVectorEnv")
+    # the steps per update of the config (1024 x 2) kept over 8 workers
+    assert record["config"]["hyperparams"]["n_steps"] == 256 and record["timesteps"] == 2048
+    assert 0 < record["env_step_time_s"] < record["wall_time_s"]
+    assert (out / "monitor" / "vector.monitor.csv").is_file()
+    assert (out / "eval" / "evaluations.npz").is_file() and (out / "best" / "model.zip").is_file()
+    assert np.load(out / "eval" / "evaluations.npz")["results"].shape == (2, 2)  # 2 evaluations x 2 episodes
+
+
+def test_native_agent_flies_a_single_env_as_it_flew_the_vector_env(native_run):
+    """The loader's single-env pipeline and the vector pipeline the agent trained on act alike."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from tailsitter.scripts.train_envs import make_native_vec_env
+
+    out, meta = native_run
+    agent = out / "final"
+    single = gym.make("TailSitter/Hover-v0")
+    policy = load_sb3_policy(agent, single)
+    vector = VecNormalize.load(str(agent / "vecnormalize.pkl"), make_native_vec_env(get_config("hover", "ppo"), 1))
+    vector.training = vector.norm_reward = False
+    vector.seed(21)
+    obs_vector = vector.reset()
+    obs_single, _ = single.reset(seed=21)
+    kept = policy._kept
+    for _ in range(40):
+        normalised, _ = policy.model.predict(obs_vector, deterministic=True)
+        action, _ = policy.predict(obs_single)
+        raw = vector.get_original_obs()
+        np.testing.assert_allclose(raw[0], obs_single[kept], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(action, vector.venv.venv.vector_env.actions(np.clip(normalised, -1, 1))[0],
+                                   rtol=0, atol=1e-5)
+        obs_vector, _, done, _ = vector.step(np.clip(normalised, -1, 1))
+        obs_single, _, terminated, truncated, _ = single.step(action)
+        assert bool(done[0]) == (terminated or truncated)
+        if done[0]:
+            break
+
+
+def test_n_envs_keeps_ppo_steps_per_update():
+    config = get_config("hover", "ppo")
+    assert config.vec_env == "native" and config.steps_per_update == 2048
+    assert config.with_n_envs(64).hyperparams["n_steps"] == 32
+    assert config.with_n_envs(3).hyperparams["n_steps"] == 683  # at least 2048 per update
+    assert config.with_n_envs(64, n_steps=16).steps_per_update == 1024
+    sac = get_config("hover", "sac")
+    assert sac.with_n_envs(16).n_envs == 16 and sac.steps_per_update is None
+    with pytest.raises(ValueError, match="PPO"):
+        sac.with_n_envs(16, n_steps=8)
+    with pytest.raises(ValueError, match="vec_env"):
+        config.with_changes(vec_env="threads")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--algo", "sac", "--n-steps", "64"], "PPO"),
+    (["--vec-env", "threads"], "invalid choice"),
+    (["--n-envs", "0"], "expected an integer >= 1"),
+])
+def test_bad_vectorisation_arguments_exit_2(tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit) as info:
+        train_script.run(["--env", "hover", "--out", str(tmp_path / "run"), "--no-progress", *argv])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "error:" in err and message in err
+    assert not (tmp_path / "run").exists()
