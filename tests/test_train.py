@@ -254,3 +254,21 @@ def test_bad_vectorisation_arguments_exit_2(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err
     assert "error:" in err and message in err
     assert not (tmp_path / "run").exists()
+
+
+def test_bench_training_measures_a_short_native_run(capsys):
+    from tailsitter.scripts import bench_training
+
+    record = bench_training.measure("TailSitter/Hover-v0", "native", 16, timesteps=256, progress=False)
+    assert record["n_steps"] == 128 and record["timesteps"] == 2048  # one rollout of the config's 2048 steps
+    split = record["split_s"]
+    assert all(v > 0 for v in split.values()), split  # each timer sits where it should (no negative rest)
+    assert record["nthread"] >= 1
+    assert 0 < record["adapter_s"]["vector_env_step"] < split["env"]
+    table = bench_training.format_table([record])
+    assert "| native:16 | 128 | 2048 |" in table
+    for argv in (["--setups", "native:0"], ["--setups", "threads:4"], ["--timesteps", "0"]):
+        with pytest.raises(SystemExit) as info:
+            bench_training.main(argv)
+        assert info.value.code == 2
+    assert "expected KIND:N" in capsys.readouterr().err
