@@ -13,9 +13,39 @@ observations only, decoded through the env's :class:`~tailsitter.envs.layout.Obs
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class EnvRequirements:
+    """What a policy needs of the env it flies, as typed data.
+
+    Attributes:
+        tasks: the tasks it flies (``env.unwrapped.task.name``); empty: any.
+        airframes: the airframes it flies (names of presets or of their perturbed copies); empty: any.
+        control_dt: the control period it needs [s] (a continuous-time law from a paper), or None.
+    """
+
+    tasks: tuple[str, ...] = ()
+    airframes: tuple[str, ...] = ()
+    control_dt: float | None = None
+
+    def fits(self, task: str, airframe: str) -> bool:
+        """Whether the policy flies ``task`` with ``airframe``."""
+        return (not self.tasks or task in self.tasks) and (not self.airframes or airframe in self.airframes)
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """The env keyword arguments that give the policy what it needs (its airframe, if it has one,
+        and its control period)."""
+        out: dict[str, Any] = {}
+        if len(self.airframes) == 1:
+            out["airframe"] = self.airframes[0]
+        if self.control_dt is not None:
+            out["control_dt"] = self.control_dt
+        return out
 
 
 class Policy(ABC):
@@ -24,8 +54,11 @@ class Policy(ABC):
     #: Current mode of a hybrid controller (e.g. Casau's automaton), or None.
     mode: str | None = None
 
-    #: Environment keyword arguments this policy needs (e.g. a shorter control period for a
-    #: continuous-time law from a paper). Recorders and benchmarks create the env with them.
+    #: What this policy needs of the env (tasks, airframes, control period). Recorders and
+    #: benchmarks create the env from ``requirements.env_kwargs()`` and fly only what ``fits``.
+    requirements: ClassVar[EnvRequirements] = EnvRequirements()
+
+    #: The env keyword arguments of :attr:`requirements` (kept for callers that pass kwargs on).
     env_kwargs: ClassVar[dict[str, Any]] = {}
 
     @abstractmethod

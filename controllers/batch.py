@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from .base import Policy
-from .registry import make_policy
+from tailsitter.controllers.base import Policy
+from tailsitter.controllers.registry import make_policy
 
 
 class PolicyBatch:

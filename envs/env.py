@@ -54,14 +54,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from tailsitter.envs.checks import positive, positive_int, real
+from tailsitter.envs.frames import wrap_angle
+from tailsitter.envs.layout import ObservationLayout
 from tailsitter.envs.physics.airframes import Airframe, FlightEnvelope, get_airframe
-from .checks import positive, positive_int, real
-from .layout import ObservationLayout
 from tailsitter.envs.physics.model import INTEGRATORS
-from .sensors import SensorNoise, make_sensor_noise
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
-from .tasks import make_task
-from .wind import make_wind
+from tailsitter.envs.sensors import SensorNoise, make_sensor_noise
+from tailsitter.envs.tasks import make_task
+from tailsitter.envs.wind import make_wind
 
 DEFAULT_AIRFRAME = {"hover": "casau", "transition": "pucci", "recovery": "casau", "path_following": "pvtol"}
 """The airframe each task flies when ``airframe`` is not given (each paper's scenario)."""
@@ -377,7 +378,7 @@ class TailSitterEnv(gym.Env):
         if not self._has_surfaces:  # no surfaces: the CoM's α and airspeed
             vx, vz = state[3] - wind[0], state[4] - wind[1]
             airspeed = math.hypot(vx, vz)
-            alpha = (state[2] - math.atan2(vz, vx) + math.pi) % (2 * math.pi) - math.pi if airspeed else 0.0
+            alpha = wrap_angle(state[2] - math.atan2(vz, vx)) if airspeed else 0.0
         return {
             "time": t,
             "thrust_cmd": thrust_cmd,

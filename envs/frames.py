@@ -39,11 +39,25 @@ The papers' conventions are converted here, each by one named function:
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 HOVER_PITCH = math.pi / 2
 """Pitch of the hover attitude (nose up) [rad]."""
+
+
+class State(NamedTuple):
+    """The planar state in the project frame: position ``x``, ``z`` [m], pitch ``theta`` [rad]
+    (wrapped to [-π, π) where a simulator gives it), world velocity ``vx``, ``vz`` [m/s], pitch
+    rate ``q`` [rad/s]."""
+
+    x: float
+    z: float
+    theta: float
+    vx: float
+    vz: float
+    q: float
 
 
 def wrap_angle(angle: float) -> float:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from .checks import finite
+from tailsitter.envs.checks import finite
 
 _STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")
 

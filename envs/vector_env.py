@@ -20,7 +20,6 @@ or a dict), ``render_env`` and ``nthread`` (threads of the batch; default: the u
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import mujoco
@@ -29,12 +28,13 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .env import TailSitterEnv
+from tailsitter.envs.env import TailSitterEnv
+from tailsitter.envs.frames import wrap_angle_array
 from tailsitter.envs.physics.fleet import Fleet
-from tailsitter.envs.wind.batch import FleetWind
 from tailsitter.envs.physics.native_aero import Slots
-from .randomization import Randomization, make_randomization, randomization_rng
 from tailsitter.envs.physics.sim import STATE_KEYS
+from tailsitter.envs.randomization import Randomization, make_randomization, randomization_rng
+from tailsitter.envs.wind.batch import FleetWind
 
 _NOISE_BLOCK = 256
 """Sensor-noise draws kept per sub-env (6 normals per observation, as the single env draws them)."""
@@ -43,10 +43,6 @@ _NOISE_BLOCK = 256
 def make_vector_env(num_envs: int = 1, **kwargs) -> "TailSitterVectorEnv":
     """The ``vector_entry_point`` of the registered ids."""
     return TailSitterVectorEnv(num_envs=num_envs, **kwargs)
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle + math.pi, 2.0 * math.pi) - math.pi
 
 
 class TailSitterVectorEnv(VectorEnv):
@@ -148,7 +144,7 @@ class TailSitterVectorEnv(VectorEnv):
         states = self.fleet.last_states.copy()
         if len(resetting):
             states[resetting] = self._start[resetting]
-        states[:, 2] = _wrap(states[:, 2])
+        states[:, 2] = wrap_angle_array(states[:, 2])
         bad |= ~np.isfinite(states).all(axis=1)
         states[bad] = self._start[bad]  # finite numbers for the task; these envs end as diverged
         self.tasks.advance(states)
@@ -277,7 +273,7 @@ class TailSitterVectorEnv(VectorEnv):
         self._place(ids)
         self._steps[ids] = 0
         start = self._start.copy()
-        start[:, 2] = _wrap(start[:, 2])
+        start[:, 2] = wrap_angle_array(start[:, 2])
         self.tasks.reset(ids, start[ids])
         self._obs[ids] = self._observations(np.zeros(self.num_envs), start, ids)
         return self._reset_info(ids, start[ids])
@@ -337,7 +333,7 @@ class TailSitterVectorEnv(VectorEnv):
                               noise.pitch_rate])
             measured = states.copy()
             measured[ids] = states[ids] + draws * sigma
-            measured[ids, 2] = _wrap(measured[ids, 2])
+            measured[ids, 2] = wrap_angle_array(measured[ids, 2])
         block = self.tasks.observation(t, measured, measured=noise is not None)[ids]
         m = measured[ids]
         th = m[:, 2]
@@ -351,7 +347,7 @@ class TailSitterVectorEnv(VectorEnv):
         if not self.single._has_surfaces:  # no surfaces: the CoM's α and airspeed
             vx, vz = states[:, 3] - wind[:, 0], states[:, 4] - wind[:, 1]
             airspeed = np.hypot(vx, vz)
-            alpha = np.where(airspeed > 0, _wrap(states[:, 2] - np.arctan2(vz, vx)), 0.0)
+            alpha = np.where(airspeed > 0, wrap_angle_array(states[:, 2] - np.arctan2(vz, vx)), 0.0)
             lift = drag = np.zeros(self.num_envs)
         n = self.num_envs
         values = {
@@ -370,7 +366,7 @@ class TailSitterVectorEnv(VectorEnv):
         zeros = np.zeros(n)
         t = np.zeros(n)
         states = self.fleet.states()
-        states[:, 2] = _wrap(states[:, 2])
+        states[:, 2] = wrap_angle_array(states[:, 2])
         states[ids] = start
         info = self._info(t, states, zeros, zeros.copy(), zeros.copy(), zeros.copy(), {}, np.zeros(n, bool),
                           np.zeros(n, bool))

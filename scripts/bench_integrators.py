@@ -26,8 +26,8 @@ from scipy.integrate import solve_ivp
 from tailsitter.envs.physics.airframes import CASAU, PUCCI, Airframe
 from tailsitter.envs.physics.model import build_model
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
-from tailsitter.envs.wind import ConstantWind
 from tailsitter.envs.physics.wrench import state_derivative
+from tailsitter.envs.wind import ConstantWind
 
 DURATION = 5.0
 CONTROL_DT = 0.02

@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 import pytest
-
 from reference_model import DEG, ref_17, ref_19, ref_21, ref_22, ref_beard_mclain, ref_surface_force, ref_wrap
 
 from tailsitter.envs.physics import aero

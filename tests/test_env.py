@@ -11,9 +11,9 @@ import pytest
 
 import tailsitter  # noqa: F401  (registers the ids)
 from tailsitter.envs import ENV_IDS
-from tailsitter.envs.physics.airframes import CASAU, PUCCI
 from tailsitter.envs.env import TailSitterEnv
 from tailsitter.envs.layout import STATE_NAMES
+from tailsitter.envs.physics.airframes import CASAU, PUCCI
 
 STATE = {"x": 1.0, "z": 30.0, "theta": 1.2, "vx": 2.0, "vz": -1.0, "q": 0.3}
 

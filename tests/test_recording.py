@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import math
 
-import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
-
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+
+import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
 from tailsitter.controllers.base import Policy
 from tailsitter.controllers.registry import make_policy
 from tailsitter.envs.viewers.recording import (

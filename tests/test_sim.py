@@ -21,8 +21,8 @@ import pytest
 from reference_model import reference_rhs
 from scipy.integrate import solve_ivp
 
-from tailsitter.envs.physics.airframes import CASAU, PUCCI, PVTOL
 from tailsitter.envs.frames import pvtol_roll_to_pitch
+from tailsitter.envs.physics.airframes import CASAU, PUCCI, PVTOL
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from tailsitter.envs.wind import ConstantWind, OneCosineGust

@@ -8,12 +8,9 @@ import numpy as np
 import pytest
 from reference_model import ref_surface_force
 
-from tailsitter.envs import frames
-from tailsitter.envs.physics import aero
-from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel, FlatPlateModel, SmallAngleModel
 from tailsitter.controllers.spherical_equivalency import (
-    S,
     PucciModel,
+    S,
     aerodynamic_force,
     angle_of_attack,
     cbar_derivatives,
@@ -28,6 +25,15 @@ from tailsitter.controllers.spherical_equivalency import (
     rotation,
     transformed_thrust,
     vector_from_project,
+)
+from tailsitter.envs import frames
+from tailsitter.envs.physics import aero
+from tailsitter.envs.physics.aero import (
+    NACA0021_RE5E6,
+    NACA0021_RE160K,
+    BlendedNacaModel,
+    FlatPlateModel,
+    SmallAngleModel,
 )
 
 DEG = math.pi / 180

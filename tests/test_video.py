@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
-
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
 from tailsitter.controllers.registry import make_policy
 from tailsitter.envs.viewers.render import OffscreenRenderer
 from tailsitter.envs.viewers.video import VideoRecorder, real_time_frame_skip, record_video

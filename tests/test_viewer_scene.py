@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import math
 
-import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
-
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
 from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors, rgb8
 from tailsitter.envs.viewers.reference_geometry import PATH_POINTS, reference_geometry, reference_values
 from tailsitter.envs.viewers.units import NORMALISED, SI, unit_labels

@@ -19,8 +19,8 @@ from reference_model import ref_surface_force, ref_wrench
 from tailsitter.envs.physics import native_aero
 from tailsitter.envs.physics.airframes import AIRFRAMES
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
-from tailsitter.envs.wind import ConstantWind
 from tailsitter.envs.physics.wrench import aerodynamic_wrench, aerodynamic_wrench_at, state_derivative, surface_forces
+from tailsitter.envs.wind import ConstantWind
 
 
 def _random_states(rng, n):

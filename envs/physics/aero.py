@@ -26,7 +26,7 @@ from typing import ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from . import native_aero
+from tailsitter.envs.physics import native_aero
 
 
 @runtime_checkable

@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from . import native_aero
 from tailsitter.envs.checks import positive
-from .aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
 
 
 @dataclass(frozen=True)

@@ -23,10 +23,10 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from . import native_aero
-from .airframes import Airframe
-from .model import build_fleet_model
-from .native_aero import Slots
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.airframes import Airframe
+from tailsitter.envs.physics.model import build_fleet_model
+from tailsitter.envs.physics.native_aero import Slots
 
 _MAX_VALUE = 1e10
 """|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""

@@ -15,8 +15,8 @@ from importlib import resources
 
 import mujoco
 
-from . import native_aero
-from .airframes import Airframe
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.airframes import Airframe
 
 TEMPLATE = "tailsitter.xml"
 

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .airframes import Airframe
+    from tailsitter.envs.physics.airframes import Airframe
 
 PLUGIN_NAME = "tailsitter.aero"
 """Name of the MuJoCo engine plugin (a passive-force plugin attached to the aircraft body)."""

@@ -19,18 +19,17 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
-from . import native_aero
-from .airframes import Airframe
-from tailsitter.envs.frames import wrap_angle
-from .model import build_model
-from .native_aero import Slots
+from tailsitter.envs.frames import State, wrap_angle
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.airframes import Airframe
+from tailsitter.envs.physics.model import build_model
+from tailsitter.envs.physics.native_aero import Slots
+from tailsitter.envs.physics.wrench import SurfaceState, surface_states
 from tailsitter.envs.wind import PluginWind, WindModel
-from .wrench import SurfaceState, surface_states
 
 STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")
 
@@ -43,18 +42,6 @@ _BAD_WARNINGS = (
 )
 
 SurfaceForces = SurfaceState  # the name the viewers use
-
-
-class State(NamedTuple):
-    """The planar state, project frame: positions [m], pitch [rad] (wrapped to [-π, π)), world
-    velocities [m/s], pitch rate [rad/s]."""
-
-    x: float
-    z: float
-    theta: float
-    vx: float
-    vz: float
-    q: float
 
 
 def frame_skip_for(control_dt: float, physics_dt: float) -> int:

@@ -16,8 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import native_aero
-from .airframes import Airframe
+from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.airframes import Airframe
 
 
 @lru_cache(maxsize=64)

@@ -16,11 +16,11 @@ from __future__ import annotations
 from dataclasses import fields
 
 from tailsitter.envs.physics.airframes import Airframe
-from .base import RewardWeights, State, Task, TaskBatch
-from .hover import HoverBatch, HoverConfig, HoverTask
-from .path_following import PathFollowingBatch, PathFollowingConfig, PathFollowingTask
-from .recovery import RecoveryBatch, RecoveryConfig, RecoveryTask
-from .transition import TransitionBatch, TransitionConfig, TransitionTask
+from tailsitter.envs.tasks.base import RewardWeights, State, Task, TaskBatch
+from tailsitter.envs.tasks.hover import HoverBatch, HoverConfig, HoverTask
+from tailsitter.envs.tasks.path_following import PathFollowingBatch, PathFollowingConfig, PathFollowingTask
+from tailsitter.envs.tasks.recovery import RecoveryBatch, RecoveryConfig, RecoveryTask
+from tailsitter.envs.tasks.transition import TransitionBatch, TransitionConfig, TransitionTask
 
 TASKS = {"hover": (HoverTask, HoverConfig), "transition": (TransitionTask, TransitionConfig),
          "recovery": (RecoveryTask, RecoveryConfig), "path_following": (PathFollowingTask, PathFollowingConfig)}

@@ -17,10 +17,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from tailsitter.envs.physics.airframes import Airframe
 from tailsitter.envs.checks import finite
-
-State = tuple[float, float, float, float, float, float]
+from tailsitter.envs.frames import State
+from tailsitter.envs.physics.airframes import Airframe
 
 
 def _check_config(config, noise_keys: tuple[str, ...]) -> None:
@@ -169,8 +168,3 @@ class TaskBatch(ABC):
     @abstractmethod
     def is_success(self, t: np.ndarray, states: np.ndarray) -> np.ndarray:
         """``(n,)`` booleans."""
-
-
-def wrap_array(angle: np.ndarray) -> np.ndarray:
-    """Angles [rad] wrapped to [-π, π), the same arithmetic as :func:`tailsitter.envs.frames.wrap_angle`."""
-    return np.mod(angle + math.pi, 2.0 * math.pi) - math.pi

@@ -8,10 +8,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH, wrap_angle
+from tailsitter.envs.frames import wrap_angle_array as wrap_array
 from tailsitter.envs.physics.airframes import Airframe
-
-from .base import RewardWeights, Task, TaskBatch, wrap_array
-
+from tailsitter.envs.tasks.base import RewardWeights, Task, TaskBatch
 
 # --- Hover -----------------------------------------------------------------------------------
 
@@ -59,18 +58,18 @@ class HoverTask(Task):
         self.target = self.config.target or (0.0, self.config.altitude)
 
     def observation(self, t, state):
-        return [state[0] - self.target[0], state[1] - self.target[1], wrap_angle(state[2] - HOVER_PITCH)]
+        return [state.x - self.target[0], state.z - self.target[1], wrap_angle(state.theta - HOVER_PITCH)]
 
     def tracking_error(self, t, state):
-        return math.hypot(state[0] - self.target[0], state[1] - self.target[1])
+        return math.hypot(state.x - self.target[0], state.z - self.target[1])
 
     def reward_terms(self, t, state, effort):
         w = self.config.weights
         return {
             "alive": w.alive,
             "position": -w.position * self.tracking_error(t, state),
-            "velocity": -w.velocity * math.hypot(state[3], state[4]),
-            "attitude": -w.attitude * abs(wrap_angle(state[2] - HOVER_PITCH)),
+            "velocity": -w.velocity * math.hypot(state.vx, state.vz),
+            "attitude": -w.attitude * abs(wrap_angle(state.theta - HOVER_PITCH)),
             "effort": -w.effort * effort,
         }
 
@@ -78,8 +77,8 @@ class HoverTask(Task):
         c = self.config
         return (
             self.tracking_error(t, state) < c.success_radius
-            and abs(wrap_angle(state[2] - HOVER_PITCH)) < c.success_pitch
-            and math.hypot(state[3], state[4]) < c.success_speed
+            and abs(wrap_angle(state.theta - HOVER_PITCH)) < c.success_pitch
+            and math.hypot(state.vx, state.vz) < c.success_speed
         )
 
 

@@ -8,9 +8,7 @@ import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH
 from tailsitter.envs.physics.airframes import Airframe
-
-from .base import RewardWeights, State, Task, TaskBatch
-
+from tailsitter.envs.tasks.base import RewardWeights, State, Task, TaskBatch
 
 # --- Path following --------------------------------------------------------------------------
 
@@ -69,7 +67,7 @@ class PathFollowingTask(Task):
     )
 
     def __init__(self, airframe: Airframe, config: PathFollowingConfig | None = None):
-        from .paths import make_path
+        from tailsitter.envs.tasks.paths import make_path
 
         config = config or PathFollowingConfig()
         start = config.start or ("manifold" if airframe.torque_force_coupling > 0 else "rest")
@@ -84,7 +82,7 @@ class PathFollowingTask(Task):
         self.origin = (0.0, self.config.altitude)
         self._manifold = None
         if start == "manifold":
-            from .roll_manifold import RollDynamicsManifold
+            from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold
 
             mu_over_eps = (1.0 / airframe.inertia_yy) / (airframe.torque_force_coupling / airframe.mass)
             self._manifold = RollDynamicsManifold(self.path, mu_over_eps, airframe.gravity)
@@ -101,7 +99,7 @@ class PathFollowingTask(Task):
         c = self.config
         s0 = self.path.theta0 if c.start_progress is None else c.start_progress * self.path.length
         if self._manifold is not None:
-            from .roll_manifold import manifold_start_state
+            from tailsitter.envs.tasks.roll_manifold import manifold_start_state
 
             return manifold_start_state(self._manifold, s0, offset, c.start_energy_margin, self.origin)
         px, pz = self.path.point(s0)
@@ -127,7 +125,7 @@ class PathFollowingTask(Task):
         self._project(state)
 
     def _project(self, state: State):
-        p = self.path.project(state[0] - self.origin[0], state[1] - self.origin[1], self._s_guess)
+        p = self.path.project(state.x - self.origin[0], state.z - self.origin[1], self._s_guess)
         self._s_guess = p.s
         if self._last_s is not None:
             ds = p.s - self._last_s
@@ -142,10 +140,10 @@ class PathFollowingTask(Task):
     def observation(self, t, state):
         p = self._projection
         if state is not self._projected_state:  # a measured (noisy) state: project its own position
-            p = self.path.project(state[0] - self.origin[0], state[1] - self.origin[1], p.s)
+            p = self.path.project(state.x - self.origin[0], state.z - self.origin[1], p.s)
         tx, tz = p.tangent
         nx, nz = p.normal
-        vx, vz = state[3], state[4]
+        vx, vz = state.vx, state.vz
         # ds/dt of the closest point: v·t / (1 - κ d) (Frenet frame, d positive to the left).
         denom = 1.0 - p.curvature * p.signed_distance
         path_speed = (vx * tx + vz * tz) / denom if abs(denom) > 1e-9 else 0.0

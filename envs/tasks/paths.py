@@ -52,6 +52,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from tailsitter.envs.frames import wrap_angle_array
+
 _N_TABLE = 2048
 _N_SEARCH = 512
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
@@ -226,7 +228,7 @@ class Path(ABC):
         """φ(s) = angle of the tangent from world +x [rad], in [-π, π)."""
         d = self._at(s)
         phi = np.arctan2(d[3], d[2])
-        return np.mod(phi + np.pi, 2 * np.pi) - np.pi
+        return wrap_angle_array(phi)
 
     def curvature(self, s):
         """Signed curvature κ(s) = φ'(s) [1/m], positive turning left."""

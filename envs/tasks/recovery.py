@@ -8,10 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH, wrap_angle
+from tailsitter.envs.frames import wrap_angle_array as wrap_array
 from tailsitter.envs.physics.airframes import Airframe
-
-from .base import RewardWeights, Task, TaskBatch, wrap_array
-
+from tailsitter.envs.tasks.base import RewardWeights, Task, TaskBatch
 
 # --- Recovery --------------------------------------------------------------------------------
 
@@ -60,26 +59,26 @@ class RecoveryTask(Task):
         return state
 
     def observation(self, t, state):
-        return [wrap_angle(state[2] - HOVER_PITCH), state[3], state[4]]
+        return [wrap_angle(state.theta - HOVER_PITCH), state.vx, state.vz]
 
     def tracking_error(self, t, state):
-        return math.hypot(state[3], state[4])
+        return math.hypot(state.vx, state.vz)
 
     def reward_terms(self, t, state, effort):
         w = self.config.weights
         return {
             "alive": w.alive,
             "velocity": -w.velocity * self.tracking_error(t, state),
-            "attitude": -w.attitude * abs(wrap_angle(state[2] - HOVER_PITCH)),
+            "attitude": -w.attitude * abs(wrap_angle(state.theta - HOVER_PITCH)),
             "effort": -w.effort * effort,
         }
 
     def is_success(self, t, state):
         c = self.config
         return (
-            abs(wrap_angle(state[2] - HOVER_PITCH)) < c.success_pitch
-            and math.hypot(state[3], state[4]) < c.success_speed
-            and abs(state[5]) < c.success_rate
+            abs(wrap_angle(state.theta - HOVER_PITCH)) < c.success_pitch
+            and math.hypot(state.vx, state.vz) < c.success_speed
+            and abs(state.q) < c.success_rate
         )
 
 

@@ -8,10 +8,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH, wrap_angle
+from tailsitter.envs.frames import wrap_angle_array as wrap_array
 from tailsitter.envs.physics.airframes import Airframe
-
-from .base import RewardWeights, Task, TaskBatch, wrap_array
-
+from tailsitter.envs.tasks.base import RewardWeights, Task, TaskBatch
 
 # --- Transition ------------------------------------------------------------------------------
 
@@ -74,7 +73,7 @@ class TransitionTask(Task):
         return {"x": 0.0, "z": self.config.altitude, "theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0, "q": 0.0}
 
     def reset(self, state):
-        self.z_ref = state[1]
+        self.z_ref = state.z
 
     def reference(self, t: float) -> tuple[float, float, float, float]:
         """(vx_ref, vz_ref, ax_ref, az_ref) at time t [s]."""
@@ -85,18 +84,18 @@ class TransitionTask(Task):
 
     def observation(self, t, state):
         vx_ref, vz_ref, ax_ref, az_ref = self.reference(t)
-        return [state[3] - vx_ref, state[4] - vz_ref, state[1] - self.z_ref, ax_ref, az_ref]
+        return [state.vx - vx_ref, state.vz - vz_ref, state.z - self.z_ref, ax_ref, az_ref]
 
     def tracking_error(self, t, state):
         vx_ref, vz_ref, _, _ = self.reference(t)
-        return math.hypot(state[3] - vx_ref, state[4] - vz_ref)
+        return math.hypot(state.vx - vx_ref, state.vz - vz_ref)
 
     def reward_terms(self, t, state, effort):
         w = self.config.weights
         return {
             "alive": w.alive,
             "velocity": -w.velocity * self.tracking_error(t, state),
-            "position": -w.position * abs(state[1] - self.z_ref),
+            "position": -w.position * abs(state.z - self.z_ref),
             "effort": -w.effort * effort,
         }
 
@@ -105,8 +104,8 @@ class TransitionTask(Task):
         return (
             t >= self.ramp_end
             and self.tracking_error(t, state) < c.success_speed_error
-            and abs(state[1] - self.z_ref) < c.success_altitude_error
-            and abs(wrap_angle(state[2])) < c.wingborne_pitch
+            and abs(state.z - self.z_ref) < c.success_altitude_error
+            and abs(wrap_angle(state.theta)) < c.wingborne_pitch
         )
 
 

@@ -25,9 +25,9 @@ from pathlib import Path
 
 import gymnasium as gym
 
-from .rerun_geometry import mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
-from .rerun_logger import FlightLogger
-from .viewer_rollout import check_episodes, fly_episodes, has_modes
+from tailsitter.envs.viewers.rerun_geometry import mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
+from tailsitter.envs.viewers.rerun_logger import FlightLogger
+from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes
 
 __all__ = ["FlightLogger", "RerunRecorder", "has_modes", "maybe_record_rerun", "mujoco_to_rerun_quaternion",
            "pitch_quaternion_wxyz", "record_rerun"]

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .flight_scene import RGBA, Vec2, line_radius
-from .frame_text import draw_legend, draw_status
+from tailsitter.envs.viewers.flight_scene import RGBA, Vec2, line_radius
+from tailsitter.envs.viewers.frame_text import draw_legend, draw_status
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .flight_scene import rgb8
+from tailsitter.envs.viewers.flight_scene import rgb8
 
 Vec3 = tuple[float, float, float]
 TRAIL_WIDTH = 1.5

@@ -20,17 +20,27 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from .flight_scene import ArrowScales, arrow_kinds, flight_vectors, line_radius, rgb8
-from .reference_geometry import reference_geometry, reference_values
-from .render import ChaseCamera, aircraft_radius
-from .rerun_blueprint import Framing, make_blueprint
-from .rerun_buffers import TRAIL_WIDTH, FrameColumns
-from .rerun_entities import (
-    AIRCRAFT, ARROW_ENTITIES, EVENTS, GEOMETRY, MODE, MODE_EVENTS, PLOT_GROUPS, PLOTS, REFERENCE, TRAIL, WORLD,
+from tailsitter.envs.viewers.flight_scene import ArrowScales, arrow_kinds, flight_vectors, line_radius, rgb8
+from tailsitter.envs.viewers.reference_geometry import reference_geometry, reference_values
+from tailsitter.envs.viewers.render import ChaseCamera, aircraft_radius
+from tailsitter.envs.viewers.rerun_blueprint import Framing, make_blueprint
+from tailsitter.envs.viewers.rerun_buffers import TRAIL_WIDTH, FrameColumns
+from tailsitter.envs.viewers.rerun_entities import (
+    AIRCRAFT,
+    ARROW_ENTITIES,
+    EVENTS,
+    GEOMETRY,
+    MODE,
+    MODE_EVENTS,
+    PLOT_GROUPS,
+    PLOTS,
+    REFERENCE,
+    TRAIL,
+    WORLD,
 )
-from .rerun_geometry import aircraft_geometry, mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
-from .units import unit_labels
-from .viewer_rollout import default_modes, mode_reader
+from tailsitter.envs.viewers.rerun_geometry import aircraft_geometry, mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
+from tailsitter.envs.viewers.units import unit_labels
+from tailsitter.envs.viewers.viewer_rollout import default_modes, mode_reader
 
 DEFAULT_GRPC_PORT = 9876
 POINT_WIDTH = 6.0

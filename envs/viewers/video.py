@@ -23,11 +23,11 @@ from typing import Any
 
 import gymnasium as gym
 
-from .flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors
-from .reference_geometry import ReferenceGeometry, reference_geometry, reference_values
-from .render import ChaseCamera, OffscreenRenderer, Overlay
-from .units import unit_labels
-from .viewer_rollout import check_episodes, fly_episodes, has_modes, mode_reader
+from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors
+from tailsitter.envs.viewers.reference_geometry import ReferenceGeometry, reference_geometry, reference_values
+from tailsitter.envs.viewers.render import ChaseCamera, OffscreenRenderer, Overlay
+from tailsitter.envs.viewers.units import unit_labels
+from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes, mode_reader
 
 
 def real_time_frame_skip(control_dt: float, max_fps: float) -> int:

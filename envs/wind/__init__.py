@@ -6,7 +6,7 @@ interface and how the compiled step sees a model (:class:`PluginWind`); :mod:`.d
 MIL-F-8785C turbulence; :mod:`.batch` the wind of the vector env's aircraft.
 """
 
-from .dryden import (
+from tailsitter.envs.wind.dryden import (
     FT,
     KNOT,
     LOW_ALTITUDE_W20,
@@ -15,8 +15,8 @@ from .dryden import (
     dryden_vertical_discretisation,
     mil_f_8785c_low_altitude,
 )
-from .models import ConstantWind, OneCosineGust, PluginWind, SumWind, WindModel
-from .specs import CASAU_GUST_START, PRESETS, make_wind
+from tailsitter.envs.wind.models import ConstantWind, OneCosineGust, PluginWind, SumWind, WindModel
+from tailsitter.envs.wind.specs import CASAU_GUST_START, PRESETS, make_wind
 
 __all__ = [
     "FT", "KNOT", "LOW_ALTITUDE_W20", "CASAU_GUST_START", "PRESETS", "DrydenParameters", "DrydenTurbulence",

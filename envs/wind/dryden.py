@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .models import _ZERO, WindModel, _positive
+from tailsitter.envs.wind.models import _ZERO, WindModel, _positive
 
 FT = 0.3048
 """One foot [m]."""

@@ -5,8 +5,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .dryden import LOW_ALTITUDE_W20, DrydenTurbulence
-from .models import ConstantWind, OneCosineGust, SumWind, WindModel
+from tailsitter.envs.wind.dryden import LOW_ALTITUDE_W20, DrydenTurbulence
+from tailsitter.envs.wind.models import ConstantWind, OneCosineGust, SumWind, WindModel
 
 CASAU_GUST_START = 3.0
 """Start [s] of the ``"casau_gust"`` preset. Casau et al. only say the gust hits "during the
