@@ -54,33 +54,19 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from tailsitter.envs.checks import positive, positive_int, real
+from tailsitter.envs.checks import positive_int, real
 from tailsitter.envs.frames import wrap_angle
 from tailsitter.envs.layout import ObservationLayout
 from tailsitter.envs.physics.airframes import Airframe, FlightEnvelope, get_airframe
 from tailsitter.envs.physics.model import INTEGRATORS
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
+from tailsitter.envs.physics.timing import control_and_physics_steps
 from tailsitter.envs.sensors import SensorNoise, make_sensor_noise
 from tailsitter.envs.tasks import make_task
 from tailsitter.envs.wind import make_wind
 
 DEFAULT_AIRFRAME = {"hover": "casau", "transition": "pucci", "recovery": "casau", "path_following": "pvtol"}
 """The airframe each task flies when ``airframe`` is not given (each paper's scenario)."""
-
-DEFAULT_CONTROL_DT = 0.02
-"""Control period [s] when neither ``control_dt`` nor ``frame_skip`` is given."""
-
-MAX_DEFAULT_PHYSICS_DT = {"RK4": 0.005, "Euler": 0.002, "implicitfast": 0.002, "implicit": 0.002}
-"""Largest physics step [s] chosen by default per integrator (the step is the largest that divides
-the control period and is at most this): RK4 at 5 ms errs below 3e-6 of the distance flown over
-5 s open loop, semi-implicit Euler at 2 ms 3e-3 (``scripts/bench_integrators.py``)."""
-
-
-def default_physics_dt(control_dt: float, integrator: str) -> float:
-    """The largest step [s] that divides ``control_dt`` and is at most the integrator's default."""
-    substeps = math.ceil(control_dt / MAX_DEFAULT_PHYSICS_DT[integrator] - 1e-9)
-    return control_dt / substeps
-
 
 def make_env(**kwargs) -> "TailSitterEnv":
     """The entry point of the registered ids: a :class:`TailSitterEnv` built from ``kwargs``.
@@ -142,7 +128,7 @@ class TailSitterEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if integrator not in INTEGRATORS:
             raise ValueError(f"unknown integrator {integrator!r}; expected one of {sorted(INTEGRATORS)}")
-        control_dt, physics_dt = self._periods(control_dt, physics_dt, frame_skip, integrator)
+        control_dt, physics_dt = control_and_physics_steps(control_dt, physics_dt, frame_skip, integrator)
         self.airframe = get_airframe(airframe if airframe is not None else DEFAULT_AIRFRAME[task])
         self.task = make_task(task, self.airframe, **task_options)
         # a private copy: one wind model instance given to several envs (vector envs) must not be shared
@@ -190,28 +176,6 @@ class TailSitterEnv(gym.Env):
         self._steps = 0
         self._terminated = False
         self._last_obs: list[float] | None = None
-
-    @staticmethod
-    def _periods(control_dt, physics_dt, frame_skip, integrator) -> tuple[float, float]:
-        """(control_dt, physics_dt) [s] from the three ways of giving them."""
-        if control_dt is not None:
-            control_dt = positive("control_dt", control_dt, "s")
-        if physics_dt is not None:
-            physics_dt = positive("physics_dt", physics_dt, "s")
-        if frame_skip is not None:
-            frame_skip = positive_int("frame_skip", frame_skip)
-            if physics_dt is None:
-                physics_dt = (control_dt / frame_skip) if control_dt is not None else MAX_DEFAULT_PHYSICS_DT[integrator]
-            if control_dt is not None and abs(control_dt - frame_skip * physics_dt) > 1e-12:
-                raise ValueError(
-                    f"give frame_skip or control_dt, not both inconsistent: {frame_skip} x {physics_dt} s != {control_dt} s"
-                )
-            return frame_skip * physics_dt, physics_dt
-        if control_dt is None:
-            control_dt = DEFAULT_CONTROL_DT
-        if physics_dt is None:
-            physics_dt = default_physics_dt(control_dt, integrator)
-        return control_dt, physics_dt
 
     # --- properties ------------------------------------------------------------------------
 

@@ -34,6 +34,7 @@ from tailsitter.envs.physics.fleet import Fleet
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import STATE_KEYS
 from tailsitter.envs.randomization import Randomization, make_randomization, randomization_rng
+from tailsitter.envs.vector_info import copy_info, mark_diverged, merge_rows, with_masks
 from tailsitter.envs.wind.batch import FleetWind
 
 _NOISE_BLOCK = 256
@@ -173,22 +174,22 @@ class TailSitterVectorEnv(VectorEnv):
         rewards = sum(terms.values())
         info = self._info(t, states, thrust_cmd, torque_cmd, thrust, torque, terms, crashed, out)
         if bad.any():
-            self._diverged(bad, obs, rewards, terminated, truncated, info)
+            mark_diverged(bad, obs, self._obs, rewards, terminated, truncated, info, self.single.crash_penalty)
         keep = active & ~bad
         self._obs[keep] = obs[keep]
         self._sample_wind(ids, states)
         if len(resetting):  # next-step autoreset: these return their reset observation and info
             rewards[resetting] = 0.0
             terminated[resetting] = truncated[resetting] = False
-            self._merge(info, reset_info, resetting)
+            merge_rows(info, reset_info, resetting)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             ended = np.flatnonzero(done)
-            final_info = {k: _copy(v) for k, v in info.items()}
+            final_info = {k: copy_info(v) for k, v in info.items()}
             info["final_obs"] = np.array([obs[i].copy() if done[i] else None for i in range(n)], dtype=object)
             info["_final_obs"] = done.copy()
             info["final_info"], info["_final_info"] = final_info, done.copy()
-            self._merge(info, self._reset_envs(ended, [None] * len(ended), None), ended)
+            merge_rows(info, self._reset_envs(ended, [None] * len(ended), None), ended)
             obs[ended] = self._obs[ended]
             done[:] = False
         self._done = done
@@ -353,12 +354,12 @@ class TailSitterVectorEnv(VectorEnv):
         values = {
             "time": t.copy(), "thrust_cmd": thrust_cmd, "torque_cmd": torque_cmd, "thrust": thrust, "torque": torque,
             "action_clipped": (thrust != thrust_cmd) | (torque != torque_cmd), "wind": wind,
-            "reward_terms": _with_masks({k: np.asarray(v, dtype=float) for k, v in terms.items()}, np.ones(n, bool)),
+            "reward_terms": with_masks({k: np.asarray(v, dtype=float) for k, v in terms.items()}, np.ones(n, bool)),
             "tracking_error": self.tasks.tracking_error(t, states), "crashed": crashed, "out_of_envelope": out,
             "diverged": np.zeros(n, dtype=bool), "is_success": self.tasks.is_success(t, states),
             "alpha": alpha, "airspeed": airspeed, "lift": lift, "drag": drag,
         }
-        return _with_masks(values, np.ones(n, dtype=bool))
+        return with_masks(values, np.ones(n, dtype=bool))
 
     def _reset_info(self, ids: np.ndarray, start: np.ndarray) -> dict:
         """The info of sub-envs ``ids`` just reset, as rows of full-size arrays with masks."""
@@ -372,56 +373,9 @@ class TailSitterVectorEnv(VectorEnv):
                           np.zeros(n, bool))
         mask = np.zeros(n, dtype=bool)
         mask[ids] = True
-        info = _with_masks({k: v for k, v in info.items() if not k.startswith("_")}, mask)
+        info = with_masks({k: v for k, v in info.items() if not k.startswith("_")}, mask)
         info["reward_terms"] = {}
         if self._randomized:
-            info["randomization"] = _with_masks({k: v.copy() for k, v in self._drawn.items()}, mask)
+            info["randomization"] = with_masks({k: v.copy() for k, v in self._drawn.items()}, mask)
             info["_randomization"] = mask.copy()
         return info
-
-    def _merge(self, info: dict, reset_info: dict, ids: np.ndarray) -> None:
-        """Rows ``ids`` of ``info`` become those of ``reset_info`` (next-step or same-step autoreset)."""
-        for key, value in reset_info.items():
-            if key.startswith("_") or key == "reward_terms":
-                continue
-            if isinstance(value, dict):
-                info[key] = value
-                info["_" + key] = reset_info["_" + key]
-                continue
-            info[key][ids] = value[ids]
-        for key in info["reward_terms"]:
-            if key.startswith("_"):
-                info["reward_terms"][key][ids] = False
-            else:
-                info["reward_terms"][key][ids] = 0.0
-
-    def _diverged(self, bad, obs, rewards, terminated, truncated, info) -> None:
-        """Diverged sub-envs: the last finite observation, NaN physics, the crash penalty."""
-        penalty = self.single.crash_penalty
-        rewards[bad] = -penalty
-        obs[bad] = self._obs[bad]
-        terminated[bad], truncated[bad] = True, False
-        for key in ("tracking_error", "alpha", "airspeed", "lift", "drag"):
-            info[key][bad] = np.nan
-        info["wind"][bad] = np.nan
-        info["crashed"][bad] = info["out_of_envelope"][bad] = info["is_success"][bad] = False
-        info["diverged"][bad] = True
-        for key, value in info["reward_terms"].items():
-            if not key.startswith("_") and key != "crash":
-                info["reward_terms"]["_" + key][bad] = False
-                value[bad] = 0.0
-        info["reward_terms"]["crash"][bad] = -penalty
-
-
-def _with_masks(values: dict, mask: np.ndarray) -> dict:
-    """``values`` plus a ``_key`` mask for every key (Gymnasium's vector info convention)."""
-    out = dict(values)
-    for key in values:
-        out["_" + key] = mask.copy()
-    return out
-
-
-def _copy(value):
-    if isinstance(value, dict):
-        return {k: _copy(v) for k, v in value.items()}
-    return value.copy() if isinstance(value, np.ndarray) else value
