@@ -47,6 +47,28 @@ class FlightEnvelope:
 
 
 @dataclass(frozen=True)
+class TransitionProfile:
+    """The hover-to-level-flight manoeuvre an airframe flies by default (the Transition task's reference).
+
+    Attributes:
+        target_speed: horizontal speed to reach [m/s].
+        ramp_acceleration: the reference's constant acceleration up to it [m/s²].
+        duration: the episode [s].
+        altitude: the start (and held) altitude [m].
+    """
+
+    target_speed: float
+    ramp_acceleration: float
+    duration: float
+    altitude: float
+
+    def __post_init__(self) -> None:
+        for name, unit in (("target_speed", "m/s"), ("ramp_acceleration", "m/s²"), ("duration", "s"),
+                           ("altitude", "m")):
+            object.__setattr__(self, name, positive(f"TransitionProfile.{name}", getattr(self, name), unit))
+
+
+@dataclass(frozen=True)
 class LiftingSurface:
     """One lifting surface; its force acts at its aerodynamic centre.
 
@@ -107,6 +129,9 @@ class Airframe:
             ``ε τ`` along ``-b`` (body z), as in Consolini et al. (1). Zero for real aircraft.
         touchdown_speed [m/s]: ground contact faster than this is a crash.
         envelope: the flight envelope (leaving it ends the episode).
+        transition: the Transition task's default manoeuvre (None: the airframe has none).
+        normalised_units: the quantities are Hauser's normalised units (m = 1, I = 1, g = 1,
+            dimensionless time), not SI; viewers and reports label them so.
     """
 
     name: str
@@ -124,6 +149,8 @@ class Airframe:
     torque_force_coupling: float = 0.0
     touchdown_speed: float = 2.0
     envelope: FlightEnvelope = FlightEnvelope(max_speed=60.0, max_altitude=2000.0, max_pitch_rate=60.0)
+    transition: TransitionProfile | None = None
+    normalised_units: bool = False
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -186,6 +213,8 @@ PUCCI = Airframe(
     ),
     touchdown_speed=2.0,
     envelope=FlightEnvelope(max_speed=60.0, max_altitude=2000.0, max_pitch_rate=60.0),
+    # Pucci Section V-A (35): a horizontal ramp of 2 m/s² to 20 m/s, then cruise.
+    transition=TransitionProfile(target_speed=20.0, ramp_acceleration=2.0, duration=20.0, altitude=100.0),
     notes="Pucci gives no inertia, thrust or torque limits: I_yy = 1 kg·m² (a 10 kg, 2.2 m span airframe), "
     "thrust up to 3 m g, and ±500 N·m: the inner rate loop following the ~12 rad/s pitch-rate burst that the "
     "thrust-direction controller commands when the equilibrium orientation jumps needs ~300 N·m (measured; "
@@ -217,6 +246,8 @@ CASAU = Airframe(
     ),
     touchdown_speed=1.5,
     envelope=FlightEnvelope(max_speed=40.0, max_altitude=1000.0, max_pitch_rate=60.0),
+    # to the level trim speed of our casau model at θ = 10° (13.2 m/s: u = 13.02, w = 2.30 m/s)
+    transition=TransitionProfile(target_speed=13.2, ramp_acceleration=3.0, duration=15.0, altitude=50.0),
     notes="The wing's aerodynamic centre is at the CoM (Casau puts the aerodynamic moment on the tail only). "
     "The pitch-torque action is the elevator moment (Casau's 'torque as input'); the stabiliser's own lift "
     "and drag at α act at x_ac,hs with their moment. Thrust up to 2.5 m g and ±4 N·m are our choices: the level trim alone needs 1.47 N·m "
@@ -243,6 +274,7 @@ PVTOL = Airframe(
     ),
     touchdown_speed=0.5,
     envelope=FlightEnvelope(max_speed=20.0, max_altitude=200.0, max_pitch_rate=60.0, max_distance=1e4),
+    normalised_units=True,
     notes="Normalised units throughout (g = 1). Thrust is reversible: Consolini's virtual constraint needs "
     "u1 down to about -24 on the Cassini oval (roll up to 143°) and up to 86 on the spline, torque up to "
     "~99 (measured); the bounds [-40, 120] and ±120 leave margin.",

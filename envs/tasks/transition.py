@@ -15,19 +15,14 @@ from tailsitter.envs.tasks.base import RewardWeights, Task, TaskBatch
 # --- Transition ------------------------------------------------------------------------------
 
 
-_TRANSITION_DEFAULTS = {
-    # Pucci Section V-A (35): a horizontal ramp of 2 m/s² to 20 m/s, then cruise.
-    "pucci": {"target_speed": 20.0, "ramp_acceleration": 2.0, "duration": 20.0, "altitude": 100.0},
-    # Casau: to the level trim speed of our casau model at θ = 10° (13.2 m/s: u = 13.02, w = 2.30).
-    "casau": {"target_speed": 13.2, "ramp_acceleration": 3.0, "duration": 15.0, "altitude": 50.0},
-}
 
 
 @dataclass(frozen=True)
 class TransitionConfig:
     """Hover to level flight: vx_ref = min(a t, V), vz_ref = 0, z_ref = initial altitude.
 
-    ``None`` fields take the airframe's defaults (Pucci Section V for ``pucci``). Success: after
+    ``None`` fields take the airframe's :class:`~tailsitter.envs.physics.airframes.TransitionProfile`
+    (Pucci Section V for ``pucci``). Success: after
     the ramp, speed error below ``success_speed_error`` [m/s], altitude error below
     ``success_altitude_error`` [m] and pitch within ``wingborne_pitch`` [rad] of level.
     """
@@ -59,8 +54,13 @@ class TransitionTask(Task):
             raise ValueError(
                 f"the transition task needs an airframe with lifting surfaces; {airframe.name!r} has none"
             )
-        defaults = _TRANSITION_DEFAULTS.get(airframe.name, _TRANSITION_DEFAULTS["casau"])
-        values = {k: (getattr(config, k) if getattr(config, k) is not None else v) for k, v in defaults.items()}
+        profile = airframe.transition
+        keys = ("target_speed", "ramp_acceleration", "duration", "altitude")
+        missing = [k for k in keys if getattr(config, k) is None and profile is None]
+        if missing:
+            raise ValueError(f"airframe {airframe.name!r} has no transition profile: give {missing} "
+                             "(or an Airframe with transition=TransitionProfile(...))")
+        values = {k: (getattr(config, k) if getattr(config, k) is not None else getattr(profile, k)) for k in keys}
         for key in ("target_speed", "ramp_acceleration", "duration"):
             if not values[key] > 0:
                 raise ValueError(f"TransitionConfig.{key} must be positive, got {values[key]}")

@@ -5,8 +5,7 @@ its lengths, speeds, forces and times are not metres, m/s, newtons and seconds. 
 viewer prints (video text and legend, Rerun plot titles and event lines) takes its unit from
 :func:`unit_labels`. Angles are degrees or radians either way.
 
-The :class:`~tailsitter.envs.physics.airframes.Airframe` has no unit field, so the choice is made from
-gravity: g = 1 exactly is Hauser's normalisation; any real airframe has g ≈ 9.81 m/s².
+The choice is the airframe's :attr:`~tailsitter.envs.physics.airframes.Airframe.normalised_units`.
 """
 
 from __future__ import annotations
@@ -39,5 +38,5 @@ NORMALISED = UnitLabels(length="norm.", time="norm.", speed="norm.", acceleratio
 
 
 def unit_labels(airframe) -> UnitLabels:
-    """:data:`NORMALISED` for an airframe with g = 1 (Hauser's PVTOL), else :data:`SI`."""
-    return NORMALISED if float(airframe.gravity) == 1.0 else SI
+    """:data:`NORMALISED` for an airframe in normalised units (Hauser's PVTOL), else :data:`SI`."""
+    return NORMALISED if airframe.normalised_units else SI
