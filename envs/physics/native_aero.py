@@ -82,6 +82,12 @@ def state_slot(name: str) -> int:
     return slot
 
 
+def _slots(name: str, count: int) -> slice:
+    """The ``count`` consecutive slots from ``name`` on."""
+    start = state_slot(name)
+    return slice(start, start + count)
+
+
 class Slots:
     """Indices of the plugin_state slots by name (inputs, then outputs)."""
 
@@ -89,16 +95,16 @@ class Slots:
     LOCAL_TIME = state_slot("local_time")
     STEP_START = state_slot("step_start")
     OUTPUTS_AT = state_slot("outputs_at")
-    WIND = slice(state_slot("wind_x"), state_slot("wind_x") + 2)
-    TURBULENCE_T = slice(state_slot("turbulence_t0"), state_slot("turbulence_t0") + 2)
-    TURBULENCE_0 = slice(state_slot("turbulence_x0"), state_slot("turbulence_x0") + 2)
-    TURBULENCE_1 = slice(state_slot("turbulence_x1"), state_slot("turbulence_x1") + 2)
+    WIND = _slots("wind_x", 2)
+    TURBULENCE_T = _slots("turbulence_t0", 2)
+    TURBULENCE_0 = _slots("turbulence_x0", 2)
+    TURBULENCE_1 = _slots("turbulence_x1", 2)
     NGUST = state_slot("ngust")
     GUST = state_slot("gust")
     CONTACT_SPEED = state_slot("contact_speed")
     OUT_TIME = state_slot("out_time")
-    OUT_WIND = slice(state_slot("out_wind_x"), state_slot("out_wind_x") + 2)
-    OUT_WRENCH = slice(state_slot("out_force_x"), state_slot("out_force_x") + 3)
+    OUT_WIND = _slots("out_wind_x", 2)
+    OUT_WRENCH = _slots("out_force_x", 3)
     OUT_SURFACE = state_slot("out_surface")
     BINDING_START = state_slot("binding")  # from here on: the model's configuration, parsed at reset
 

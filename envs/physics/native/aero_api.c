@@ -76,18 +76,7 @@ int ts_wrench_array(const double* params, int nparams, long n, const double* sta
     const double* s = states + 6 * i;
     ts_wrench(&af, s[2], s[3], s[4], s[5], wind[2 * i], wind[2 * i + 1], thrust[i], scale[i], wrench + 3 * i,
               surfaces ? out : NULL);
-    if (surfaces) {
-      int ns = (int)af.nsurface;
-      for (int k = 0; k < ns; k++) {
-        double* o = surfaces + (i * ns + k) * TS_SURFACE_OUT_STRIDE;
-        o[0] = out[k].alpha;
-        o[1] = out[k].airspeed;
-        o[2] = out[k].lift[0];
-        o[3] = out[k].lift[1];
-        o[4] = out[k].drag[0];
-        o[5] = out[k].drag[1];
-      }
-    }
+    if (surfaces) ts_store_surfaces(surfaces + i * (int)af.nsurface * TS_SURFACE_OUT_STRIDE, out, (int)af.nsurface);
   }
   return 0;
 }

@@ -103,6 +103,19 @@ static inline void ts_wind_at(const double* st, double t, double* wx, double* wz
   *wz = z;
 }
 
+/* Per-surface states as rows of TS_SURFACE_OUT_STRIDE doubles: alpha, airspeed, lift, drag. */
+static inline void ts_store_surfaces(double* out, const ts_surface_state* surfaces, int nsurface) {
+  for (int i = 0; i < nsurface; i++) {
+    double* o = out + i * TS_SURFACE_OUT_STRIDE;
+    o[0] = surfaces[i].alpha;
+    o[1] = surfaces[i].airspeed;
+    o[2] = surfaces[i].lift[0];
+    o[3] = surfaces[i].lift[1];
+    o[4] = surfaces[i].drag[0];
+    o[5] = surfaces[i].drag[1];
+  }
+}
+
 /* Write the outputs: wind, wrench and per-surface state at time t. */
 static inline void ts_write_outputs(double* st, double t, double wx, double wz, const double wrench[3],
                                     const ts_surface_state* surfaces, int nsurface) {
@@ -112,15 +125,7 @@ static inline void ts_write_outputs(double* st, double t, double wx, double wz, 
   st[TS_S_OUT_FORCE_X] = wrench[0];
   st[TS_S_OUT_FORCE_Z] = wrench[1];
   st[TS_S_OUT_MOMENT] = wrench[2];
-  for (int i = 0; i < nsurface; i++) {
-    double* o = st + TS_S_OUT_SURFACE + i * TS_SURFACE_OUT_STRIDE;
-    o[0] = surfaces[i].alpha;
-    o[1] = surfaces[i].airspeed;
-    o[2] = surfaces[i].lift[0];
-    o[3] = surfaces[i].lift[1];
-    o[4] = surfaces[i].drag[0];
-    o[5] = surfaces[i].drag[1];
-  }
+  ts_store_surfaces(st + TS_S_OUT_SURFACE, surfaces, nsurface);
 }
 
 #endif  /* TAILSITTER_PLUGIN_STATE_H_ */
