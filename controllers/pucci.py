@@ -1,4 +1,4 @@
-"""Pucci et al.'s thrust-direction velocity controller (34) with the smooth switch μ_τ (33).
+"""Pucci et al.'s thrust-direction velocity controller (34) with the smooth switch μ_τ (33), and its rate loop.
 
 Pucci, Hamel, Morin, Samson, "Nonlinear Control of Aerial Vehicles Subjected to Aerodynamic
 Forces", Section IV-A. In Pucci's coordinates (:mod:`tailsitter.controllers.spherical_equivalency`)::
@@ -13,7 +13,12 @@ c0..c3, ᾱ, k_L, k_D), F̄ = RᵀF. As in the paper's Section V the feed-forwar
 Our additions (not in the paper), each stated in :class:`PucciConfig`:
 - Pucci's ω is a pitch-*rate* command (a backstepping assumption). The torque comes from an inner
   rate loop ``τ = Î_yy (k_ω (ω_cmd - q) + ω̇_ff)``, clipped to ±torque_max; by default ω̇_ff is
-  dω_cmd/dt along the motion the controller's model predicts (see ``PucciConfig.rate_feedforward``).
+  dω_cmd/dt along the motion the controller's model predicts, with the model's acceleration
+  corrected by a low-pass estimate of its error against the measured one (see
+  ``PucciConfig.rate_feedforward`` and ``feedforward_bias_time``). Without that correction the
+  mismatched model predicts an acceleration at the true plant's equilibrium, the feed-forward
+  settles at a non-zero ω̇_ff and the rate loop holds ``ω_cmd - q = -ω̇_ff / k_ω`` instead of
+  flying ω: the law's equilibrium is not reached (0.022 m/s of final speed error instead of 0.013).
 - It needs a fast control loop: ``control_dt <= 5 ms`` (``PucciConfig.max_control_dt``, measured).
 - An optional outer altitude loop adds ``-k_z (z - z_ref)`` to the vertical reference velocity
   and ``-k_z (vz - vz_ref)`` to its acceleration (off by default: Pucci controls velocity only).
@@ -24,14 +29,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from enum import Enum
+from typing import Any, ClassVar
 
 import numpy as np
 
-from tailsitter.envs.physics.aero import BlendedNacaModel
-from tailsitter.envs.physics.airframes import Airframe
-from tailsitter.envs.layout import ObservationLayout
-from .spherical_equivalency import (
+from tailsitter.controllers.base import EnvRequirements, Policy
+from tailsitter.controllers.spherical_equivalency import (
     PucciModel,
     aerodynamic_force,
     forces,
@@ -40,10 +44,63 @@ from .spherical_equivalency import (
     rotation,
     vector_from_project,
 )
-from .base import Policy
+from tailsitter.envs.layout import ObservationLayout
+from tailsitter.envs.physics.aero import BlendedNacaModel
+from tailsitter.envs.physics.airframes import Airframe
 
 _FEEDFORWARD_STEP = 1e-4
 """Time step [s] of the central difference that gives the model-based dω_cmd/dt."""
+
+
+
+class RateFeedforward(str, Enum):
+    """The feed-forward ω̇_ff of the inner rate loop (a ``str`` enum: ``"model"`` works too)."""
+
+    MODEL = "model"
+    """dω_cmd/dt along the motion the controller's model predicts (bias-corrected, see PucciConfig)."""
+    DIFFERENCE = "difference"
+    """Backward difference of ω_cmd over one control step (amplifies sensor noise by 1/dt)."""
+    NONE = "none"
+    """No feed-forward: the rate loop's lag makes the ~54 rad/s cruise mode oscillate (measured)."""
+
+
+@dataclass(frozen=True)
+class AccelerationBias:
+    """Low-pass estimate b of the error of the model's acceleration, ``b = H(ẍ_model) - s H(ẋ)``.
+
+    ``H(s) = 1 / (T s + 1)²``: two first-order stages of time constant T [s] (forward Euler at the
+    control period dt [s]); ``s H(ẋ)`` is the second velocity stage's rate ``(z1 - z2) / (T - dt)``
+    (exact on a velocity ramp), so the velocity's sensor noise reaches b through a band-pass
+    instead of a difference quotient. Vectors in Pucci's (i0, j0) [m/s, m/s²].
+    """
+
+    dt: float
+    time_constant: float
+    velocity: tuple[np.ndarray, np.ndarray]  # (z1, z2) [m/s]
+    acceleration: tuple[np.ndarray, np.ndarray]  # (y1, y2) [m/s²]
+
+    @classmethod
+    def start(cls, xdot: np.ndarray, dt: float, time_constant: float) -> AccelerationBias:
+        """At rest at the first observed velocity ``xdot`` [m/s] (b = 0); ``dt`` < ``time_constant`` [s]."""
+        if not (0 < dt < time_constant):
+            raise ValueError(f"need 0 < dt < time_constant, got {dt} s, {time_constant} s")
+        v = np.asarray(xdot, dtype=float)
+        return cls(float(dt), float(time_constant), (v.copy(), v.copy()), (np.zeros(2), np.zeros(2)))
+
+    @property
+    def bias(self) -> np.ndarray:
+        """b [m/s²]: filtered model acceleration minus filtered measured acceleration."""
+        z1, z2 = self.velocity
+        return self.acceleration[1] - (z1 - z2) / (self.time_constant - self.dt)
+
+    def step(self, xdot: np.ndarray, xddot_model: np.ndarray) -> AccelerationBias:
+        """The filter one control period later: ``xdot`` [m/s], the velocity observed at the period's
+        end, and ``xddot_model`` [m/s²], the model's acceleration predicted at its start."""
+        a = self.dt / self.time_constant
+        (z1, z2), (y1, y2) = self.velocity, self.acceleration
+        z1n, y1n = z1 + a * (xdot - z1), y1 + a * (xddot_model - y1)
+        return AccelerationBias(self.dt, self.time_constant, (z1n, z2 + a * (z1n - z2)), (y1n, y2 + a * (y1n - y2)))
+
 
 REQUIRED_ENTRIES = ("z", "cos_theta", "sin_theta", "vx", "vz", "q", "vx_error", "vz_error", "z_error", "ax_ref", "az_ref")
 
@@ -60,9 +117,14 @@ class PucciConfig:
         k1 [s/m], k2 [rad/(N·m)], k3 [rad/s], tau [N]: gains of (34) and (33).
         rate_gain: k_ω [1/s] of the inner rate loop; None = 0.5 / dt, i.e. a sampled rate-error
             contraction of 1 - k_ω dt = 0.5 per control step (no overshoot, stable for k_ω dt < 2).
-        rate_feedforward: "model" (default): dω_cmd/dt along the motion predicted by the
-            controller's model (backstepping); "difference": backward difference of ω_cmd;
-            "none".
+        rate_feedforward: :class:`RateFeedforward` (or its value as a string): ``MODEL``
+            (default), dω_cmd/dt along the motion predicted by the controller's model
+            (backstepping); ``DIFFERENCE``, backward difference of ω_cmd; ``NONE``.
+        feedforward_bias_time: T_b [s] of the low-pass estimate b of the error of the model's
+            acceleration (:class:`AccelerationBias`, ``1 / (T_b s + 1)²``); ``MODEL`` predicts
+            along ``ẍ_model - b``, so that at the true plant's equilibrium ω̇_ff -> 0 and the rate
+            loop flies ω_cmd (ours). None: no correction (the mismatched model's acceleration as
+            it is; the former default). Must exceed the control period.
         inertia_yy: Î_yy [kg·m²] of the rate loop; None takes the airframe's.
         altitude_gain: k_z [1/s] of the optional outer altitude loop (0 = off, Pucci's law).
 
@@ -91,14 +153,22 @@ class PucciConfig:
     k3: float = 6.0
     tau: float = 80.0
     rate_gain: float | None = None
-    rate_feedforward: str = "model"
+    rate_feedforward: RateFeedforward = RateFeedforward.MODEL
+    feedforward_bias_time: float | None = 0.5
     inertia_yy: float | None = None
     altitude_gain: float = 0.0
     max_control_dt: float = 0.005
 
     def __post_init__(self) -> None:
-        if self.rate_feedforward not in ("model", "difference", "none"):
-            raise ValueError(f"rate_feedforward must be 'model', 'difference' or 'none', got {self.rate_feedforward!r}")
+        try:
+            object.__setattr__(self, "rate_feedforward", RateFeedforward(self.rate_feedforward))
+        except ValueError:
+            raise ValueError(
+                f"rate_feedforward must be one of {[f.value for f in RateFeedforward]}, got {self.rate_feedforward!r}"
+            ) from None
+        b = self.feedforward_bias_time
+        if b is not None and not (isinstance(b, (int, float)) and math.isfinite(b) and b > 0):
+            raise ValueError(f"PucciConfig.feedforward_bias_time must be a positive number of seconds or None, got {b!r}")
         if self.rate_gain is not None and not (math.isfinite(self.rate_gain) and self.rate_gain > 0):
             raise ValueError(f"PucciConfig.rate_gain must be positive (or None), got {self.rate_gain}")
         for name in ("mass", "gravity", "k1", "k2", "k3", "tau"):
@@ -126,6 +196,7 @@ class PucciCommand:
     omega_cmd: float  # ω of (34b) [rad/s]
     torque: float  # rate-loop torque before clipping [N·m]
     omega_dot: float  # feed-forward dω_cmd/dt [rad/s²]
+    acceleration_model: np.ndarray  # ẍ the controller's model predicts with the clipped thrust [m/s²], (i0, j0)
     theta_p: float  # Pucci orientation [rad]
     alpha: float  # controller's α [rad]
     v_tilde: np.ndarray  # Rᵀ(ẋ - ẋ_r) [m/s]
@@ -133,6 +204,7 @@ class PucciCommand:
     F_p_body: np.ndarray  # F̄_p [N]
     mu_attitude: float  # μτ(|F_p| + F̄_p1)
     reference_velocity: np.ndarray  # ẋ_r [m/s]
+    velocity: np.ndarray  # ẋ [m/s], the observed velocity in (i0, j0)
 
 
 class PucciController(Policy):
@@ -145,8 +217,11 @@ class PucciController(Policy):
         config: :class:`PucciConfig` (default: Pucci Section V).
     """
 
-    #: Section V's gains need <= 5 ms (see PucciConfig); 4 ms is two physics steps of 2 ms.
-    env_kwargs = {"control_dt": 0.004, "airframe": "pucci"}
+    #: Pucci Section V on its airframe; the gains need <= 5 ms (see PucciConfig): 4 ms, one RK4 step.
+    requirements: ClassVar[EnvRequirements] = EnvRequirements(
+        tasks=("transition",), airframes=("pucci",), control_dt=0.004
+    )
+    env_kwargs: ClassVar[dict[str, Any]] = requirements.env_kwargs()
 
     def __init__(self, layout: ObservationLayout, airframe: Airframe, dt: float, config: PucciConfig | None = None):
         for name in REQUIRED_ENTRIES:
@@ -176,17 +251,29 @@ class PucciController(Policy):
             raise ValueError(
                 f"rate_gain * dt = {self._rate_gain * self.dt:.3g} >= 2 makes the sampled rate loop unstable"
             )
+        bias_time = self.config.feedforward_bias_time
+        if bias_time is not None and bias_time <= self.dt:
+            raise ValueError(f"feedforward_bias_time = {bias_time} s must exceed the control period {self.dt} s")
         self.last: PucciCommand | None = None
         self._prev_omega: float | None = None
+        self._bias_filter: AccelerationBias | None = None
 
     @classmethod
-    def from_env(cls, env, config: PucciConfig | None = None) -> "PucciController":
+    def from_env(cls, env, config: PucciConfig | None = None) -> PucciController:
+        """Build from a tailsitter env: its observation layout, airframe and control period [s]."""
         u = env.unwrapped
         return cls(u.observation_layout, u.airframe, u.dt, config)
 
     def reset(self) -> None:
+        """Forget the previous episode (last command, ω_cmd memory, acceleration bias estimate)."""
         self.last = None
         self._prev_omega = None
+        self._bias_filter = None
+
+    @property
+    def acceleration_bias(self) -> np.ndarray:
+        """The estimate b of the model's acceleration error [m/s²] at the last step, Pucci's (i0, j0)."""
+        return np.zeros(2) if self._bias_filter is None else self._bias_filter.bias
 
     def _law(self, xdot, theta_p, xdot_r, xddot_r):
         """(34) in Pucci's coordinates: (T, ω, forces, ṽ, |F_p|, μτ(|F_p| + F̄_p1))."""
@@ -202,8 +289,22 @@ class PucciController(Policy):
         omega = c.k2 * n * float(v_tilde[1]) + gain * c.k3 * n * float(f.F_p_body[1])  # (34b), F_δ = 0
         return thrust, omega, f, v_tilde, n, mu_s
 
-    def command(self, observation) -> PucciCommand:
-        """Evaluate (34) and the rate loop for one observation (no clipping, no state update)."""
+    def _bias_filter_at(self, xdot: np.ndarray) -> AccelerationBias | None:
+        """The bias filter updated with the velocity ``xdot`` [m/s, (i0, j0)] observed now (None
+        without correction)."""
+        t_b = self.config.feedforward_bias_time
+        if t_b is None:
+            return None
+        if self._bias_filter is None or self.last is None:
+            return AccelerationBias.start(xdot, self.dt, t_b)
+        return self._bias_filter.step(xdot, self.last.acceleration_model)
+
+    def command(self, observation: np.ndarray) -> PucciCommand:
+        """Evaluate (34) and the rate loop for one observation (no clipping, no state update).
+
+        Args:
+            observation: the env's observation (shape ``(layout.size,)``; SI units of the layout).
+        """
         o = self.layout.decode(observation)  # shape / finiteness checked here (ValueError)
         c = self.config
         vx, vz, theta, q = o["vx"], o["vz"], o["theta"], o["q"]
@@ -221,25 +322,29 @@ class PucciController(Policy):
 
         thrust, omega, f, v_tilde, n, mu_s = self._law(xdot, theta_p, xdot_r, xddot_r)
 
+        # ẍ from the controller's model with the (clipped) thrust: the feed-forward's prediction,
+        # and what the next step's bias estimate compares with the measured acceleration.
+        a = self.airframe
+        t_applied = min(max(thrust, a.thrust_min), a.thrust_max)
+        xddot = np.array([self._model.gravity, 0.0]) + (
+            aerodynamic_force(self._model, xdot, theta_p) - t_applied * rotation(theta_p)[:, 0]
+        ) / self._model.mass
+
         omega_dot = 0.0
-        if c.rate_feedforward == "model":
-            # dω/dt along the predicted motion: ẍ from the controller's model with the (clipped)
-            # thrust, θ̇ = q, ẋ_r' = ẍ_r, ẍ_r' = 0 (piecewise-constant reference acceleration).
-            a = self.airframe
-            t_applied = min(max(thrust, a.thrust_min), a.thrust_max)
-            m = self._model.mass
-            xddot = np.array([self._model.gravity, 0.0]) + (
-                aerodynamic_force(self._model, xdot, theta_p) - t_applied * rotation(theta_p)[:, 0]
-            ) / m
+        if c.rate_feedforward is RateFeedforward.MODEL:
+            # dω/dt along the predicted motion: ẍ - b, θ̇ = q, ẋ_r' = ẍ_r, ẍ_r' = 0
+            # (piecewise-constant reference acceleration).
+            bias_filter = self._bias_filter_at(xdot)
+            xddot_ff = xddot if bias_filter is None else xddot - bias_filter.bias
             h = _FEEDFORWARD_STEP
-            w_plus = self._law(xdot + h * xddot, theta_p + h * q, xdot_r + h * xddot_r, xddot_r)[1]
-            w_minus = self._law(xdot - h * xddot, theta_p - h * q, xdot_r - h * xddot_r, xddot_r)[1]
+            w_plus = self._law(xdot + h * xddot_ff, theta_p + h * q, xdot_r + h * xddot_r, xddot_r)[1]
+            w_minus = self._law(xdot - h * xddot_ff, theta_p - h * q, xdot_r - h * xddot_r, xddot_r)[1]
             omega_dot = (w_plus - w_minus) / (2 * h)
-        elif c.rate_feedforward == "difference" and self._prev_omega is not None:
+        elif c.rate_feedforward is RateFeedforward.DIFFERENCE and self._prev_omega is not None:
             omega_dot = (omega - self._prev_omega) / self.dt
         torque = self._inertia * (self._rate_gain * (omega - q) + omega_dot)
         return PucciCommand(
-            thrust, omega, torque, omega_dot, theta_p, f.alpha, v_tilde, n, f.F_p_body.copy(), mu_s, xdot_r
+            thrust, omega, torque, omega_dot, xddot, theta_p, f.alpha, v_tilde, n, f.F_p_body.copy(), mu_s, xdot_r, xdot
         )
 
     def predict(
@@ -249,8 +354,10 @@ class PucciController(Policy):
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
+        """``[thrust (N), pitch torque (N·m)]`` clipped to the airframe's bounds; ``state`` passed through."""
         self.reset_if_episode_start(episode_start)
         cmd = self.command(observation)
+        self._bias_filter = self._bias_filter_at(cmd.velocity)
         self.last = cmd
         self._prev_omega = cmd.omega_cmd
         a = self.airframe

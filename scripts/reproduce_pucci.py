@@ -7,9 +7,12 @@ prints the paper's reported figures beside ours::
     python -m tailsitter.scripts.reproduce_pucci --out out/pucci/
 
 Two departures from the paper, both stated in :mod:`tailsitter.controllers.pucci`: the pitch-rate
-command is followed by an inner rate loop (the paper takes ω as the input), and the control period
-defaults to 0.004 s with ±300 N·m of pitch torque, because the law's ~54 rad/s cruise mode is
-destabilised by a 0.02 s sample-and-hold and the ~12 rad/s burst needs more than ±200 N·m.
+command is followed by an inner rate loop (the paper takes ω as the input; its model-based
+feed-forward is bias-corrected so that the loop flies ω and the flight ends at the law's own
+equilibrium), and the control period is the controller's 0.004 s
+(``PucciController.requirements.control_dt``) with the preset's ±500 N·m of pitch torque, because
+the law's ~54 rad/s cruise mode is destabilised by a 0.02 s sample-and-hold and the ~12 rad/s
+burst needs more than ±200 N·m.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ PAPER = {
 """Numbers read from Pucci Section V / Fig. 5 (and the project's reading notes)."""
 
 DEFAULT_CONTROL_DT = 0.004
+"""The controller's control period [s] (``PucciController.requirements.control_dt``, checked by the tests)."""
 DEFAULT_TORQUE_MAX: float | None = None  # the preset's ±500 N·m (±300 suffices, ±200 does not)
 
 
@@ -42,7 +46,7 @@ def fly_section_v(
     """Fly the Section V scenario; return time series (SI, Pucci's convention where named ``_p``).
 
     Args:
-        control_dt: control period [s] (the physics step stays the env's 0.002 s).
+        control_dt: control period [s] (the env's physics step is the largest <= 5 ms dividing it: 4 ms at 4 ms).
         torque_max: pitch-torque bound [N·m] replacing the preset's; None keeps the preset's.
         config: :class:`~tailsitter.controllers.pucci.PucciConfig` (default Section V).
         duration: episode length [s] (default: the task's 20 s).
@@ -51,8 +55,8 @@ def fly_section_v(
 
     import tailsitter  # noqa: F401  (registers the ids)
     from tailsitter.controllers.pucci import PucciController
-    from tailsitter.envs.physics.airframes import PUCCI
     from tailsitter.envs.frames import pitch_to_pucci, world_to_pucci
+    from tailsitter.envs.physics.airframes import PUCCI
 
     airframe = PUCCI if torque_max is None else PUCCI.with_changes(torque_max=torque_max)
     kwargs = {} if duration is None else {"duration": duration}

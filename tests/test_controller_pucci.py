@@ -1,8 +1,10 @@
-"""Pucci et al.'s controller (34) on TailSitter/Transition-v0 (Section V-A, Fig. 5) + bad input.
+"""Pucci et al.'s controller (34) on TailSitter/Transition-v0 (Section V-A, Fig. 5): paper figures, the law flown, bad input.
 
-The scenario is flown at a 0.004 s control period with the preset's ±500 N·m of pitch torque (see
-:mod:`tailsitter.controllers.pucci` for why 0.02 s / ±200 N·m cannot work with the paper's gains;
-both failures are asserted below so that the limitation stays documented).
+The scenario is flown at a 0.004 s control period (RK4 physics at 4 ms) with the preset's ±500 N·m
+of pitch torque (see :mod:`tailsitter.controllers.pucci` for why 0.02 s / ±200 N·m cannot work
+with the paper's gains; the 0.02 s failure is asserted below so that the limitation stays
+documented). The flight is compared with Pucci's law as the paper states it, ω taken as the input
+(θ̇ = ω, no rate loop), integrated independently.
 """
 
 from __future__ import annotations
@@ -16,11 +18,17 @@ from scipy.integrate import solve_ivp
 
 import tailsitter  # noqa: F401
 from tailsitter.controllers.base import Policy
-from tailsitter.controllers.pucci import PucciConfig, PucciController
+from tailsitter.controllers.pucci import AccelerationBias, PucciConfig, PucciController, RateFeedforward
+from tailsitter.controllers.spherical_equivalency import (
+    PucciModel,
+    aerodynamic_force,
+    angle_of_attack,
+    from_project,
+    rotation,
+)
+from tailsitter.envs.layout import ObservationLayout
 from tailsitter.envs.physics.aero import NACA0021_RE160K
 from tailsitter.envs.physics.airframes import PUCCI
-from tailsitter.envs.layout import ObservationLayout
-from tailsitter.controllers.spherical_equivalency import PucciModel, aerodynamic_force, from_project, rotation
 from tailsitter.scripts.reproduce_pucci import fly_section_v, summary
 
 MG = PUCCI.mass * PUCCI.gravity
@@ -37,55 +45,156 @@ def test_no_crash_and_success(flight):
     assert flight["success"]
 
 
-def test_ends_wing_borne_at_the_paper_equilibrium(flight):
-    s = summary(flight)
-    # paper (Fig. 5): θ_p -> ≈ -86°, α ≈ 4° (the true plant's cruise equilibrium at 20 m/s)
-    assert s["theta_end_deg"] == pytest.approx(-86.0, abs=0.5)  # measured -85.92
-    assert math.degrees(flight["theta_end"]) == pytest.approx(4.0, abs=0.5)  # project pitch
-    assert s["alpha_end_deg"] == pytest.approx(4.0, abs=0.3)  # measured 4.02
-    # settled: the last 5 s vary by less than 0.05° in pitch
-    late = flight["t"] > 15
-    assert np.ptp(np.degrees(flight["theta_p"][late])) < 0.05
-
-
 def test_follows_the_ramp(flight):
     t, v2, vr2 = flight["t"], flight["v_p2"], flight["vref_p2"]
     assert np.all(vr2 == pytest.approx(np.minimum(2 * t, 20.0), abs=1e-9))
     before = t < 8.0  # before the equilibrium jump (measured max 0.70 m/s; Fig. 5: same order)
     assert np.max(np.hypot(flight["v_p1"] - flight["vref_p1"], v2 - vr2)[before]) < 0.8
-    s = summary(flight)
-    assert s["speed_error_end"] < 0.05  # measured 0.022 m/s (model mismatch, no integral action)
-
-
-def test_altitude_not_lost(flight):
-    s = summary(flight)
-    # Pucci controls velocity only; the mismatch costs about 2.4 m of altitude (measured -2.38 m)
-    assert s["altitude_min_change"] > -3.0
-    assert s["altitude_end_change"] > -3.0
 
 
 def test_thrust_at_start_and_bounded_through_the_jump(flight):
     T = flight["thrust"]
-    # t = 0: T = F̄_1 = m̂ g = 9 · 9.81 = 0.9 m g (model mismatch; reference acceleration is horizontal)
-    assert T[0] / MG == pytest.approx(0.9, abs=1e-6)
     # no thrust spike at the jump (t ≈ 8.2 s): thrust stays below 1.05 m g everywhere ...
     assert np.max(T) / MG < 1.05  # measured 1.009 (at t ≈ 1.6 s, not at the jump)
     jump = (flight["t"] > 7.9) & (flight["t"] < 9.0)
-    assert np.max(T[jump]) / MG < 0.7
-    # ... and its rate stays below 100 m g per second (one control step = 0.4 m g at most)
+    assert np.max(T[jump]) / MG < 0.7  # measured 0.06
+    # ... and its rate stays below 100 m g per second (measured 4.9; one control step = 0.4 m g at most)
     rate = np.abs(np.diff(T)) / np.diff(flight["t"])
     assert np.max(rate) / MG < 100.0
 
 
 def test_pitch_rate_burst_near_8s(flight):
     s = summary(flight)
-    assert 8.0 < s["burst_time"] < 8.5  # measured 8.23 s
-    assert s["omega_burst"] == pytest.approx(12.0, abs=1.5)  # measured 12.66 rad/s; paper ≈ 12
     # |F_p| passes close to zero there and μτ is active (paper, Section V-A)
     jump = (flight["t"] > 7.9) & (flight["t"] < 8.5)
     assert np.min(flight["F_p_norm"][jump]) < 80.0 and np.min(flight["mu"][jump]) < 1.0
-    # the rate loop follows: flown q reaches at least 75 % of the burst
-    assert np.max(np.abs(flight["q"][jump])) > 0.75 * s["omega_burst"]
+    # the rate loop follows: flown q reaches at least 90 % of the burst (measured 12.15 of 12.41 rad/s)
+    assert np.max(np.abs(flight["q"][jump])) > 0.9 * s["omega_burst"]
+
+
+TRANSITION_BLOCK = ("vx_error", "vz_error", "z_error", "ax_ref", "az_ref")
+
+
+def fly_paper_law(dt: float = 0.004, t_end: float = 20.0, z0: float = 100.0) -> dict[str, float]:
+    """Pucci (1)-(2) with (34) as the paper states it: θ̇ = ω (ω the input, no rate loop).
+
+    The true plant (m = 10 kg, k_a = ρΣ/2, NACA 0021 at Re 160e3) integrated with RK4 at ``dt`` [s],
+    thrust and ω held over each step, the controller fed synthetic observations of the state.
+    Returns the figures of :func:`summary` (degrees, N / (m g), rad/s, s, m/s, m).
+    """
+    layout = ObservationLayout.with_task(TRANSITION_BLOCK)
+    ctrl = PucciController(layout, PUCCI, dt)
+    plant = PucciModel(PUCCI.mass, 0.5 * PUCCI.air_density * 1.0, NACA0021_RE160K)
+
+    def f(y, thrust, omega):
+        xd, th = y[0:2], y[2]
+        acc = np.array([plant.gravity, 0.0]) + (aerodynamic_force(plant, xd, th) - thrust * rotation(th)[:, 0]) / plant.mass
+        return np.array([acc[0], acc[1], omega, -xd[0]])  # ẋ (Pucci), θ_p, altitude z (up) = -p1
+
+    y = np.array([0.0, 0.0, 0.0, z0])
+    rows = []
+    for k in range(round(t_end / dt)):
+        t = k * dt
+        vx, vz, theta = y[1], -y[0], y[2] + math.pi / 2
+        vx_ref, ax_ref = (2 * t, 2.0) if t < 10 else (20.0, 0.0)
+        obs = np.array([0.0, y[3], math.cos(theta), math.sin(theta), vx, vz, 0.0, vx - vx_ref, vz, y[3] - z0, ax_ref, 0.0])
+        c = ctrl.command(obs)
+        thrust, omega = min(max(c.thrust, PUCCI.thrust_min), PUCCI.thrust_max), c.omega_cmd
+        rows.append((t, omega, thrust))
+        k1 = f(y, thrust, omega)
+        k2 = f(y + dt / 2 * k1, thrust, omega)
+        k3 = f(y + dt / 2 * k2, thrust, omega)
+        k4 = f(y + dt * k3, thrust, omega)
+        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    r = np.array(rows)
+    i = int(np.argmax(np.abs(r[:, 1])))
+    return {
+        "theta_end_deg": math.degrees(y[2]),
+        "alpha_end_deg": math.degrees(angle_of_attack(y[2], y[:2])),
+        "thrust_to_weight_t0": float(r[0, 2] / MG),
+        "omega_burst": float(abs(r[i, 1])),
+        "burst_time": float(r[i, 0]),
+        "speed_error_end": math.hypot(y[1] - 20.0, -y[0]),
+        "altitude_end_change": float(y[3] - z0),
+    }
+
+
+@pytest.fixture(scope="module")
+def paper_law():
+    return fly_paper_law()
+
+
+def test_pins_the_paper_figures(flight):
+    """Fig. 5 / Section V: θ_p -> ≈ -86°, α ≈ 4°, T(0) ≈ 0.9 m g, ω bursts to ≈ 12 rad/s near t ≈ 8 s."""
+    s = summary(flight)
+    assert s["theta_end_deg"] == pytest.approx(-86.0, abs=0.1)  # measured -85.969
+    assert math.degrees(flight["theta_end"]) == pytest.approx(4.0, abs=0.1)  # project pitch, measured 4.031
+    assert s["alpha_end_deg"] == pytest.approx(4.0, abs=0.1)  # measured 4.024
+    # t = 0: T = F̄_1 = m̂ g = 9 · 9.81 = 0.9 m g (model mismatch; reference acceleration is horizontal)
+    assert s["thrust_to_weight_t0"] == pytest.approx(0.9, abs=1e-6)
+    assert s["omega_burst"] == pytest.approx(12.0, abs=1.0)  # measured 12.41 rad/s
+    assert 8.0 < s["burst_time"] < 8.5  # measured 8.228 s
+    # not reported by the paper; pinned at our measurement (the former default flew 0.0219 m/s, -2.00 m)
+    assert s["speed_error_end"] == pytest.approx(0.01318, abs=3e-4)
+    assert s["altitude_end_change"] == pytest.approx(-2.207, abs=0.05)
+    assert s["altitude_min_change"] == pytest.approx(-2.398, abs=0.05)
+    # settled: the last 5 s vary by less than 0.01° in pitch (measured 0.0009°)
+    late = flight["t"] > 15
+    assert np.ptp(np.degrees(flight["theta_p"][late])) < 0.01
+
+
+def test_flies_the_paper_law(flight, paper_law):
+    """The rate loop flies the commanded ω: the flight ends where (34) with θ̇ = ω ends."""
+    s = summary(flight)
+    # paper's law (RK4 4 ms, ω as input): θ_p -85.96916°, α 4.02435°, 0.013181 m/s, Δz -2.223 m
+    assert s["theta_end_deg"] == pytest.approx(paper_law["theta_end_deg"], abs=1e-3)  # measured 1e-5
+    assert s["alpha_end_deg"] == pytest.approx(paper_law["alpha_end_deg"], abs=1e-3)  # measured 1e-6
+    assert s["speed_error_end"] == pytest.approx(paper_law["speed_error_end"], abs=2e-5)  # measured 1e-7
+    assert s["altitude_end_change"] == pytest.approx(paper_law["altitude_end_change"], abs=0.05)  # 0.016
+    assert paper_law["thrust_to_weight_t0"] == pytest.approx(0.9, abs=1e-6)
+    # the burst: 12.41 (command of the flight) vs 12.23 rad/s, both at t = 8.228 s
+    assert s["omega_burst"] == pytest.approx(paper_law["omega_burst"], abs=0.5)
+    assert s["burst_time"] == pytest.approx(paper_law["burst_time"], abs=0.02)
+    # at the end the command is flown and is zero (|ω_cmd| 1e-7, q 3e-8 rad/s measured)
+    assert abs(flight["omega_cmd"][-1]) < 1e-4 and abs(flight["q"][-1]) < 1e-4
+
+
+def test_uncorrected_model_feedforward_cancels_the_law(paper_law):
+    """The former default (no bias estimate): the mismatched model predicts an acceleration at the
+    true equilibrium, ω̇_ff settles at -k_ω ω_cmd and the rate loop never flies ω_cmd = -0.354 rad/s."""
+    d = fly_section_v(config=PucciConfig(feedforward_bias_time=None))
+    s = summary(d)
+    assert d["omega_cmd"][-1] == pytest.approx(-0.354, abs=0.005)  # measured -0.3538 rad/s
+    assert abs(d["q"][-1]) < 1e-4  # ... while the aircraft does not rotate
+    assert s["speed_error_end"] == pytest.approx(0.0219, abs=3e-4)  # measured 0.02189 m/s
+    assert s["speed_error_end"] - paper_law["speed_error_end"] > 0.008
+    assert s["theta_end_deg"] - paper_law["theta_end_deg"] == pytest.approx(0.047, abs=0.005)  # -85.923°
+
+
+def test_without_feedforward_the_cruise_mode_oscillates():
+    """Why the feed-forward exists: the rate loop's lag (k_ω = 125/s) against the ~54 rad/s cruise mode."""
+    d = fly_section_v(config=PucciConfig(rate_feedforward=RateFeedforward.NONE))
+    late = d["t"] > 15
+    assert np.ptp(np.degrees(d["theta_p"][late])) > 5.0  # measured 18.0°
+    assert np.max(np.abs(d["q"][late])) > 3.0  # measured 10.8 rad/s
+
+
+def test_acceleration_bias_filter_converges_to_the_model_error():
+    """b -> ẍ_model - ẍ for a constant acceleration; zero when the model is right; 59 % after 2 T."""
+    dt, t_b = 0.004, 0.5
+    accel, model_error = np.array([1.5, -2.0]), np.array([0.3, 0.7])
+    for err in (model_error, np.zeros(2)):
+        f = AccelerationBias.start(np.zeros(2), dt, t_b)
+        assert np.all(f.bias == 0.0)
+        for k in range(1, int(5.0 / dt) + 1):
+            f = f.step(accel * k * dt, accel + err)
+        np.testing.assert_allclose(f.bias, err, rtol=1e-3, atol=1e-9)  # 1 - 11 e^-10 of the step: 5e-4 · err
+    f = AccelerationBias.start(np.zeros(2), dt, t_b)
+    for k in range(1, int(1.0 / dt) + 1):  # the step response of 1/(T s + 1)² at t = 2 T: 1 - 3 e^-2
+        f = f.step(accel * k * dt, accel + model_error)
+    np.testing.assert_allclose(f.bias, (1 - 3 * math.exp(-2)) * model_error, rtol=0.02)
+    with pytest.raises(ValueError, match="dt < time_constant"):
+        AccelerationBias.start(np.zeros(2), 0.5, 0.5)
 
 
 def test_altitude_loop_holds_altitude():
@@ -93,16 +202,16 @@ def test_altitude_loop_holds_altitude():
     d = fly_section_v(control_dt=0.004, torque_max=300.0, config=PucciConfig(altitude_gain=1.0))
     s = summary(d)
     assert d["success"]
-    assert s["altitude_min_change"] > -0.6  # measured -0.54 m
-    assert abs(s["altitude_end_change"]) < 0.1  # measured 0.02 m
-    assert s["theta_end_deg"] == pytest.approx(-86.0, abs=0.5)
+    assert s["altitude_min_change"] == pytest.approx(-0.54, abs=0.05)  # measured -0.539 m
+    assert abs(s["altitude_end_change"]) < 0.02  # measured 0.002 m
+    assert s["theta_end_deg"] == pytest.approx(-85.975, abs=0.01)  # measured -85.975°
 
 
 def test_sampling_at_0_02_s_is_unstable():
     """Documented limitation: the ~54 rad/s cruise mode of (34) does not survive a 0.02 s hold."""
     d = fly_section_v(control_dt=0.02, torque_max=300.0, config=PucciConfig(max_control_dt=math.inf))
     late = d["t"] > 15
-    assert np.ptp(np.degrees(d["theta_p"][late])) > 20  # sustained pitch oscillation (measured ≈ 150°)
+    assert np.ptp(np.degrees(d["theta_p"][late])) > 20  # sustained pitch oscillation (measured 155°)
     assert not d["success"]
 
 
@@ -112,7 +221,7 @@ def test_sampling_at_0_02_s_is_unstable():
 def test_env_matches_independent_integration_of_pucci_1_2():
     """First 7 s (before the jump): env trajectory vs solve_ivp of m ẍ = m g e1 + F_a - T i, θ̈ = τ/I."""
     dt, t_end = 0.004, 7.0
-    layout = ObservationLayout.with_task(("vx_error", "vz_error", "z_error", "ax_ref", "az_ref"))
+    layout = ObservationLayout.with_task(TRANSITION_BLOCK)
     airframe = PUCCI.with_changes(torque_max=300.0)
     ctrl = PucciController(layout, airframe, dt)
     plant = PucciModel(10.0, 0.5 * 1.292 * 1.0, NACA0021_RE160K)
@@ -124,7 +233,7 @@ def test_env_matches_independent_integration_of_pucci_1_2():
 
     y = np.array([0.0, 0.0, 0.0, 0.0, 100.0])  # ẋ (Pucci), θ_p, q, z
     ours = []
-    for k in range(int(round(t_end / dt))):
+    for k in range(round(t_end / dt)):
         t = k * dt
         vx, vz, theta = y[1], -y[0], y[2] + math.pi / 2
         vx_ref, ax_ref = (2 * t, 2.0) if t < 10 else (20.0, 0.0)
@@ -198,7 +307,8 @@ def test_rejects_layout_without_transition_entries():
 @pytest.mark.parametrize(
     "kwargs",
     [{"mass": 0.0}, {"k1": -1.0}, {"tau": 0.0}, {"k_a": float("nan")}, {"rate_gain": -1.0},
-     {"rate_feedforward": "magic"}, {"altitude_gain": -0.1}, {"inertia_yy": 0.0}],
+     {"rate_feedforward": "magic"}, {"altitude_gain": -0.1}, {"inertia_yy": 0.0},
+     {"feedforward_bias_time": 0.0}, {"feedforward_bias_time": float("inf")}, {"feedforward_bias_time": "0.5"}],
 )
 def test_rejects_bad_config(kwargs):
     with pytest.raises(ValueError):
@@ -211,6 +321,8 @@ def test_rejects_bad_dt_and_unstable_rate_gain(env):
         PucciController(layout, PUCCI, 0.0)
     with pytest.raises(ValueError, match="unstable"):
         PucciController(layout, PUCCI, 0.004, PucciConfig(rate_gain=600.0))
+    with pytest.raises(ValueError, match="must exceed the control period"):
+        PucciController(layout, PUCCI, 0.004, PucciConfig(feedforward_bias_time=0.004))
     # the default 0.02 s env is too slow for the paper's gains: a clear error, not a silent failure
     with pytest.raises(ValueError, match="control period <= 0.005"):
         PucciController.from_env(gym.make("TailSitter/Transition-v0", airframe="pucci"))
