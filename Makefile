@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml $(NATIVE)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	# torch is pinned (RL extra) to the CPU build; an unpinned torch pulls a multi-GB CUDA build
-	$(PY) -m pip install --quiet -e ".[dev,rl]"
+	$(PY) -m pip install --quiet -e ".[dev,rl,ray]"
 	@touch $(STAMP)
 
 install: $(STAMP)

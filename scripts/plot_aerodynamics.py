@@ -1,7 +1,8 @@
 """Pucci et al. Figs. 2-4: models (17), (19), (22) with the parameters (23) vs NACA 0021 data.
 
 Data: Sheldahl & Klimas (SAND80-2114) tables ``naca0021_re160k.csv`` and ``naca0021_re5e6.csv``
-(columns ``alpha_deg,cl,cd``, α = 0..180°), read from ``--data-dir``. Writes
+(columns ``alpha_deg,cl,cd``, α = 0..180°), shipped with the package in
+``tailsitter/assets/airfoils/`` (sources and citation there), or read from ``--data-dir``. Writes
 ``aero_full.png`` (0..180°) and ``aero_small_alpha.png`` (0..25°) to ``--out`` and prints the
 RMS error of each model over the whole table and over α <= 20°::
 
@@ -19,7 +20,14 @@ import numpy as np
 
 from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel
 
-DEFAULT_DATA_DIR = Path("/work/shared/data/airfoils")
+def shipped_data_dir() -> Path:
+    """The folder of the airfoil tables shipped with the package (``tailsitter/assets/airfoils``)."""
+    import importlib.resources
+
+    return Path(str(importlib.resources.files("tailsitter.assets") / "airfoils"))
+
+
+DEFAULT_DATA_DIR = shipped_data_dir()
 CASES = {"Re = 160e3": ("naca0021_re160k.csv", NACA0021_RE160K), "Re = 5e6": ("naca0021_re5e6.csv", NACA0021_RE5E6)}
 
 
@@ -33,12 +41,23 @@ def read_table(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.radians(a[:, 0]), a[:, 1], a[:, 2]
 
 
+def airfoil_table(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(alpha [rad], c_L, c_D) of a shipped table by file name, e.g. ``"naca0021_re160k.csv"``."""
+    path = DEFAULT_DATA_DIR / name
+    if not path.is_file():
+        shipped = sorted(p.name for p in DEFAULT_DATA_DIR.glob("*.csv"))
+        raise ValueError(f"no shipped airfoil table {name!r}; shipped: {', '.join(shipped)}")
+    return read_table(path)
+
+
 def models_of(m: BlendedNacaModel) -> dict[str, object]:
+    """Pucci's three models of one parameter set: (17) large-α, (19) small-α, (22) their blend."""
     return {"(17) large α": m.large_angle, "(19) small α": m.small_angle, "(22) blend": m}
 
 
-def rms_errors(data_dir: Path) -> dict[tuple[str, str], dict[str, float]]:
-    """RMS of (model - data) for c_L and c_D, over all α and over α <= 20°."""
+def rms_errors(data_dir: Path = DEFAULT_DATA_DIR) -> dict[tuple[str, str], dict[str, float]]:
+    """RMS of (model - data) for c_L and c_D (dimensionless), over every tabulated α (0..180°) and
+    over α <= 20°, per (case, model)."""
     out = {}
     for case, (fname, model) in CASES.items():
         alpha, cl, cd = read_table(data_dir / fname)
@@ -55,6 +74,7 @@ def rms_errors(data_dir: Path) -> dict[tuple[str, str], dict[str, float]]:
 
 
 def plot(data_dir: Path, out: Path, max_alpha_deg: float, name: str) -> Path:
+    """``out/name``: c_L and c_D of the three models against the tables, α from 0 to ``max_alpha_deg`` [deg]."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -91,9 +111,13 @@ def plot(data_dir: Path, out: Path, max_alpha_deg: float, name: str) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """Write both figures, print the RMS table; the exit status (0 done, 2 bad arguments)."""
+    from tailsitter.scripts import cli
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("out/aero"), help="output folder for PNGs")
-    parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR, help="folder with the airfoil CSVs")
+    parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR,
+                        help="folder with the airfoil CSVs (default: the tables shipped with the package)")
     args = parser.parse_args(argv)
     for fname, _ in CASES.values():
         if not (args.data_dir / fname).is_file():

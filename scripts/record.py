@@ -32,6 +32,8 @@ from pathlib import Path
 from typing import Any
 
 import tailsitter  # noqa: F401  (registers the ids, selects EGL when headless)
+from tailsitter.controllers.rollout import EpisodeOutcome, Observer
+from tailsitter.controllers.rollout import fly as fly_episodes
 from tailsitter.scripts import cli
 
 DEFAULT_ENV_ID = "TailSitter/Transition-v0"
@@ -88,49 +90,53 @@ def parse_env_kwargs(items: list[str]) -> dict[str, Any]:
     return out
 
 
+class _StepBar(Observer):
+    """A tqdm bar over the steps of every episode (an episode ended early fills its remainder)."""
+
+    def __init__(self, bar, max_steps: int):
+        self.bar, self.max_steps = bar, max_steps
+        self.steps = 0
+
+    def start(self, venv, observations, info) -> None:
+        self.steps = 0
+
+    def step(self, venv, step) -> None:
+        self.steps += 1
+        self.bar.update(1)
+
+    def end(self, venv, i: int) -> None:
+        self.bar.update(max(0, self.max_steps - self.steps))
+
+
 def fly(env, policy, episodes: int, seed: int | None = 0, progress: bool = True,
         on_episode=None) -> list[EpisodeSummary]:
-    """Run ``episodes`` episodes (reset seeds ``seed + i``) and summarise each;
-    ``on_episode(summary)`` is called as each one ends."""
+    """Run ``episodes`` episodes (reset seeds ``seed + i``) on the one rollout loop
+    (:func:`tailsitter.controllers.rollout.fly`) and summarise each; ``on_episode(summary)`` is
+    called as each one ends."""
     from tqdm import tqdm
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     base = env.unwrapped
-    weight = base.airframe.mass * base.airframe.gravity
+    weight = base.airframe.weight
     units = cli.unit_system(base.airframe)
     max_steps = int(math.ceil(base.task.duration / base.dt - 1e-9))
-    summaries = []
+    summaries: list[EpisodeSummary] = []
+
+    def summarise(e: dict) -> None:
+        i = len(summaries)
+        start, end = e["start_state"], e["end_state"]  # x, z, theta, vx, vz, q
+        summaries.append(EpisodeSummary(
+            episode=i, seed=None if seed is None else seed + i, steps=e["steps"], time=e["time"],
+            episode_return=e["return"], terminated=e["terminated"], truncated=e["truncated"], reason=e["reason"],
+            is_success=e["is_success"], final_speed=math.hypot(end[3], end[4]), final_pitch_deg=math.degrees(end[2]),
+            altitude_change=end[1] - start[1], distance=math.hypot(end[0] - start[0], end[1] - start[1]),
+            max_thrust_to_weight=e["max_thrust"] / weight, mean_tracking_error=e["mean_tracking_error"], units=units))
+        if on_episode is not None:
+            on_episode(summaries[-1])
+
     with tqdm(total=episodes * max_steps, disable=not progress, unit="step", dynamic_ncols=True) as bar:
-        for i in range(episodes):
-            ep_seed = None if seed is None else seed + i
-            obs, info = env.reset(seed=ep_seed)
-            policy.reset()
-            start = base.state
-            total, steps, max_thrust, errors = 0.0, 0, 0.0, []
-            terminated = truncated = False
-            while not (terminated or truncated):
-                action, _ = policy.predict(obs, deterministic=True)
-                obs, reward, terminated, truncated, info = env.step(action)
-                total += float(reward)
-                steps += 1
-                max_thrust = max(max_thrust, float(info.get("thrust", 0.0)))
-                if "tracking_error" in info:
-                    errors.append(float(info["tracking_error"]))
-                bar.update(1)
-            bar.update(max_steps - steps)
-            end = base.state
-            reasons = [k for k in ("crashed", "out_of_envelope", "diverged") if info.get(k)]
-            reason = ("terminated (" + ", ".join(reasons or ["failure"]) + ")") if terminated else "time limit"
-            summaries.append(EpisodeSummary(
-                episode=i, seed=ep_seed, steps=steps, time=float(info.get("time", math.nan)), episode_return=total,
-                terminated=terminated, truncated=truncated, reason=reason, is_success=bool(info.get("is_success", False)),
-                final_speed=math.hypot(end["vx"], end["vz"]), final_pitch_deg=math.degrees(end["theta"]),
-                altitude_change=end["z"] - start["z"], distance=math.hypot(end["x"] - start["x"], end["z"] - start["z"]),
-                max_thrust_to_weight=max_thrust / weight,
-                mean_tracking_error=float(sum(errors) / len(errors)) if errors else math.nan, units=units))
-            if on_episode is not None:
-                on_episode(summaries[-1])
+        fly_episodes(env, policy, episodes, seed, [EpisodeOutcome(on_end=summarise), _StepBar(bar, max_steps)])
     return summaries
 
 

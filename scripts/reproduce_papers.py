@@ -6,7 +6,7 @@ beside ours:
 - ``reproduce_pucci``: Pucci et al. Section V-A (Fig. 5), hover to 20 m/s on ``pucci``;
 - ``reproduce_casau``: Casau et al. Section VII runs 1 and 2 (Figs. 13, 14) on ``casau``;
 - ``reproduce_consolini``: Consolini et al. Section 5 (Figs. 3, 5, 7) on ``pvtol``;
-- ``plot_aerodynamics`` (when the Sheldahl & Klimas tables are found): Pucci Figs. 2–4.
+- ``plot_aerodynamics``: Pucci Figs. 2–4 against the Sheldahl & Klimas tables shipped with the package.
 
     python -m tailsitter.scripts.reproduce_papers [--out out/papers]     # or: tailsitter-reproduce
 """
@@ -60,13 +60,7 @@ def _run_steps(out: Path, names: list[str]) -> None:
     for name in names:
         print(f"\n=== {name} " + "=" * (70 - len(name)))
         start = time.perf_counter()
-        try:
-            steps[name]()
-        except SystemExit as error:  # plot_aerodynamics exits when the airfoil tables are not found
-            if name != "aerodynamics":
-                raise
-            print(f"skipped ({error}): the Sheldahl & Klimas tables are not shipped; pass their folder to "
-                  "python -m tailsitter.scripts.plot_aerodynamics --data-dir")
+        steps[name]()
         print(f"({name}: {time.perf_counter() - start:.1f} s)")
 
 

@@ -16,6 +16,7 @@ import pytest
 import tailsitter  # noqa: F401
 from tailsitter.envs import ENV_ALIASES, ENV_IDS, resolve_env_id
 from tailsitter.scripts import benchmark as bench
+from tailsitter.scripts.benchmarking import backends as bench_backends
 from tailsitter.scripts import demo as demo_script
 from tailsitter.scripts import record as record_script
 from tailsitter.scripts import reproduce_casau, reproduce_consolini, reproduce_papers, reproduce_pucci
@@ -32,7 +33,7 @@ def _no_flight(*args, **kwargs):
 @pytest.fixture
 def grounded(monkeypatch):
     """Any attempt to fly (benchmark episode, recorded flight, demo, training) fails the test."""
-    monkeypatch.setattr(bench, "run_episode", _no_flight)
+    monkeypatch.setattr(bench_backends, "fly_group", _no_flight)
     monkeypatch.setattr(record_script, "fly", _no_flight)
     monkeypatch.setattr(train_script, "train", _no_flight)
 
@@ -304,8 +305,8 @@ def test_ctrl_c_on_the_benchmark_console_script_exits_130_and_keeps_the_episodes
 
     out = tmp_path / "results"
     process = subprocess.Popen(
-        [str(BIN / "tailsitter-benchmark"), "--tasks", "hover", "--baselines", "casau", "--agents", "--episodes", "500",
-         "--out", str(out), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        [str(BIN / "tailsitter-benchmark"), "--tasks", "hover", "--baselines", "casau", "--agents", "--episodes", "2",
+         "--sweep", "wind", "mass", "aero", "noise", "--out", str(out), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # background jobs inherit SIGINT ignored
     deadline = time.monotonic() + 120
     try:

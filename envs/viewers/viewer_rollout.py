@@ -1,10 +1,10 @@
-"""A policy seen by the viewers: a hybrid controller's mode, and the episode loop that
-:func:`.recording.record_rerun` and :func:`.video.record_video` fly."""
+"""A policy seen by the viewers: a hybrid controller's mode, and the episodes that
+:func:`.recording.record_rerun` and :func:`.video.record_video` fly (on the one rollout loop,
+:mod:`tailsitter.controllers.rollout`)."""
 
 from __future__ import annotations
 
 import inspect
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -44,21 +44,14 @@ def check_episodes(episodes) -> int:
 
 
 def fly_episodes(env, policy, episodes: int, seed: int | None) -> list[dict]:
-    """Fly ``policy`` (``predict``, optional ``reset``) on ``env`` for ``episodes`` episodes;
-    episode ``i`` is reset with seed ``seed + i`` (``None``: unseeded). Returns one dict per
-    episode: ``steps``, ``return``, ``terminated``, ``truncated``, ``is_success``, ``time`` [s]."""
+    """Fly ``policy`` (``predict``, optional ``reset``) on ``env`` for ``episodes`` episodes
+    through the one rollout loop (:func:`tailsitter.controllers.rollout.fly`); episode ``i`` is
+    reset with seed ``seed + i`` (``None``: unseeded). Returns one dict per episode: ``steps``,
+    ``return``, ``terminated``, ``truncated``, ``is_success``, ``time`` [s]."""
+    from tailsitter.controllers.rollout import EpisodeOutcome, fly
+
     check_episodes(episodes)
-    out = []
-    for i in range(episodes):
-        obs, info = env.reset(seed=None if seed is None else seed + i)
-        if hasattr(policy, "reset"):
-            policy.reset()
-        total, steps, terminated, truncated = 0.0, 0, False, False
-        while not (terminated or truncated):
-            action, _ = policy.predict(obs, deterministic=True)
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            steps += 1
-        out.append({"steps": steps, "return": total, "terminated": terminated, "truncated": truncated,
-                    "is_success": bool(info.get("is_success", False)), "time": float(info.get("time", math.nan))})
-    return out
+    outcome = EpisodeOutcome()
+    fly(env, policy, episodes, seed, [outcome])
+    keys = ("steps", "return", "terminated", "truncated", "is_success", "time")
+    return [{k: e[k] for k in keys} for e in outcome.episodes]

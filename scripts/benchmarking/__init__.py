@@ -1,0 +1,1 @@
+"""The parts of ``tailsitter-benchmark`` in dataflow order: conditions (sweeps), policies (who flies what), episodes (one batch of K), statistics, report (Markdown, CSV), plots, backends (local, Ray)."""

@@ -1,0 +1,165 @@
+"""Who flies what in the benchmark: each policy's requirements (tasks, airframes, control period), the (task, policy) pairs it fits, unique labels, and one batch of policies per group of episodes."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tailsitter.controllers.base import EnvRequirements, Policy
+from tailsitter.controllers.batch import PolicyBatch
+from tailsitter.controllers.registry import POLICY_NAMES, RandomPolicy, make_policy, policy_env_kwargs
+from tailsitter.envs import ENV_TASKS
+from tailsitter.envs.env import DEFAULT_AIRFRAME
+
+BASELINES = tuple(name for name in POLICY_NAMES if name != "random")
+"""The analytic baselines of the policy registry (``controllers/registry.py``)."""
+RANDOM = "random"
+"""The random floor: uniform actions in the env's bounds, seeded per episode."""
+TASK_IDS = {task: env_id for env_id, task in ENV_TASKS.items()}
+
+
+@dataclass(frozen=True)
+class PolicySpec:
+    """One policy of the benchmark, as data (a Ray task carries it to its worker).
+
+    Attributes:
+        label: its unique name in the tables.
+        name: a registry name (``casau``, ``random``...) or a saved agent (folder, model.zip, name).
+        env_kwargs: what it needs of the env (airframe, control period [s]...).
+        airframe: the name of the airframe it flies.
+    """
+
+    label: str
+    name: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    airframe: str = ""
+
+
+def agent_requirements(agent: str) -> tuple[EnvRequirements, dict[str, Any]]:
+    """(requirements, env kwargs) of a saved agent, from its ``meta.json``: the task it was
+    trained on, its airframe and control period [s], and the env kwargs it was trained with."""
+    from tailsitter.controllers.sb3_policy import _read_meta, agent_directory
+
+    meta = _read_meta(agent_directory(agent))
+    kwargs = dict(meta.get("env_kwargs", {}))
+    return EnvRequirements(tasks=(ENV_TASKS[meta["env_id"]],), airframes=(meta["airframe"],),
+                           control_dt=meta.get("control_dt")), kwargs
+
+
+def baseline_requirements(name: str) -> EnvRequirements:
+    """What a registry baseline needs: ``registry.policy_requirements(name)`` (until the registry
+    has it: the class's ``requirements`` if it declares any, else its ``env_kwargs`` as
+    requirements that fit every task)."""
+    import importlib
+
+    from tailsitter.controllers import registry
+
+    if hasattr(registry, "policy_requirements"):
+        return registry.policy_requirements(name)
+    module, cls = registry._CLASSES[name]
+    declared = getattr(getattr(importlib.import_module(module), cls), "requirements", EnvRequirements())
+    if declared != EnvRequirements():
+        return declared
+    kwargs = policy_env_kwargs(name)
+    airframe = kwargs.get("airframe")
+    return EnvRequirements(airframes=(airframe,) if airframe else (), control_dt=kwargs.get("control_dt"))
+
+
+def _describe(req: EnvRequirements) -> str:
+    tasks = ", ".join(req.tasks) or "any task"
+    airframes = ", ".join(req.airframes) or "any airframe"
+    return f"it flies {tasks} on {airframes}"
+
+
+def agent_labels(agents, reserved=(*BASELINES, RANDOM)) -> list[str]:
+    """A unique, short label per agent: its folder name, with as many parent folders as it takes
+    to tell two agents apart (``a/hover_ppo``, ``b/hover_ppo``); ``agent <name>`` where the name
+    is a baseline's. The same path twice is an error."""
+    parts = []
+    for agent in agents:
+        path = Path(str(agent))
+        parts.append(path.parent.parts if path.name == "model.zip" else path.parts)
+    depth = [1] * len(parts)
+    while True:
+        labels = ["/".join(p[-d:]) for p, d in zip(parts, depth)]
+        clash = [i for i, label in enumerate(labels) if labels.count(label) > 1 and depth[i] < len(parts[i])]
+        if not clash:
+            break
+        for i in clash:
+            depth[i] += 1
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"agents given twice: {sorted({x for x in labels if labels.count(x) > 1})}")
+    return [f"agent {label}" if label in reserved else label for label in labels]
+
+
+def select_policies(task: str, baselines=BASELINES, agents=()) -> tuple[list[PolicySpec], list[str]]:
+    """(the policies that fly ``task``, one line per (task, policy) skipped and why).
+
+    A baseline flies the tasks and airframes it declares (its :class:`EnvRequirements`), on its
+    own airframe if it names one (labelled ``name [airframe airframe]`` where that is not the
+    task's default), else on the task's; an agent flies the task it was trained on; the random
+    floor flies every task.
+    """
+    default = DEFAULT_AIRFRAME[task]
+    specs, skipped = [], []
+    for name in baselines:
+        req = baseline_requirements(name)
+        kwargs = req.env_kwargs()
+        airframe = str(kwargs.get("airframe", default))
+        if not req.fits(task, airframe):
+            skipped.append(f"{task}: skipped {name} ({_describe(req)})")
+            continue
+        if not req.tasks:  # no declared tasks: it fits where the registry can build it
+            try:
+                prototype(task, name, kwargs)
+            except (ValueError, TypeError, NotImplementedError, KeyError) as error:
+                skipped.append(f"{task}: skipped {name} ({type(error).__name__}: {error})")
+                continue
+        label = name if airframe == default else f"{name} [{airframe} airframe]"
+        specs.append(PolicySpec(label, name, kwargs, airframe))
+    for agent, label in zip(agents, agent_labels(agents)):
+        req, kwargs = agent_requirements(agent)
+        airframe = str(kwargs.get("airframe", req.airframes[0]))
+        if not req.fits(task, airframe):
+            skipped.append(f"{task}: skipped agent {label} (trained on {TASK_IDS[req.tasks[0]]}, not this task)")
+            continue
+        specs.append(PolicySpec(label, str(agent), kwargs, airframe))
+    specs.append(PolicySpec(RANDOM, RANDOM, {}, default))
+    return specs, skipped
+
+
+_PROTOTYPES: dict[tuple[str, str, str], Policy] = {}
+
+
+def prototype(task: str, name: str, env_kwargs: dict[str, Any]) -> Policy:
+    """The policy ``name`` built on the NOMINAL env of ``task`` (task defaults plus what the policy
+    needs, ``env_kwargs``), once per process; batches fly copies of it, never it."""
+    import gymnasium as gym
+
+    key = (task, name, repr(sorted(env_kwargs.items())))
+    if key not in _PROTOTYPES:
+        env = gym.make(TASK_IDS[task], **env_kwargs)
+        try:
+            _PROTOTYPES[key] = make_policy(name, env)
+        finally:
+            env.close()
+    return _PROTOTYPES[key]
+
+
+def policy_batch(task: str, spec: PolicySpec, venv, seed: int) -> PolicyBatch:
+    """One policy per aircraft of ``venv`` (K episodes of ``task``): fresh copies of the policy
+    built on the nominal env (so a mass or aerodynamic sweep is a mismatch for it); an agent's one
+    network serves all; the random floor of aircraft ``i`` is seeded ``seed + i``.
+
+    Raises what the registry raises for a policy that cannot be built for the env (``ValueError``...).
+    """
+    n = venv.num_envs
+    if spec.name == RANDOM:
+        space = venv.unwrapped.single.action_space
+        return PolicyBatch([RandomPolicy(copy.deepcopy(space), seed=seed + i) for i in range(n)])
+    proto = prototype(task, spec.name, spec.env_kwargs)
+    if hasattr(proto, "predict_batch"):  # an SB3 agent: stateless, one network call for the batch
+        return PolicyBatch([proto] * n)
+    return PolicyBatch([copy.deepcopy(proto) for _ in range(n)])

@@ -1,0 +1,146 @@
+"""The benchmark's tables: ``benchmark.md`` (a table per task, the sweeps' success rates, notes), ``summary.csv``, ``episodes.csv`` written as episodes end, and unit labels per unit system."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+from tailsitter.scripts import cli
+
+from .conditions import SWEEP_LABELS
+from .episodes import EPISODE_FIELDS
+from .policies import TASK_IDS
+
+TABLE_COLUMNS = (
+    # (metric, header, unit kind (cli.UNIT_LABELS) or a fixed unit, format)
+    ("success", "success", None, "{:.0%}"),
+    ("failure", "failure", None, "{:.0%}"),
+    ("time_to_success", "t success", "time", "{:.2f}"),
+    ("altitude_lost", "alt. lost", "length", "{:.2f}"),
+    ("tracking_rms", "track RMS", None, "{:.3g}"),
+    ("tracking_max", "track max", None, "{:.3g}"),
+    ("thrust_rms", "T RMS", "force", "{:.3g}"),
+    ("torque_rms", "τ RMS", "torque", "{:.3g}"),
+    ("thrust_integral", "∫|T|dt", "impulse", "{:.4g}"),
+    ("torque_integral", "∫|τ|dt", "torque_impulse", "{:.3g}"),
+    ("compute_ms", "compute", "=ms", "{:.3f}"),  # wall clock: milliseconds on any airframe
+)
+TRACKING = {"hover": ("position error", "length"), "transition": ("velocity error", "speed"),
+            "recovery": ("speed", "speed"), "path_following": ("distance to path", "length")}
+"""What ``info["tracking_error"]`` measures per task, and its unit kind."""
+
+
+def task_units(rows: list[dict], task: str) -> str:
+    """The unit system of a task's rows: ``"SI"``, ``"normalised"`` or ``"SI+normalised"``."""
+    systems = dict.fromkeys(u for r in rows if r["task"] == task for u in str(r.get("units", "SI")).split("+"))
+    return "+".join(systems) or "SI"
+
+
+def unit_label(kind: str | None, units: str) -> str:
+    """``" [m]"``, ``" [norm.]"``, ``" [m or norm.]"``... for a unit kind in a unit system; ``""`` for none."""
+    if kind is None:
+        return ""
+    if kind.startswith("="):
+        return f" [{kind[1:]}]"
+    labels = list(dict.fromkeys(cli.UNIT_LABELS[u][kind] for u in units.split("+")))
+    return f" [{' or '.join(labels)}]"
+
+
+def column_labels(task: str, units: str) -> dict[str, str]:
+    """Metric -> header with its unit, for one task in one unit system."""
+    labels = {key: header + unit_label(kind, units) for key, header, kind, _ in TABLE_COLUMNS}
+    what, kind = TRACKING[task]
+    labels["tracking_rms"] = f"tracking RMS, {what}{unit_label(kind, units)}"
+    labels["tracking_max"] = f"tracking max, {what}{unit_label(kind, units)}"
+    return labels
+
+
+def _cell(row: dict, key: str, fmt: str) -> str:
+    value = row[key]
+    if not (isinstance(value, float) and math.isfinite(value)):
+        return "–"
+    text = fmt.format(value)
+    lo, hi = row.get(f"{key}_lo", math.nan), row.get(f"{key}_hi", math.nan)
+    if math.isfinite(lo) and math.isfinite(hi):
+        text += f" [{fmt.format(lo)}, {fmt.format(hi)}]"
+    n = row.get(f"{key}_n")
+    if n is not None and n != row["episodes"]:
+        text += f" (n={n})"
+    return text
+
+
+def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int) -> str:
+    """``benchmark.md``: a table per task (nominal conditions), the sweeps' success rates, notes."""
+    lines = [
+        "# Benchmark",
+        "",
+        f"{episodes} episodes per task and policy, seeds {seed}..{seed + episodes - 1} (same initial states, "
+        "wind and sensor noise for every policy). Rates: Wilson 95 % interval; means: Student-t 95 % "
+        "interval over the episodes where the metric is defined (n given when fewer than all; – when none), "
+        "clipped at 0 for metrics that cannot be negative. "
+        "Tracking error is the task's `info['tracking_error']`: "
+        + ", ".join(f"{k}: {v[0]}" for k, v in TRACKING.items()) + ". Compute time is wall clock on a shared "
+        "machine, per action (a batched predict's time divided by the aircraft it served). Units: SI; the `pvtol` airframe is Hauser's normalised PVTOL (m = 1, I = 1, g = 1, "
+        "dimensionless time), its quantities are in normalised units (norm.).",
+        "",
+    ]
+    nominal = [r for r in rows if r["sweep"] == "nominal"]
+    for task in dict.fromkeys(r["task"] for r in nominal):
+        units = task_units(nominal, task)
+        labels = column_labels(task, units)
+        heading = f"## {task} ({TASK_IDS[task]})"
+        if "normalised" in units:
+            heading += ", normalised units (pvtol: m = 1, I = 1, g = 1, dimensionless time)"
+        lines += [heading, ""]
+        lines.append("| policy | " + " | ".join(labels[k] for k, _, _, _ in TABLE_COLUMNS) + " |")
+        lines.append("|---|" + "---|" * len(TABLE_COLUMNS))
+        for r in (r for r in nominal if r["task"] == task):
+            lines.append(f"| {r['policy']} | " + " | ".join(_cell(r, k, f) for k, _, _, f in TABLE_COLUMNS) + " |")
+        lines.append("")
+    sweeps = [r for r in rows if r["sweep"] != "nominal"]
+    if sweeps:
+        lines += ["## Robustness sweeps (success rate)", ""]
+        for (task, sweep) in dict.fromkeys((r["task"], r["sweep"]) for r in sweeps):
+            sel = [r for r in sweeps if r["task"] == task and r["sweep"] == sweep]
+            values = sorted(dict.fromkeys(r["value"] for r in sel))
+            lines += [f"### {task}: {SWEEP_LABELS[sweep]}", "",
+                      "| policy | " + " | ".join(f"{v:g}" for v in values) + " |", "|---|" + "---|" * len(values)]
+            for policy in dict.fromkeys(r["policy"] for r in sel):
+                by_value = {r["value"]: r for r in sel if r["policy"] == policy}
+                lines.append(f"| {policy} | " + " | ".join(
+                    f"{by_value[v]['success']:.0%}" if v in by_value else "–" for v in values) + " |")
+            lines.append("")
+    if notes:
+        lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, rows: list[dict], fields=None) -> None:
+    """``rows`` as CSV (columns: ``fields``, or every key in order of appearance)."""
+    keys = list(fields) if fields is not None else list(dict.fromkeys(k for r in rows for k in r))
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+class EpisodeLog:
+    """``episodes.csv``, one row appended and flushed to disk as each episode ends."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self._file = self.path.open("w", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=EPISODE_FIELDS)
+        self._writer.writeheader()
+        self._file.flush()
+        self.rows = 0
+
+    def write(self, record: dict[str, Any]) -> None:
+        self._writer.writerow({k: record.get(k, "") for k in EPISODE_FIELDS})
+        self._file.flush()
+        self.rows += 1
+
+    def close(self) -> None:
+        self._file.close()
