@@ -1,7 +1,8 @@
 """``make demo``: the baseline transition flight, as a Rerun recording and a video.
 
-Flies ``TailSitter/Transition-v0`` with the pucci airframe and Pucci's controller (through the
-policy registry, at a 4 ms control period) from hover to wing-borne flight, writes ``out/demo/transition.rrd`` and
+Flies ``TailSitter/Transition-v0`` with Pucci's controller, made through the policy registry on
+the env it declares (its requirements: the pucci airframe, a 4 ms control period), from hover to
+wing-borne flight, writes ``out/demo/transition.rrd`` and
 ``out/demo/transition.mp4`` and prints a summary. Open the recording with
 ``rerun out/demo/transition.rrd``.
 """
@@ -18,9 +19,7 @@ import tailsitter  # noqa: F401  (registers the ids, selects EGL when headless)
 from tailsitter.scripts import cli
 
 ENV_ID = "TailSitter/Transition-v0"
-AIRFRAME = "pucci"
 POLICY = "pucci"
-CONTROL_DT = 0.004  # [s] Pucci's Section V gains need <= 5 ms (PucciConfig.max_control_dt)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -58,14 +57,14 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
     """Fly the demo, write ``rrd`` (and ``mp4``), print the summary; the exit status."""
     import gymnasium as gym
 
-    from tailsitter.controllers.registry import make_policy
+    from tailsitter.controllers.registry import make_policy, policy_env_kwargs
     from tailsitter.envs.viewers.recording import RerunRecorder, has_modes
     from tailsitter.envs.viewers.video import VideoRecorder
-
-    from .record import fly
+    from tailsitter.scripts.record import fly
 
     t0 = time.perf_counter()
-    env = gym.make(ENV_ID, airframe=AIRFRAME, control_dt=CONTROL_DT)
+    env = gym.make(ENV_ID, **policy_env_kwargs(POLICY))  # what the controller needs (airframe, control period)
+    airframe, control_dt = env.unwrapped.airframe.name, env.unwrapped.dt
     policy_name = POLICY
     try:
         policy = make_policy(POLICY, env)
@@ -75,7 +74,7 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
         policy_name = "random"
         policy = make_policy("random", env, seed=args.seed)
     mode = {"policy": policy} if has_modes(policy) else {}
-    env = RerunRecorder(env, rrd, recording_name=f"demo: {ENV_ID}, {AIRFRAME}, {policy_name}", **mode)
+    env = RerunRecorder(env, rrd, recording_name=f"demo: {ENV_ID}, {airframe}, {policy_name}", **mode)
     if not args.no_video:
         env = VideoRecorder(env, mp4, **mode)
     try:
@@ -83,7 +82,7 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
     finally:
         env.close()
     wall = time.perf_counter() - t0
-    print(f"{ENV_ID}, airframe {AIRFRAME}, policy {policy_name}, control period {CONTROL_DT * 1e3:g} ms, seed {args.seed}")
+    print(f"{ENV_ID}, airframe {airframe}, policy {policy_name}, control period {control_dt * 1e3:g} ms, seed {args.seed}")
     print(f"  flight time          {summary.time:.2f} s ({summary.steps} steps), {summary.reason}")
     print(f"  success              {summary.is_success}")
     print(f"  final speed          {summary.final_speed:.2f} m/s")
