@@ -170,17 +170,19 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     records: list[dict[str, Any]] = []
     log = EpisodeLog(out / "episodes.csv")
 
+    bar = tqdm(total=sum(g.episodes for g in groups), desc=f"benchmark ({args.backend})", unit="ep",
+               disable=args.no_progress, dynamic_ncols=True)
+
     def keep(record: dict[str, Any]) -> None:
         records.append(record)
         log.write(record)
+        bar.update(1)
 
     fly = backends.run_ray if args.backend == "ray" else backends.run_local
-    total = sum(g.episodes for g in groups)
     start = time.perf_counter()
     interrupted = False
-    bar = tqdm(total=total, desc="benchmark", unit="ep", disable=args.no_progress, dynamic_ncols=True)
     try:
-        for result in fly(groups, on_record=keep, progress=bar.update):
+        for result in fly(groups, on_record=keep):
             notes += result.notes
     except KeyboardInterrupt:
         interrupted = True

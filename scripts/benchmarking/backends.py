@@ -38,17 +38,10 @@ def plan_groups(tasks, baselines=BASELINES, agents=(), episodes: int = 20, seed:
     return groups, skipped
 
 
-def run_local(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | None = None,
-              progress: Callable[[int], None] | None = None) -> list[GroupResult]:
+def run_local(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | None = None) -> list[GroupResult]:
     """Fly the groups one after the other on this machine (each a vector env of K aircraft on
-    the MuJoCo batch's threads); ``on_record`` sees each episode as it ends, ``progress(n)`` the
-    episodes done."""
-    results = []
-    for group in groups:
-        results.append(fly_group(group, on_record))
-        if progress is not None:
-            progress(group.episodes)
-    return results
+    the MuJoCo batch's threads); ``on_record`` sees each episode as it ends."""
+    return [fly_group(group, on_record) for group in groups]
 
 
 def _fly_group_in_worker(group: Group) -> GroupResult:
@@ -102,8 +95,7 @@ def stop_ray(started: bool) -> None:
         ray.shutdown()
 
 
-def run_ray(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | None = None,
-            progress: Callable[[int], None] | None = None) -> list[GroupResult]:
+def run_ray(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | None = None) -> list[GroupResult]:
     """Fly each group as a Ray task (one CPU each) on the Ray that :func:`start_ray` joined; the
     records of a group reach ``on_record`` when its task returns (in the order tasks finish).
     The workers import ``tailsitter`` (installed there) and read agents from the paths given.
@@ -124,8 +116,6 @@ def run_ray(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | N
                 for record in result.records:
                     if on_record is not None:
                         on_record(record)
-                if progress is not None:
-                    progress(group.episodes)
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)

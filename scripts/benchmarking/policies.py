@@ -68,9 +68,10 @@ def baseline_requirements(name: str) -> EnvRequirements:
 
 
 def _describe(req: EnvRequirements) -> str:
+    """``"it fits hover, recovery on the casau airframe"``."""
     tasks = ", ".join(req.tasks) or "any task"
-    airframes = ", ".join(req.airframes) or "any airframe"
-    return f"it flies {tasks} on {airframes}"
+    airframes = ", ".join(req.airframes) or "any"
+    return f"it fits {tasks} on the {airframes} airframe" + ("s" if len(req.airframes) > 1 else "")
 
 
 def agent_labels(agents, reserved=(*BASELINES, RANDOM)) -> list[str]:
