@@ -58,8 +58,14 @@ class Policy(ABC):
     #: benchmarks create the env from ``requirements.env_kwargs()`` and fly only what ``fits``.
     requirements: ClassVar[EnvRequirements] = EnvRequirements()
 
-    #: The env keyword arguments of :attr:`requirements` (kept for callers that pass kwargs on).
+    #: The env keyword arguments of :attr:`requirements` (``requirements.env_kwargs()``, set for
+    #: every subclass that declares requirements; kept for callers that pass kwargs on).
     env_kwargs: ClassVar[dict[str, Any]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "requirements" in cls.__dict__ and "env_kwargs" not in cls.__dict__:
+            cls.env_kwargs = cls.requirements.env_kwargs()
 
     @abstractmethod
     def predict(

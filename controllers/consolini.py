@@ -32,17 +32,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from tailsitter.envs.physics.airframes import Airframe, get_airframe
+from tailsitter.controllers.base import EnvRequirements, Policy
 from tailsitter.envs.frames import pitch_to_pvtol_roll, wrap_angle
 from tailsitter.envs.layout import STATE_NAMES, ObservationLayout
-from tailsitter.envs.tasks.paths import Path, make_path
+from tailsitter.envs.physics.airframes import Airframe, get_airframe
 from tailsitter.envs.tasks import PathFollowingTask
+from tailsitter.envs.tasks.paths import Path, make_path
 from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_start_state  # noqa: F401 (re-exported)
-from .base import Policy
 
 PATH_FOLLOWING_TASK_NAMES = PathFollowingTask.observation_names
 """Task block of ``TailSitter/PathFollowing-v0`` (used only to build a default layout)."""
@@ -99,7 +99,7 @@ class ConsoliniConfig:
             raise ValueError(f"ConsoliniConfig.origin must be a finite (x, z) pair, got {self.origin!r}")
 
     @classmethod
-    def from_airframe(cls, airframe: str | Airframe, path: str | Path = "circle", **kwargs) -> "ConsoliniConfig":
+    def from_airframe(cls, airframe: str | Airframe, path: str | Path = "circle", **kwargs) -> ConsoliniConfig:
         """μ = 1/I_yy, ε = torque_force_coupling / m, g and m from the airframe."""
         a = get_airframe(airframe)
         if not a.torque_force_coupling > 0:
@@ -137,8 +137,11 @@ class ConsoliniController(Policy):
     ``[thrust, torque]`` unclipped (the env clips and reports it).
     """
 
-    #: the finite-time laws need a 2 ms control period (see ConsoliniConfig.max_control_dt)
-    env_kwargs = {"control_dt": 0.002, "airframe": "pvtol"}
+    #: Hauser's PVTOL on Consolini's paths; the finite-time laws need a 2 ms control period
+    #: (see ConsoliniConfig.max_control_dt).
+    requirements: ClassVar[EnvRequirements] = EnvRequirements(
+        tasks=("path_following",), airframes=("pvtol",), control_dt=0.002
+    )
 
     def __init__(self, config: ConsoliniConfig | None = None, layout: ObservationLayout | None = None) -> None:
         self.config = config or ConsoliniConfig()
@@ -152,7 +155,7 @@ class ConsoliniController(Policy):
         self._s_guess: float | None = None
 
     @classmethod
-    def from_env(cls, env, **config_kwargs) -> "ConsoliniController":
+    def from_env(cls, env, **config_kwargs) -> ConsoliniController:
         """Build from a ``PathFollowing`` env: its airframe, path, path origin and layout."""
         env = env.unwrapped
         task = env.task

@@ -27,6 +27,7 @@ Our additions (not in the paper), each stated in :class:`PucciConfig`:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from enum import Enum
@@ -221,7 +222,6 @@ class PucciController(Policy):
     requirements: ClassVar[EnvRequirements] = EnvRequirements(
         tasks=("transition",), airframes=("pucci",), control_dt=0.004
     )
-    env_kwargs: ClassVar[dict[str, Any]] = requirements.env_kwargs()
 
     def __init__(self, layout: ObservationLayout, airframe: Airframe, dt: float, config: PucciConfig | None = None):
         for name in REQUIRED_ENTRIES:
@@ -259,9 +259,17 @@ class PucciController(Policy):
         self._bias_filter: AccelerationBias | None = None
 
     @classmethod
-    def from_env(cls, env, config: PucciConfig | None = None) -> PucciController:
-        """Build from a tailsitter env: its observation layout, airframe and control period [s]."""
+    def from_env(cls, env, config: PucciConfig | None = None, **overrides: Any) -> PucciController:
+        """Build from a tailsitter env: its observation layout, airframe and control period [s].
+
+        Args:
+            config: the controller's parameters (default: Pucci Section V).
+            overrides: :class:`PucciConfig` fields replacing those of ``config`` (e.g.
+                ``altitude_gain`` [1/s]).
+        """
         u = env.unwrapped
+        if overrides:
+            config = dataclasses.replace(config or PucciConfig(), **overrides)
         return cls(u.observation_layout, u.airframe, u.dt, config)
 
     def reset(self) -> None:

@@ -1,106 +1,149 @@
-"""Policies by name: ``make_policy("pucci", env)``, or a saved SB3 agent by path.
+"""Policies by name: ``make_policy("pucci", env)``, what each needs (``policy_requirements``), or a saved SB3 agent by path.
 
 =============  ===================================================================  =====================
 name           policy                                                               made for
 =============  ===================================================================  =====================
 ``random``     uniform samples of the env's action space (seeded: ``seed=``)        any env
-``pucci``      :class:`~tailsitter.controllers.pucci.PucciController`               Transition (pucci)
+``pucci``      :class:`~tailsitter.controllers.pucci.PucciController`               Transition (pucci, 4 ms)
 ``casau``      :class:`~tailsitter.controllers.casau.CasauController` (hybrid)      Hover/Transition/
                                                                                     Recovery (casau)
-``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol)
+``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol, 2 ms)
 a path         a saved SB3 agent (its directory or ``model.zip``) through
                :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
 an agent name  a shipped agent (``hover_ppo``, ``hover_sac``, ``transition_ppo``:   the env it was
                package data, found from any working directory)                      trained on
 =============  ===================================================================  =====================
 
-Controllers are imported only when asked for. Keyword arguments go to the controller's
-``from_env`` (for ``pucci``: the fields of ``PucciConfig``).
+What a baseline fits is its class's :attr:`~tailsitter.controllers.base.Policy.requirements` (typed
+data: tasks, airframes, control period), read here and nowhere else; :func:`make_policy` refuses an
+env outside them. Controllers are imported only when asked for. Keyword arguments go to the
+controller's ``from_env`` (the fields of its config: ``PucciConfig``, ``CasauConfig``,
+``ConsoliniConfig``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .base import Policy
+from tailsitter.controllers.base import EnvRequirements, Policy
 
 POLICY_NAMES = ("random", "pucci", "casau", "consolini")
 
 
 class RandomPolicy(Policy):
-    """Samples the action space uniformly; ``reset()`` does not reseed, so episodes differ."""
+    """Samples the action space uniformly; ``reset()`` does not reseed, so episodes differ.
+
+    Args:
+        action_space: the env's action space (thrust [N], torque [N·m] bounds).
+        seed: seed of its sampler (None: fresh entropy).
+    """
 
     def __init__(self, action_space, seed: int | None = None):
         self.action_space = action_space
         self.action_space.seed(seed)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        """A uniform sample of the action space (the observation is ignored); ``state`` passed through."""
         return np.asarray(self.action_space.sample(), dtype=np.float32), state
 
 
-def _pucci(env, **kwargs):
-    from .pucci import PucciConfig, PucciController
+def _pucci() -> type[Policy]:
+    from tailsitter.controllers.pucci import PucciController
 
-    return PucciController.from_env(env, PucciConfig(**kwargs) if kwargs else None)
-
-
-def _casau(env, **kwargs):
-    from .casau import CasauController
-
-    return CasauController.from_env(env, **kwargs)
+    return PucciController
 
 
-def _consolini(env, **kwargs):
-    from .consolini import ConsoliniController
+def _casau() -> type[Policy]:
+    from tailsitter.controllers.casau import CasauController
 
-    if not hasattr(env.unwrapped.task, "path"):
-        raise ValueError(f"the consolini controller follows a path: use TailSitter/PathFollowing-v0, not the "
-                         f"{env.unwrapped.task.name!r} task")
-    return ConsoliniController.from_env(env, **kwargs)
+    return CasauController
 
 
-def _random(env, seed: int | None = None):
-    return RandomPolicy(env.action_space, seed=seed)
+def _consolini() -> type[Policy]:
+    from tailsitter.controllers.consolini import ConsoliniController
+
+    return ConsoliniController
 
 
-_FACTORIES = {"random": _random, "pucci": _pucci, "casau": _casau, "consolini": _consolini}
+_BASELINES: dict[str, Callable[[], type[Policy]]] = {"pucci": _pucci, "casau": _casau, "consolini": _consolini}
+"""The analytic baselines: name -> their class (imported when called)."""
 
 
-_CLASSES = {
-    "pucci": ("tailsitter.controllers.pucci", "PucciController"),
-    "casau": ("tailsitter.controllers.casau", "CasauController"),
-    "consolini": ("tailsitter.controllers.consolini", "ConsoliniController"),
-}
+def baseline_class(name: str) -> type[Policy]:
+    """The class of the baseline ``name`` (``pucci``, ``casau``, ``consolini``); ``ValueError`` otherwise."""
+    if name not in _BASELINES:
+        raise ValueError(f"{name!r} is not a baseline; expected one of {sorted(_BASELINES)}")
+    return _BASELINES[name]()
+
+
+def _agent_meta(name_or_path: str | Path) -> dict[str, Any]:
+    from tailsitter.controllers.sb3_policy import _read_meta, agent_directory
+
+    return _read_meta(agent_directory(name_or_path))
+
+
+def policy_requirements(name_or_path: str | Path) -> EnvRequirements:
+    """What the named policy fits: a baseline's declared :class:`EnvRequirements`; none for
+    ``random`` (it flies any env); for a saved or shipped agent, the task, airframe and control
+    period [s] of its ``meta.json`` (None where an older agent did not record it: its loader
+    then checks the period against the env it was trained on).
+
+    Raises ``ValueError`` for an unknown name and
+    :class:`~tailsitter.controllers.sb3_policy.AgentLoadError` (a ``ValueError``) for an agent whose
+    ``meta.json`` cannot be read.
+    """
+    key = str(name_or_path)
+    if key == "random":
+        return EnvRequirements()
+    if key in _BASELINES:
+        return baseline_class(key).requirements
+    if not is_model_path(key):
+        raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or a saved agent's folder or model.zip")
+    from tailsitter.envs import ENV_TASKS
+
+    meta = _agent_meta(key)
+    control_dt = meta.get("control_dt", meta.get("env_kwargs", {}).get("control_dt"))  # None: not recorded
+    return EnvRequirements(tasks=(ENV_TASKS[meta["env_id"]],), airframes=(str(meta["airframe"]),),
+                           control_dt=None if control_dt is None else float(control_dt))
 
 
 def policy_env_kwargs(name_or_path: str | Path) -> dict[str, Any]:
-    """The env keyword arguments the named policy needs (:attr:`Policy.env_kwargs`), e.g.
-    ``{"control_dt": 0.004}`` for ``pucci``; ``{}`` for ``random``; for a saved or shipped agent,
-    the ``env_kwargs`` it was trained with (its ``meta.json``; ``{}`` if that cannot be read: the
-    loader then says why)."""
+    """The env keyword arguments the named policy needs, e.g. ``{"airframe": "pucci", "control_dt":
+    0.004}`` for ``pucci`` (``policy_requirements(name).env_kwargs()``); ``{}`` for ``random``; for
+    a saved or shipped agent, the ``env_kwargs`` it was trained with (its ``meta.json``; ``{}`` if
+    that cannot be read: the loader then says why)."""
     key = str(name_or_path)
-    if key in _FACTORIES:
-        if key not in _CLASSES:
-            return {}
-        import importlib
-
-        module, cls = _CLASSES[key]
-        return dict(getattr(importlib.import_module(module), cls).env_kwargs)
-    from .sb3_policy import AgentLoadError, _read_meta, agent_directory
+    if key == "random" or key in _BASELINES:
+        return policy_requirements(key).env_kwargs()
+    from tailsitter.controllers.sb3_policy import AgentLoadError
 
     try:
-        return dict(_read_meta(agent_directory(key)).get("env_kwargs", {}))
+        return dict(_agent_meta(key).get("env_kwargs", {}))
     except AgentLoadError:
         return {}
+
+
+def check_fits(name: str, requirements: EnvRequirements, env) -> None:
+    """``ValueError`` naming what ``name`` flies when ``env``'s task or airframe is not among its
+    ``requirements`` (the one place a baseline's fit is checked)."""
+    base = env.unwrapped
+    task, airframe = base.task.name, base.airframe.name
+    if not requirements.fits(task, airframe):
+        tasks = ", ".join(requirements.tasks) or "any task"
+        airframes = ", ".join(requirements.airframes) or "any airframe"
+        raise ValueError(f"the {name} controller flies {tasks} on {airframes} (its requirements); this env is the "
+                         f"{task!r} task on the {airframe!r} airframe. Make the env with e.g. "
+                         f"gymnasium.make(..., **policy_env_kwargs({name!r}))")
 
 
 def is_model_path(name_or_path: str | Path) -> bool:
     """Whether the argument names a saved agent (an existing path, anything ending in ``.zip`` or
     with a path separator, or the name of a shipped agent)."""
-    from .sb3_policy import shipped_agents
+    from tailsitter.controllers.sb3_policy import shipped_agents
 
     text = str(name_or_path)
     return text.endswith(".zip") or Path(text).exists() or "/" in text or text in shipped_agents()
@@ -108,7 +151,7 @@ def is_model_path(name_or_path: str | Path) -> bool:
 
 def policy_names() -> list[str]:
     """Every name :func:`make_policy` accepts without a path: baselines, random, shipped agents."""
-    from .sb3_policy import shipped_agents
+    from tailsitter.controllers.sb3_policy import shipped_agents
 
     return [*POLICY_NAMES, *shipped_agents()]
 
@@ -116,19 +159,29 @@ def policy_names() -> list[str]:
 def make_policy(name_or_path: str | Path, env, **kwargs: Any) -> Policy:
     """The policy called ``name_or_path`` (see the module table), built for ``env``.
 
-    Raises ``ValueError`` for an unknown name, and
+    Args:
+        name_or_path: a name of :data:`POLICY_NAMES`, a shipped agent's name, or a saved agent.
+        env: the env it flies (its observation layout, airframe, control period [s]).
+        kwargs: ``seed`` for ``random``; a baseline's config fields (e.g. ``altitude_gain`` [1/s]
+            for ``pucci``); nothing for an agent.
+
+    Raises ``ValueError`` for an unknown name or a baseline on an env outside its requirements, and
     :class:`~tailsitter.controllers.sb3_policy.AgentLoadError` (a ``ValueError``) naming the file
     of an agent that cannot be loaded or was trained for another env.
     """
     if not isinstance(name_or_path, (str, Path)):
-        raise ValueError(f"policy must be a name {POLICY_NAMES} or a model path, got {name_or_path!r}")
+        raise TypeError(f"policy must be a name {POLICY_NAMES} or a model path, got {name_or_path!r}")
     key = str(name_or_path)
-    if key in _FACTORIES:
-        return _FACTORIES[key](env, **kwargs)
+    if key == "random":
+        return RandomPolicy(env.action_space, **kwargs)
+    if key in _BASELINES:
+        cls = baseline_class(key)
+        check_fits(key, cls.requirements, env)
+        return cls.from_env(env, **kwargs)
     if is_model_path(key):
         if kwargs:
             raise ValueError(f"a saved model takes no keyword arguments, got {sorted(kwargs)}")
-        from .sb3_policy import load_sb3_policy
+        from tailsitter.controllers.sb3_policy import load_sb3_policy
 
         return load_sb3_policy(key, env)
     raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or a saved agent's folder or model.zip")

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tailsitter.envs.frames import pitch_to_pucci, world_to_pucci, wrap_angle, wrap_angle_array
 from tailsitter.envs.physics.aero import BlendedNacaModel, CoefficientModel, FlatPlateModel, SmallAngleModel
-from tailsitter.envs.frames import pitch_to_pucci, world_to_pucci
 
 S = np.array([[0.0, -1.0], [1.0, 0.0]])
 """Pucci's unitary skew-symmetric matrix S = R(π/2)."""
@@ -34,10 +34,6 @@ def rotation(theta_p: float) -> np.ndarray:
     """R(θ_p): its columns are the coordinates of the body axes i, j in (i0, j0)."""
     c, s = math.cos(theta_p), math.sin(theta_p)
     return np.array([[c, -s], [s, c]])
-
-
-def _wrap(a):
-    return np.mod(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
 
 
 # --- coefficients and their first two derivatives ------------------------------------------------
@@ -105,7 +101,7 @@ def _blend(small, large, sig):
 
 def coefficient_jet(model: CoefficientModel, alpha) -> CoefficientJet:
     """c_L, c_D and two derivatives at α [rad]; analytic for (17), (19), (22), numerical otherwise."""
-    a = _wrap(alpha)
+    a = wrap_angle_array(alpha)
     if isinstance(model, FlatPlateModel):
         out = _flat_plate_jet(a, model.c0, model.c1)
     elif isinstance(model, SmallAngleModel):
@@ -176,7 +172,7 @@ def cbar_derivatives(alpha, model: CoefficientModel, delta: float = 0.0):
 def angle_of_attack(theta_p: float, xdot_a, delta: float = 0.0) -> float:
     """Pucci (4): ``α = θ_p - γ + π - δ``, ``γ = angle(i0, v_a)``, wrapped to [-π, π)."""
     gamma = math.atan2(xdot_a[1], xdot_a[0])
-    return float(_wrap(theta_p - gamma + math.pi - delta))
+    return wrap_angle(theta_p - gamma + math.pi - delta)
 
 
 @dataclass(frozen=True)

@@ -26,8 +26,8 @@ from tailsitter.controllers.consolini import (
     RollDynamicsManifold,
     manifold_start_state,
 )
-from tailsitter.envs.physics.airframes import get_airframe
 from tailsitter.envs.frames import pitch_to_pvtol_roll
+from tailsitter.envs.physics.airframes import get_airframe
 from tailsitter.envs.tasks.paths import PATH_NAMES, make_path
 
 START_OFFSET = -0.05
