@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tailsitter.envs.physics.airframes import Airframe
 from tailsitter.envs.frames import casau_body_to_world_velocity, world_to_casau, world_velocity_to_casau_body
+from tailsitter.envs.physics.airframes import Airframe
 from tailsitter.envs.physics.wrench import aerodynamic_wrench_at
 
 # Indices of Casau's state vector ξ.
@@ -90,7 +90,7 @@ class NominalModel:
 
     def world_derivatives(self, state, thrust: float, torque: float, wind=(0.0, 0.0)) -> np.ndarray:
         """d/dt of the project-frame state ``(x, z, theta, vx, vz, q)`` for thrust [N], torque [N·m]."""
-        x, z, theta, vx, vz, q = (float(v) for v in state)
+        _, _, theta, vx, vz, q = (float(v) for v in state)
         fx, fz, moment = self.aero_wrench(theta, vx, vz, q, wind)
         t_eff = thrust * self.thrust_efficiency
         m = self.mass

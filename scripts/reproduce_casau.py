@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tailsitter.controllers.casau import CasauController, MODES
+from tailsitter.controllers.casau import MODES, CasauController
 from tailsitter.controllers.casau_model import NominalModel, world_to_casau_state
 from tailsitter.controllers.lqr import level_trim
 from tailsitter.envs.physics.airframes import CASAU, Airframe
@@ -26,44 +26,68 @@ from tailsitter.envs.physics.airframes import CASAU, Airframe
 PAPER_LEVEL_TRIM = {"u": 13.4, "w": 2.4, "theta_deg": 10.0}
 """Casau VII-A level equilibrium (u ≈ 13.4 m/s, w ≈ 2.4 m/s, θ ≈ 10°)."""
 
-TORQUE_MAX = 4.0
-"""Elevator moment bound [N·m] the runs need: with the preset's 2 N·m, run 1 locks into a
-tail-first dive (the stabiliser's passive moment at > 15 m/s exceeds 2 N·m) and leaves the
-40 m/s envelope; the unbounded law peaks at about 3.3 N·m."""
+TORQUE_MAX = CASAU.torque_max
+"""Elevator-moment bound of the runs [N·m]: the ``casau`` preset's 4 N·m (ours: the paper assumes
+full authority). Measured margins (RK4 5 ms, 20 ms control, Casau's sensor noise, seed 0):
+with 2 N·m run 1 locks into a tail-first dive (the stabiliser's passive moment at > 15 m/s
+exceeds 2 N·m) and leaves the 40 m/s envelope, the unbounded law peaks at 3.16 N·m; run 2's
+gust 1 s into the transition peaks at 2.26 N·m, but with the gust 2, 2.5, 3 or 4 s in the recovery
+leaves the envelope at 4 N·m: 3 s in (recovery from 11.2 m/s, the stabiliser's nose-down moment
+up to 6.1 N·m) it fails at 4.25 N·m and works from 4.5 N·m, its dive then peaking at 39.0 m/s
+of the 40 allowed (37.8 at 5 N·m, 36.0 at 8, 35.9 at 16); 2 s in works at 4.5 N·m, 4 s in at
+5 N·m. With the X -> R guard off, the transition law alone rides out the 2 and 3 s gusts at
+4 N·m (‖ξ - ξ*‖ up to 7.6 and 11.9) and reaches level flight."""
 
 GUST_DELAY = 1.0
-"""Gust start after the transition starts [s] (our choice; the paper says 'during the transition')."""
+"""Gust start after the transition starts [s] (our choice; the paper says 'during the transition').
+
+Margin of the X -> R guard (measured as above, with the guard off): the 10 m/s gust pushes
+‖ξ - ξ*‖ to 2.35 against ε = 2 (0.71 without the gust); the peak grows about 0.31 per m/s of
+gust and crosses ε near 9 m/s (2.01 at 9 m/s, 1.70 at 8 m/s). A gust 0.5 s in, while the nose is
+still up, gives 0.77 and no recovery."""
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One scenario: env id, initial state, duration [s], gust start [s] or None."""
+    """One scenario: env id, initial state, duration [s], gust start [s] or None, gust amplitude [m/s] (upwards)."""
 
     name: str
     env_id: str
     initial_state: dict
     duration: float
     gust_start: float | None = None
+    gust_amplitude: float = 10.0
 
 
 def casau_airframe(torque_max: float = TORQUE_MAX) -> Airframe:
-    """The ``casau`` preset with the elevator-moment bound the runs need."""
-    return CASAU.with_changes(torque_max=max(CASAU.torque_max, torque_max))
+    """The ``casau`` preset with the elevator-moment bound ``torque_max`` [N·m] (the plant's, which
+    the controller reads: ``CasauController.torque_bound``)."""
+    if not (math.isfinite(torque_max) and torque_max > 0):
+        raise ValueError(f"torque_max must be a positive number of N·m, got {torque_max}")
+    return CASAU if torque_max == CASAU.torque_max else CASAU.with_changes(torque_max=torque_max)
 
 
-def run_specs(hover_dwell: float = 2.0, altitude: float = 100.0, duration: float = 45.0) -> dict[int, RunSpec]:
-    """Runs 1 and 2. In run 2 the transition starts after ``hover_dwell`` [s] of settled hover."""
+def run_specs(hover_dwell: float = 2.0, altitude: float = 100.0, duration: float = 45.0,
+              gust_delay: float = GUST_DELAY, gust_amplitude: float = 10.0) -> dict[int, RunSpec]:
+    """Runs 1 and 2 at ``altitude`` [m] for ``duration`` [s]. In run 2 the transition starts after
+    ``hover_dwell`` [s] of settled hover and the gust of ``gust_amplitude`` [m/s] ``gust_delay`` [s] later."""
     hover = {"x": 0.0, "z": altitude, "theta": math.pi / 2, "vx": 0.0, "vz": 0.0, "q": 0.0}
     upside_down = {**hover, "theta": -3 * math.pi / 4}
     return {
         1: RunSpec("run 1: recovery from θ0 = -3π/4", "TailSitter/Recovery-v0", upside_down, duration),
         2: RunSpec("run 2: gust during the transition", "TailSitter/Transition-v0", hover, duration,
-                   gust_start=hover_dwell + 0.02 + GUST_DELAY),
+                   gust_start=hover_dwell + 0.02 + gust_delay, gust_amplitude=gust_amplitude),
     }
 
 
-def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noise="casau") -> dict:
-    """Fly one run with :class:`CasauController`; returns arrays by name plus the mode history."""
+def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noise="casau", **overrides) -> dict:
+    """Fly one run with :class:`CasauController`; returns arrays by name plus the mode history.
+
+    Args:
+        spec: the scenario; seed: the env's seed (sensor noise); torque_max: the airframe's
+            elevator-moment bound [N·m]; sensor_noise: the env's ``sensor_noise``.
+        overrides: :class:`~tailsitter.controllers.casau.CasauConfig` fields (e.g. ``guards``).
+    """
     import gymnasium as gym
 
     import tailsitter  # noqa: F401  (registers the ids)
@@ -71,16 +95,19 @@ def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noi
 
     wind = None
     if spec.gust_start is not None:
-        wind = OneCosineGust(amplitude=10.0, direction=(0.0, 1.0), start=spec.gust_start, duration=1.0)
+        wind = OneCosineGust(amplitude=spec.gust_amplitude, direction=(0.0, 1.0), start=spec.gust_start, duration=1.0)
     kwargs = {"altitude": spec.initial_state["z"], "duration": spec.duration}
     env = gym.make(spec.env_id, airframe=casau_airframe(torque_max), sensor_noise=sensor_noise, wind=wind, **kwargs)
     try:
-        policy = CasauController.from_env(env, target="level")  # both runs end in level flight
+        # both runs end in level flight, holding the altitude where it was entered (the paper's
+        # regulators; the Transition task's altitude loop, ours, is off in these reproductions)
+        policy = CasauController.from_env(env, **{"target": "level", "altitude_error_limit": None, **overrides})
         obs, info = env.reset(seed=seed, options={"state": spec.initial_state})
-        rows, modes, refs = [], [], []
+        rows, modes, refs, errors = [], [], [], []
         start = True
         while True:
             s = env.unwrapped.state
+            in_transition = policy.mode == "transition" and not start  # the guard is checked in this step
             action, _ = policy.predict(obs, episode_start=start)
             start = False
             xi = world_to_casau_state(s["x"], s["z"], s["theta"], s["vx"], s["vz"], s["q"])
@@ -90,6 +117,7 @@ def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noi
             rows.append((info["time"] - env.unwrapped.dt, s["x"], s["z"], xi[0], xi[1], s["q"], s["theta"],
                          info["thrust"], info["torque"], info["wind"][1]))
             modes.append(policy.mode)
+            errors.append(policy.last_tracking_error if in_transition else np.nan)
             if terminated or truncated:
                 break
         data = np.array(rows)
@@ -97,6 +125,9 @@ def run(spec: RunSpec, seed: int = 0, torque_max: float = TORQUE_MAX, sensor_noi
         out = {n: data[:, i] for i, n in enumerate(names)}
         out["mode"] = np.array(modes)
         out["reference"] = np.array(refs, dtype=float)
+        out["tracking_error"] = np.array(errors)  # ‖ξ - ξ*(t)‖ (SI) the X -> R guard saw, NaN outside transition
+        out["crashed"] = bool(info["crashed"])
+        out["out_of_envelope"] = bool(info["out_of_envelope"])
         out["mode_history"] = list(policy.mode_history)
         out["terminated"] = bool(terminated)
         out["level_trim"] = policy.level_trim
@@ -204,6 +235,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--duration", type=cli.positive_float, default=45.0, help="length of each run [s]")
     parser.add_argument("--torque-max", type=cli.positive_float, default=TORQUE_MAX, help="elevator moment bound [N·m]")
     parser.add_argument("--runs", type=int, nargs="+", default=[1, 2], choices=[1, 2], help="which of Casau's runs")
+    parser.add_argument("--gust-delay", type=cli.non_negative_float, default=GUST_DELAY,
+                        help="run 2: gust start after the transition starts [s]")
     return parser
 
 
@@ -222,7 +255,7 @@ def main(argv=None) -> int:
         1: ["recovery", "hover", "transition", "level"],
         2: ["hover", "transition", "recovery", "hover", "transition", "level"],
     }
-    specs = run_specs(duration=args.duration)
+    specs = run_specs(duration=args.duration, gust_delay=args.gust_delay)
     for k in args.runs:
         result = run(specs[k], seed=args.seed, torque_max=args.torque_max)
         path = args.out / f"casau_run{k}.png"
@@ -237,7 +270,10 @@ def main(argv=None) -> int:
         print(f"  time to level [s]:   {'never' if tl is None else f'{tl:.2f}'} (paper: not stated)")
         print(f"  final: vx = {fs['vx']:.2f} m/s, vz = {fs['vz']:.2f} m/s, θ = {math.degrees(fs['theta']):.2f}°, "
               f"terminated early: {result['terminated']}")
-        print(f"  max |τ| = {np.max(np.abs(result['torque'])):.2f} N·m, max T = {np.max(result['thrust']):.1f} N")
+        print(f"  max |τ| = {np.max(np.abs(result['torque'])):.2f} N·m (bound {args.torque_max:g}), "
+              f"max T = {np.max(result['thrust']):.1f} N, left the envelope: {result['out_of_envelope']}")
+        if np.any(np.isfinite(result["tracking_error"])):
+            print(f"  max ‖ξ - ξ*‖ in transition: {np.nanmax(result['tracking_error']):.3f} (ε = 2; recovery above)")
         print(f"  wrote {path}")
     return 0
 
