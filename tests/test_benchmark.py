@@ -176,6 +176,13 @@ def test_same_seeds_give_the_same_records_and_a_batch_of_more_aircraft_extends_i
     assert strip[4]["seed"] == 7 and strip[4] != {**strip[3], "seed": 7}
 
 
+def test_a_group_is_one_simulation_of_k_aircraft_whatever_the_machine(monkeypatch):
+    """The grouping of aircraft into MuJoCo simulations changes a crash step at 1e-15: it is pinned."""
+    monkeypatch.setattr("os.sched_getaffinity", lambda pid: set(range(8)), raising=False)
+    venv = episodes.make_group_env(Group(0, "hover", _spec("hover", "random"), Condition(), 4, 0))
+    assert (venv.unwrapped.fleet.nsim, venv.unwrapped.fleet.per) == (1, 4)
+
+
 def test_every_policy_meets_the_same_initial_states():
     """Fairness: a group's aircraft k starts as the single env seeded base + k, whatever the policy
     (its wind and noise too: the equality of whole episodes above)."""
@@ -357,12 +364,12 @@ def _fly_group_calling(monkeypatch, before_each_record):
     """``fly_group`` that calls ``before_each_record(record)`` before the CLI sees each record."""
     real = backends.fly_group
 
-    def spy(group, on_record=None, nthread=None):
+    def spy(group, on_record=None):
         def wrapped(record):
             before_each_record(record)
             on_record(record)
 
-        return real(group, wrapped, nthread)
+        return real(group, wrapped)
 
     monkeypatch.setattr(backends, "fly_group", spy)
 

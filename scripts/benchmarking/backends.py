@@ -39,14 +39,14 @@ def plan_groups(tasks, baselines=BASELINES, agents=(), episodes: int = 20, seed:
 
 
 def run_local(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | None = None) -> list[GroupResult]:
-    """Fly the groups one after the other on this machine (each a vector env of K aircraft on
-    the MuJoCo batch's threads); ``on_record`` sees each episode as it ends."""
+    """Fly the groups one after the other on this machine (each a vector env of K aircraft);
+    ``on_record`` sees each episode as it ends."""
     return [fly_group(group, on_record) for group in groups]
 
 
 def _fly_group_in_worker(group: Group) -> GroupResult:
-    """A Ray task's body: one group on one core (a Ray task is given one CPU)."""
-    return fly_group(group, nthread=1)
+    """A Ray task's body: one group, on the one CPU Ray gives it (as locally: ``FLEET_THREADS``)."""
+    return fly_group(group)
 
 
 def ray_problem(address: str | None) -> str | None:

@@ -45,6 +45,14 @@ NON_NEGATIVE_METRICS = tuple(m for m in METRICS if m != "return")
 """Metrics that cannot be negative: their intervals are clipped at 0."""
 EPISODE_FIELDS = ("task", "policy", "airframe", "units", "sweep", "value", "seed", *METRICS)
 """The columns of ``episodes.csv`` (one row per episode, written as it ends)."""
+FLEET_THREADS = 1
+"""Threads of a group's MuJoCo batch, which also fix how its K aircraft are grouped into
+simulations (:func:`tailsitter.envs.physics.fleet.fleet_layout`). In a step with ground contact
+(a crash) MuJoCo's solver result depends on that grouping to ~1e-15, so it is pinned: one
+simulation of K aircraft on every machine and backend, and the same seeds give the same tables
+to the last digit. (Measured on this 2-core machine, 20 aircraft of Hover, medians of 3
+interleaved runs beside another busy process: 1 thread / 2 threads, Casau 1.11 / 1.17 s,
+hover_ppo 0.90 / 0.92 s, the random floor 0.46 / 0.50 s: the policies, not the physics, cost.)"""
 
 
 class EpisodeMetrics(Observer):
@@ -140,18 +148,17 @@ class GroupResult:
     notes: list[str]
 
 
-def make_group_env(group: Group, nthread: int | None = None):
+def make_group_env(group: Group):
     """The vector env of ``group``: K aircraft of its task under its condition, made with what its
-    policy needs (``nthread``: threads of the MuJoCo batch; None, the usable CPUs)."""
+    policy needs, on :data:`FLEET_THREADS` threads."""
     import gymnasium as gym
 
     kwargs = condition_env_kwargs(group.task, group.condition, group.policy.env_kwargs)
     return gym.make_vec(TASK_IDS[group.task], num_envs=group.episodes, vectorization_mode="vector_entry_point",
-                        nthread=nthread, **kwargs)
+                        nthread=FLEET_THREADS, **kwargs)
 
 
-def fly_group(group: Group, on_record: Callable[[dict[str, Any]], None] | None = None,
-              nthread: int | None = None) -> GroupResult:
+def fly_group(group: Group, on_record: Callable[[dict[str, Any]], None] | None = None) -> GroupResult:
     """Fly the K episodes of ``group`` together; ``on_record(record)`` is called as each episode
     ends (the CLI appends it to ``episodes.csv``), so an interrupted group loses no ended episode.
 
@@ -172,7 +179,7 @@ def fly_group(group: Group, on_record: Callable[[dict[str, Any]], None] | None =
         if on_record is not None:
             on_record(record)
 
-    venv = make_group_env(group, nthread)
+    venv = make_group_env(group)
     try:
         batch = policy_batch(group.task, spec, venv, group.seed)
         fly_batch(venv, batch, group.seed, [EpisodeMetrics(keep)])
