@@ -34,7 +34,7 @@ class EnvRequirements:
     control_dt: float | None = None
 
     def fits(self, task: str, airframe: str) -> bool:
-        """Whether the policy flies ``task`` with ``airframe``."""
+        """Whether the policy flies ``task`` (a task name, e.g. ``"hover"``) with ``airframe`` (an airframe's name)."""
         return (not self.tasks or task in self.tasks) and (not self.airframes or airframe in self.airframes)
 
     def env_kwargs(self) -> dict[str, Any]:
@@ -80,7 +80,7 @@ class Policy(ABC):
     def reset(self) -> None:
         """Forget everything from the previous episode."""
 
-    def reset_if_episode_start(self, episode_start) -> None:
+    def reset_if_episode_start(self, episode_start: bool | np.ndarray | None) -> None:
         """``reset()`` when SB3's ``episode_start`` flag (bool or array of bools) is set."""
         if episode_start is not None and bool(np.any(episode_start)):
             self.reset()

@@ -234,11 +234,11 @@ class CasauController(Policy):
         self.target = target
 
     def hover_distance(self, xi: np.ndarray) -> float:
-        """Scaled distance of Casau's ξ to the hover trim (the hover guard balls' norm)."""
+        """Scaled distance (dimensionless) of Casau's ξ (SI) to the hover trim (the hover guard balls' norm)."""
         return self.automaton.hover_distance(xi)
 
     def level_distance(self, xi: np.ndarray) -> float:
-        """Scaled distance of Casau's ξ to the level trim (the level guard balls' norm)."""
+        """Scaled distance (dimensionless) of Casau's ξ (SI) to the level trim (the level guard balls' norm)."""
         return self.automaton.level_distance(xi)
 
     def _maneuver_time(self) -> float:

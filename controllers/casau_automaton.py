@@ -97,11 +97,11 @@ class Automaton:
         self._settled_since: float | None = None
 
     def hover_distance(self, xi: np.ndarray) -> float:
-        """Scaled distance of ξ to the hover trim (dimensionless)."""
+        """Scaled distance (dimensionless) of Casau's ξ (SI) to the hover trim."""
         return error_norm(xi, self.points.hover, self.guards.scales)
 
     def level_distance(self, xi: np.ndarray) -> float:
-        """Scaled distance of ξ to the level trim (dimensionless)."""
+        """Scaled distance (dimensionless) of Casau's ξ (SI) to the level trim."""
         return error_norm(xi, self.points.level, self.guards.scales)
 
     def _switch(self, mode: str, time: float) -> str:
@@ -119,6 +119,7 @@ class Automaton:
         jump (or the first mode), None while it flows.
 
         Args:
+            xi: Casau's ξ (u, w [m/s], q [rad/s], θ [rad], x_c, z_c [m]).
             to_level: the automaton drives to level flight (else back to hover).
             initial: the first mode (None: hover, level or recovery from the guard balls).
             tracking_error: in transition, ‖ξ - ξ*(t)‖ in SI units (the X -> R guard, ε).

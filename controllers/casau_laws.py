@@ -69,7 +69,7 @@ def transition_law(
 
 
 def recovery_targets(
-    model: NominalModel, gains: RecoveryGains, world_state, thrust_hint: float | None = None
+    model: NominalModel, gains: RecoveryGains, world_state: np.ndarray, thrust_hint: float | None = None
 ) -> tuple[float, float, float, float]:
     """(τ_u [m/s²], q* [rad/s], Θ̃ [rad], Θ* [rad]) of (26a), (26c), (26d) at a project-frame state.
 

@@ -44,8 +44,8 @@ def world_to_casau_state(x: float, z: float, theta: float, vx: float, vz: float,
     return np.array([u, w, q, theta, x_c, z_c], dtype=float)
 
 
-def casau_to_world_state(xi) -> tuple[float, float, float, float, float, float]:
-    """Casau's ξ -> project-frame ``(x, z, theta, vx, vz, q)``."""
+def casau_to_world_state(xi: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """Casau's ξ (SI, see :func:`world_to_casau_state`) -> project-frame ``(x, z [m], theta [rad], vx, vz [m/s], q [rad/s])``."""
     u, w, q, theta, x_c, z_c = (float(v) for v in xi)
     vx, vz = casau_body_to_world_velocity(u, w, theta)
     return x_c, -z_c, theta, vx, vz, q
@@ -59,14 +59,17 @@ class NominalModel:
 
     @property
     def mass(self) -> float:
+        """m [kg]."""
         return self.airframe.mass
 
     @property
     def inertia(self) -> float:
+        """I_yy [kg·m²]."""
         return self.airframe.inertia_yy
 
     @property
     def gravity(self) -> float:
+        """g [m/s²]."""
         return self.airframe.gravity
 
     @property
@@ -84,12 +87,15 @@ class NominalModel:
 
     # --- project frame -------------------------------------------------------------------
 
-    def aero_wrench(self, theta: float, vx: float, vz: float, q: float, wind=(0.0, 0.0)) -> tuple[float, float, float]:
-        """World aerodynamic force (F_x, F_z) [N] and nose-up moment [N·m] of all surfaces (no slipstream)."""
+    def aero_wrench(self, theta: float, vx: float, vz: float, q: float,
+                    wind: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float, float]:
+        """World aerodynamic force (F_x, F_z) [N] and nose-up moment [N·m] of all surfaces (no slipstream)
+        at pitch θ [rad], velocity (vx, vz) [m/s], pitch rate q [rad/s] in the wind (x, z) [m/s]."""
         return aerodynamic_wrench_at(self.airframe, theta, vx, vz, q, wind)  # slipstream: thrust_efficiency
 
-    def world_derivatives(self, state, thrust: float, torque: float, wind=(0.0, 0.0)) -> np.ndarray:
-        """d/dt of the project-frame state ``(x, z, theta, vx, vz, q)`` for thrust [N], torque [N·m]."""
+    def world_derivatives(self, state, thrust: float, torque: float, wind: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        """d/dt of the project-frame state ``(x, z [m], theta [rad], vx, vz [m/s], q [rad/s])`` for thrust [N],
+        torque [N·m] and the wind (x, z) [m/s]."""
         _, _, theta, vx, vz, q = (float(v) for v in state)
         fx, fz, moment = self.aero_wrench(theta, vx, vz, q, wind)
         t_eff = thrust * self.thrust_efficiency
@@ -100,13 +106,16 @@ class NominalModel:
 
     # --- Casau's variables ------------------------------------------------------------------
 
-    def passive_moment(self, xi) -> float:
-        """Nose-up moment of the surfaces' lift and drag [N·m] at Casau state ξ (no wind)."""
+    def passive_moment(self, xi: np.ndarray) -> float:
+        """Nose-up moment of the surfaces' lift and drag [N·m] at Casau state ξ = (u, w [m/s], q [rad/s], θ [rad], x_c, z_c [m]) (no wind)."""
         _, _, theta, vx, vz, q = casau_to_world_state(xi)
         return self.aero_wrench(theta, vx, vz, q)[2]
 
-    def casau_derivatives(self, xi, thrust: float, torque: float, wind=(0.0, 0.0)) -> np.ndarray:
+    def casau_derivatives(self, xi: np.ndarray, thrust: float, torque: float,
+                          wind: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         """ξ̇ = f(ξ, T, τ) in Casau's variables, Casau (6) with our aerodynamics.
+
+        ξ = (u, w [m/s], q [rad/s], θ [rad], x_c, z_c [m]), thrust T [N], elevator moment τ [N·m], wind (x, z) [m/s] in the project frame.
 
         u̇ = a·n - q w and ẇ = -a·b + q u follow from u = v·n, w = -v·b, ṅ = q b, ḃ = -q n.
         """
@@ -125,7 +134,8 @@ class NominalModel:
         ])
 
     def h_uw(self, u: float, w: float, q: float, theta: float) -> tuple[float, float]:
-        """Casau (8): ``h_u = u̇ - T_eff/m`` and ``h_w = ẇ`` at zero thrust [m/s²]."""
+        """Casau (8): ``h_u = u̇ - T_eff/m`` and ``h_w = ẇ`` at zero thrust [m/s²], at body velocities
+        u, w [m/s], pitch rate q [rad/s] and pitch θ [rad]."""
         d = self.casau_derivatives(np.array([u, w, q, theta, 0.0, 0.0]), 0.0, 0.0)
         return float(d[U]), float(d[W])
 
@@ -133,6 +143,6 @@ class NominalModel:
         """Thrust [N] that gives the specific thrust τ_u = T_eff/m [m/s²] along the nose."""
         return self.mass * tau_u / self.thrust_efficiency
 
-    def torque_for(self, tau_q: float, xi) -> float:
-        """Elevator moment [N·m] that gives the pitch acceleration τ_q [rad/s²] at ξ (cancels M_passive)."""
+    def torque_for(self, tau_q: float, xi: np.ndarray) -> float:
+        """Elevator moment [N·m] that gives the pitch acceleration τ_q [rad/s²] at ξ = (u, w [m/s], q [rad/s], θ [rad], x_c, z_c [m]) (cancels M_passive)."""
         return self.inertia * tau_q - self.passive_moment(xi)

@@ -100,7 +100,8 @@ class ConsoliniConfig:
 
     @classmethod
     def from_airframe(cls, airframe: str | Airframe, path: str | Path = "circle", **kwargs) -> ConsoliniConfig:
-        """μ = 1/I_yy, ε = torque_force_coupling / m, g and m from the airframe."""
+        """μ = 1/I_yy, ε = torque_force_coupling / m, g and m from the airframe (a preset's name or an
+        :class:`Airframe`); ``path`` and ``kwargs`` are the other fields."""
         a = get_airframe(airframe)
         if not a.torque_force_coupling > 0:
             raise ValueError(
@@ -112,6 +113,7 @@ class ConsoliniConfig:
 
     @property
     def mu_over_eps(self) -> float:
+        """μ/ε, the one ratio the roll dynamics (10) depend on (normalised units: 1 for ``pvtol``)."""
         return self.mu / self.eps
 
 
@@ -171,6 +173,7 @@ class ConsoliniController(Policy):
         return cls(config, env.observation_layout)
 
     def reset(self) -> None:
+        """Forget the previous episode (the projection's warm start, the diagnostics)."""
         self._s_guess = None
         self.diagnostics = ConsoliniDiagnostics()
 
@@ -178,7 +181,9 @@ class ConsoliniController(Policy):
 
     def hauser_inputs(self, x1: float, x2: float, x3: float, x4: float, x5: float, x6: float,
                       warm_start: bool = True) -> tuple[float, float]:
-        """(u1, u2) of (23) for Hauser's state (1): (x1, x3) position in the path frame, x5 roll."""
+        """(u1, u2) of (23) for Hauser's state (1): (x1, x3) position in the path frame and (x2, x4) its
+        velocity, x5 roll [rad] (0: thrust up), x6 roll rate [rad per time unit]; normalised units
+        (g = 1) for ``pvtol``, else SI. ``warm_start``: start the projection from the previous s."""
         c = self.config
         me, g = c.mu_over_eps, c.gravity
         proj = self.path.project(x1, x3, self._s_guess if warm_start else None)
@@ -232,6 +237,7 @@ class ConsoliniController(Policy):
 
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """``[thrust m u1, torque u2]`` (the airframe's units: normalised for ``pvtol``), unclipped."""
         self.reset_if_episode_start(episode_start)
         o = self.layout.decode(observation)  # ValueError on wrong shape / non-finite entries
         c = self.config

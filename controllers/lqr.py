@@ -26,7 +26,7 @@ from tailsitter.envs.frames import wrap_angle
 
 
 def numerical_jacobians(
-    f: Callable[[np.ndarray, np.ndarray], np.ndarray], x0, u0, step: float = 1e-6
+    f: Callable[[np.ndarray, np.ndarray], np.ndarray], x0: np.ndarray, u0: np.ndarray, step: float = 1e-6
 ) -> tuple[np.ndarray, np.ndarray]:
     """A = ∂f/∂x, B = ∂f/∂u at (x0, u0) by central differences with a relative ``step`` (dimensionless).
 
@@ -50,7 +50,7 @@ def numerical_jacobians(
     return a, b
 
 
-def linearize(model: NominalModel, xi0, mu0) -> tuple[np.ndarray, np.ndarray]:
+def linearize(model: NominalModel, xi0: np.ndarray, mu0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of Casau's ξ̇ = f(ξ, μ) at (ξ0, μ0): ξ0 in SI (m/s, rad/s, rad, m), μ0 = (T [N], τ [N·m]).
 
     A is 6×6, B is 6×2 (SI per second, per N and per N·m).
@@ -222,10 +222,12 @@ class LinearRegulator:
 
     @property
     def states(self) -> tuple[int, ...]:
+        """Indices into ξ of the regulated states."""
         return self.weights.states
 
     @property
     def integrated(self) -> tuple[int, ...]:
+        """Indices into ξ whose error is integrated."""
         return self.weights.integrated
 
     def command(self, xi: np.ndarray, reference: np.ndarray, integrals: np.ndarray, dt: float) -> tuple[float, float, np.ndarray]:

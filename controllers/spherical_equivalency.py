@@ -31,7 +31,7 @@ S = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
 def rotation(theta_p: float) -> np.ndarray:
-    """R(θ_p): its columns are the coordinates of the body axes i, j in (i0, j0)."""
+    """R(θ_p) for Pucci's orientation θ_p [rad]: its columns are the coordinates of the body axes i, j in (i0, j0)."""
     c, s = math.cos(theta_p), math.sin(theta_p)
     return np.array([[c, -s], [s, c]])
 
@@ -99,7 +99,7 @@ def _blend(small, large, sig):
     )
 
 
-def coefficient_jet(model: CoefficientModel, alpha) -> CoefficientJet:
+def coefficient_jet(model: CoefficientModel, alpha: float | np.ndarray) -> CoefficientJet:
     """c_L, c_D and two derivatives at α [rad]; analytic for (17), (19), (22), numerical otherwise."""
     a = wrap_angle_array(alpha)
     if isinstance(model, FlatPlateModel):
@@ -127,37 +127,38 @@ def coefficient_jet(model: CoefficientModel, alpha) -> CoefficientJet:
 # --- (11), (15) -------------------------------------------------------------------------------------
 
 
-def lambda_(alpha, model: CoefficientModel, delta: float = 0.0):
-    """Pucci (15): ``λ(α) = c_L'(α) cos(α+δ) + c_D'(α) sin(α+δ)`` (dimensionless)."""
+def lambda_(alpha: float | np.ndarray, model: CoefficientModel, delta: float = 0.0):
+    """Pucci (15): ``λ(α) = c_L'(α) cos(α+δ) + c_D'(α) sin(α+δ)`` (dimensionless) at α [rad] (float or
+    array), δ [rad] the zero-lift line to the thrust."""
     j = coefficient_jet(model, alpha)
     ad = np.asarray(alpha, dtype=float) + delta
     return j.dcl * np.cos(ad) + j.dcd * np.sin(ad)
 
 
-def lambda_derivative(alpha, model: CoefficientModel, delta: float = 0.0):
-    """dλ/dα [1/rad] of (15)."""
+def lambda_derivative(alpha: float | np.ndarray, model: CoefficientModel, delta: float = 0.0):
+    """dλ/dα [1/rad] of (15) at α [rad], δ [rad]."""
     j = coefficient_jet(model, alpha)
     ad = np.asarray(alpha, dtype=float) + delta
     c, s = np.cos(ad), np.sin(ad)
     return j.d2cl * c - j.dcl * s + j.d2cd * s + j.dcd * c
 
 
-def cbar_lift(alpha, model: CoefficientModel, delta: float = 0.0, lam=None):
-    """Pucci (11a): ``c̄_L = c_L - λ sin(α+δ)``; λ from (15) unless given."""
+def cbar_lift(alpha: float | np.ndarray, model: CoefficientModel, delta: float = 0.0, lam=None):
+    """Pucci (11a): ``c̄_L = c_L - λ sin(α+δ)`` (dimensionless) at α, δ [rad]; λ from (15) unless given."""
     lam = lambda_(alpha, model, delta) if lam is None else lam
     cl, _ = model.coefficients_array(alpha)
     return cl - lam * np.sin(np.asarray(alpha, dtype=float) + delta)
 
 
-def cbar_drag(alpha, model: CoefficientModel, delta: float = 0.0, lam=None):
-    """Pucci (11b): ``c̄_D = c_D + λ cos(α+δ)``; λ from (15) unless given."""
+def cbar_drag(alpha: float | np.ndarray, model: CoefficientModel, delta: float = 0.0, lam=None):
+    """Pucci (11b): ``c̄_D = c_D + λ cos(α+δ)`` (dimensionless) at α, δ [rad]; λ from (15) unless given."""
     lam = lambda_(alpha, model, delta) if lam is None else lam
     _, cd = model.coefficients_array(alpha)
     return cd + lam * np.cos(np.asarray(alpha, dtype=float) + delta)
 
 
-def cbar_derivatives(alpha, model: CoefficientModel, delta: float = 0.0):
-    """(dc̄_L/dα, dc̄_D/dα) with λ from (15) (the proof of Lemma 1, (36))."""
+def cbar_derivatives(alpha: float | np.ndarray, model: CoefficientModel, delta: float = 0.0):
+    """(dc̄_L/dα, dc̄_D/dα) [1/rad] at α, δ [rad] with λ from (15) (the proof of Lemma 1, (36))."""
     j = coefficient_jet(model, alpha)
     ad = np.asarray(alpha, dtype=float) + delta
     c, s = np.cos(ad), np.sin(ad)
@@ -169,8 +170,9 @@ def cbar_derivatives(alpha, model: CoefficientModel, delta: float = 0.0):
 # --- forces in Pucci's coordinates -------------------------------------------------------------------
 
 
-def angle_of_attack(theta_p: float, xdot_a, delta: float = 0.0) -> float:
-    """Pucci (4): ``α = θ_p - γ + π - δ``, ``γ = angle(i0, v_a)``, wrapped to [-π, π)."""
+def angle_of_attack(theta_p: float, xdot_a: np.ndarray, delta: float = 0.0) -> float:
+    """Pucci (4): ``α = θ_p - γ + π - δ`` [rad], ``γ = angle(i0, v_a)``, wrapped to [-π, π), for the
+    orientation θ_p [rad], the air velocity ẋ_a [m/s] in (i0, j0) and δ [rad]."""
     gamma = math.atan2(xdot_a[1], xdot_a[0])
     return wrap_angle(theta_p - gamma + math.pi - delta)
 
@@ -220,8 +222,9 @@ class Forces:
     k: float
 
 
-def aerodynamic_force(model: PucciModel, xdot_a, theta_p: float) -> np.ndarray:
-    """Pucci (2) in inertial coordinates [N]: ``k_a |ẋ_a| [c_L S - c_D I] ẋ_a``."""
+def aerodynamic_force(model: PucciModel, xdot_a: np.ndarray, theta_p: float) -> np.ndarray:
+    """Pucci (2) in inertial coordinates [N]: ``k_a |ẋ_a| [c_L S - c_D I] ẋ_a`` for the air velocity
+    ẋ_a [m/s] in (i0, j0) and the orientation θ_p [rad]."""
     xa = np.asarray(xdot_a, dtype=float)
     speed = float(np.hypot(xa[0], xa[1]))
     if speed == 0.0:
@@ -267,12 +270,13 @@ def forces(model: PucciModel, xdot_a, theta_p: float, a_ref) -> Forces:
 
 
 def transformed_thrust(thrust: float, lam: float, k_a: float, speed: float) -> float:
-    """Pucci (14b): ``T_p = T + k_a λ |ẋ_a|²`` [N]."""
+    """Pucci (14b): ``T_p = T + k_a λ |ẋ_a|²`` [N] from the thrust T [N], λ (dimensionless), k_a [kg/m]
+    and the airspeed |ẋ_a| [m/s]."""
     return thrust + k_a * lam * speed * speed
 
 
-def mu_tau(s, tau: float):
-    """Pucci (33): ``sin(π s² / (2 τ²))`` for ``s <= τ``, 1 beyond; τ > 0 (same unit as s)."""
+def mu_tau(s: float | np.ndarray, tau: float):
+    """Pucci (33): ``sin(π s² / (2 τ²))`` for ``s <= τ``, 1 beyond; τ > 0 (same unit as s: N in (34))."""
     if not (tau > 0 and math.isfinite(tau)):
         raise ValueError(f"tau must be positive and finite, got {tau}")
     s = np.asarray(s, dtype=float)
@@ -293,5 +297,5 @@ def from_project(vx: float, vz: float, theta: float) -> tuple[np.ndarray, float]
 
 
 def vector_from_project(ax: float, az: float) -> np.ndarray:
-    """Any project world vector (x, z) -> (i0, j0) coordinates."""
+    """Any project world vector (x, z) -> (i0, j0) coordinates (same unit: m/s, m/s², N...)."""
     return np.array(world_to_pucci(ax, az), dtype=float)

@@ -326,3 +326,15 @@ def test_rejects_bad_dt_and_unstable_rate_gain(env):
     # the default 0.02 s env is too slow for the paper's gains: a clear error, not a silent failure
     with pytest.raises(ValueError, match="control period <= 0.005"):
         PucciController.from_env(gym.make("TailSitter/Transition-v0", airframe="pucci"))
+
+
+def test_requirements_give_the_4_ms_env_the_script_flies():
+    from tailsitter.scripts import reproduce_pucci
+
+    req = PucciController.requirements
+    assert req.tasks == ("transition",) and req.airframes == ("pucci",)
+    assert req.control_dt == reproduce_pucci.DEFAULT_CONTROL_DT == 0.004
+    env = gym.make("TailSitter/Transition-v0", **PucciController.env_kwargs)
+    assert env.unwrapped.dt == pytest.approx(0.004) and env.unwrapped.airframe.name == "pucci"
+    PucciController.from_env(env)  # accepted: 4 ms <= max_control_dt
+    env.close()
