@@ -233,14 +233,6 @@ class CasauController(Policy):
             raise ValueError(f"target must be 'level' or 'hover', got {target!r}")
         self.target = target
 
-    def hover_distance(self, xi: np.ndarray) -> float:
-        """Scaled distance (dimensionless) of Casau's ξ (SI) to the hover trim (the hover guard balls' norm)."""
-        return self.automaton.hover_distance(xi)
-
-    def level_distance(self, xi: np.ndarray) -> float:
-        """Scaled distance (dimensionless) of Casau's ξ (SI) to the level trim (the level guard balls' norm)."""
-        return self.automaton.level_distance(xi)
-
     def _maneuver_time(self) -> float:
         return self.time - self.automaton.entry_time
 

@@ -31,7 +31,6 @@ from tailsitter.envs.physics.wrench import aerodynamic_wrench_at
 
 # Indices of Casau's state vector ξ.
 U, W, Q, TH, XC, ZC = range(6)
-CASAU_STATE_NAMES = ("u", "w", "q", "theta", "x_c", "z_c")
 
 
 def world_to_casau_state(x: float, z: float, theta: float, vx: float, vz: float, q: float) -> np.ndarray:

@@ -278,11 +278,6 @@ class PucciController(Policy):
         self._prev_omega = None
         self._bias_filter = None
 
-    @property
-    def acceleration_bias(self) -> np.ndarray:
-        """The estimate b of the model's acceleration error [m/s²] at the last step, Pucci's (i0, j0)."""
-        return np.zeros(2) if self._bias_filter is None else self._bias_filter.bias
-
     def _law(self, xdot, theta_p, xdot_r, xddot_r):
         """(34) in Pucci's coordinates: (T, ω, forces, ṽ, |F_p|, μτ(|F_p| + F̄_p1))."""
         c = self.config
