@@ -208,6 +208,10 @@ def test_native_agent_flies_a_single_env_as_it_flew_the_vector_env(native_run):
     agent = out / "final"
     single = gym.make("TailSitter/Hover-v0")
     policy = load_sb3_policy(agent, single)
+    # the spaces of the single-env pipeline: plain SB3 loads the model on it (README's recipe)
+    pipeline = train_script.make_training_env(get_config("hover", "ppo"))
+    assert policy.model.observation_space == pipeline.observation_space
+    assert policy.model.action_space == pipeline.action_space
     vector = VecNormalize.load(str(agent / "vecnormalize.pkl"), make_native_vec_env(get_config("hover", "ppo"), 1))
     vector.training = vector.norm_reward = False
     vector.seed(21)
