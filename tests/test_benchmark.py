@@ -201,22 +201,40 @@ def test_every_policy_meets_the_same_initial_states():
 # --- who flies what -----------------------------------------------------------------------------
 
 
-def test_every_baseline_flies_only_what_it_fits_and_each_skip_is_one_line():
+FITS = {"hover": {"casau"}, "transition": {"pucci", "casau"}, "recovery": {"casau"}, "path_following": {"consolini"}}
+"""Who flies what: each baseline's declared requirements (registry.policy_requirements)."""
+
+
+def test_every_baseline_flies_only_what_it_fits():
+    from tailsitter.controllers.registry import policy_requirements
     from tailsitter.envs.env import DEFAULT_AIRFRAME
 
-    for task in policies.TASK_IDS:
-        specs, skipped = policies.select_policies(task, policies.BASELINES, ())
-        flown = {s.name for s in specs}
-        for name in policies.BASELINES:
-            req = policies.baseline_requirements(name)
-            airframe = req.env_kwargs().get("airframe", DEFAULT_AIRFRAME[task])
-            lines = [line for line in skipped if line.startswith(f"{task}: skipped {name} ")]
-            assert (name in flown) != bool(lines), (task, name, lines)  # flown, or skipped in exactly one line
-            assert len(lines) <= 1
-            if req.tasks:
-                assert (name in flown) == req.fits(task, airframe)
-        assert "random" in flown
-    assert len(skipped) == len(set(skipped))
+    for task, expected in FITS.items():
+        specs, skipped = policies.select_policies(task, policies.BASELINES, ("hover_ppo",))
+        assert {s.name for s in specs} == expected | {"random"} | ({"hover_ppo"} if task == "hover" else set())
+        for spec in specs:
+            if spec.name in policies.BASELINES:
+                assert policy_requirements(spec.name).fits(task, spec.airframe)
+        assert len(skipped) == len(policies.BASELINES) - len(expected) + (task != "hover")
+    casau = {s.label: s for s in policies.select_policies("transition", ("casau",), ())[0]}
+    assert casau["casau [casau airframe]"].airframe == "casau" != DEFAULT_AIRFRAME["transition"]
+
+
+def test_the_cli_prints_one_line_per_skipped_task_and_policy(tmp_path, monkeypatch, capsys):
+    flown = []
+    monkeypatch.setattr(backends, "fly_group", lambda group, on_record=None: flown.append(group) or
+                        episodes.GroupResult(group, [], []))
+    assert bench.main(["--tasks", *FITS, "--agents", "hover_ppo", "--episodes", "1", "--out", str(tmp_path / "b"),
+                       "--no-progress"]) == 0
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("skip: ")]
+    pairs = [(task, name) for task in FITS for name in (*policies.BASELINES, "hover_ppo")
+             if name not in FITS[task] and not (task == "hover" and name == "hover_ppo")]
+    assert len(lines) == len(pairs) == 10
+    for task, name in pairs:
+        assert sum(x.startswith(f"skip: {task}: skipped ") and f" {name} (" in x for x in lines) == 1, (task, name)
+    assert {(g.task, g.policy.name) for g in flown} == {(t, n) for t, names in FITS.items() for n in names} | {
+        (t, "random") for t in FITS} | {("hover", "hover_ppo")}
+    assert "hover: skipped pucci (it fits transition on the pucci airframe)" in lines[0]
 
 
 def test_two_agents_with_the_same_folder_name_get_different_labels(tmp_path):

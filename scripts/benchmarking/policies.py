@@ -9,7 +9,13 @@ from typing import Any
 
 from tailsitter.controllers.base import EnvRequirements, Policy
 from tailsitter.controllers.batch import PolicyBatch
-from tailsitter.controllers.registry import POLICY_NAMES, RandomPolicy, make_policy, policy_env_kwargs
+from tailsitter.controllers.registry import (
+    POLICY_NAMES,
+    RandomPolicy,
+    make_policy,
+    policy_env_kwargs,
+    policy_requirements,
+)
 from tailsitter.envs import ENV_TASKS
 from tailsitter.envs.env import DEFAULT_AIRFRAME
 
@@ -35,36 +41,6 @@ class PolicySpec:
     name: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     airframe: str = ""
-
-
-def agent_requirements(agent: str) -> tuple[EnvRequirements, dict[str, Any]]:
-    """(requirements, env kwargs) of a saved agent, from its ``meta.json``: the task it was
-    trained on, its airframe and control period [s], and the env kwargs it was trained with."""
-    from tailsitter.controllers.sb3_policy import _read_meta, agent_directory
-
-    meta = _read_meta(agent_directory(agent))
-    kwargs = dict(meta.get("env_kwargs", {}))
-    return EnvRequirements(tasks=(ENV_TASKS[meta["env_id"]],), airframes=(meta["airframe"],),
-                           control_dt=meta.get("control_dt")), kwargs
-
-
-def baseline_requirements(name: str) -> EnvRequirements:
-    """What a registry baseline needs: ``registry.policy_requirements(name)`` (until the registry
-    has it: the class's ``requirements`` if it declares any, else its ``env_kwargs`` as
-    requirements that fit every task)."""
-    import importlib
-
-    from tailsitter.controllers import registry
-
-    if hasattr(registry, "policy_requirements"):
-        return registry.policy_requirements(name)
-    module, cls = registry._CLASSES[name]
-    declared = getattr(getattr(importlib.import_module(module), cls), "requirements", EnvRequirements())
-    if declared != EnvRequirements():
-        return declared
-    kwargs = policy_env_kwargs(name)
-    airframe = kwargs.get("airframe")
-    return EnvRequirements(airframes=(airframe,) if airframe else (), control_dt=kwargs.get("control_dt"))
 
 
 def _describe(req: EnvRequirements) -> str:
@@ -98,7 +74,7 @@ def agent_labels(agents, reserved=(*BASELINES, RANDOM)) -> list[str]:
 def select_policies(task: str, baselines=BASELINES, agents=()) -> tuple[list[PolicySpec], list[str]]:
     """(the policies that fly ``task``, one line per (task, policy) skipped and why).
 
-    A baseline flies the tasks and airframes it declares (its :class:`EnvRequirements`), on its
+    A baseline flies the tasks and airframes it declares (``registry.policy_requirements``), on its
     own airframe if it names one (labelled ``name [airframe airframe]`` where that is not the
     task's default), else on the task's; an agent flies the task it was trained on; the random
     floor flies every task.
@@ -106,22 +82,16 @@ def select_policies(task: str, baselines=BASELINES, agents=()) -> tuple[list[Pol
     default = DEFAULT_AIRFRAME[task]
     specs, skipped = [], []
     for name in baselines:
-        req = baseline_requirements(name)
-        kwargs = req.env_kwargs()
+        req = policy_requirements(name)
+        kwargs = policy_env_kwargs(name)
         airframe = str(kwargs.get("airframe", default))
         if not req.fits(task, airframe):
             skipped.append(f"{task}: skipped {name} ({_describe(req)})")
             continue
-        if not req.tasks:  # no declared tasks: it fits where the registry can build it
-            try:
-                prototype(task, name, kwargs)
-            except (ValueError, TypeError, NotImplementedError, KeyError) as error:
-                skipped.append(f"{task}: skipped {name} ({type(error).__name__}: {error})")
-                continue
         label = name if airframe == default else f"{name} [{airframe} airframe]"
         specs.append(PolicySpec(label, name, kwargs, airframe))
     for agent, label in zip(agents, agent_labels(agents)):
-        req, kwargs = agent_requirements(agent)
+        req, kwargs = policy_requirements(agent), policy_env_kwargs(agent)
         airframe = str(kwargs.get("airframe", req.airframes[0]))
         if not req.fits(task, airframe):
             skipped.append(f"{task}: skipped agent {label} (trained on {TASK_IDS[req.tasks[0]]}, not this task)")
