@@ -246,8 +246,10 @@ CASAU = Airframe(
     ),
     touchdown_speed=1.5,
     envelope=FlightEnvelope(max_speed=40.0, max_altitude=1000.0, max_pitch_rate=60.0),
-    # to the level trim speed of our casau model at θ = 10° (13.2 m/s: u = 13.02, w = 2.30 m/s)
-    transition=TransitionProfile(target_speed=13.2, ramp_acceleration=3.0, duration=15.0, altitude=50.0),
+    # to the level trim speed of our casau model at θ = 10° (13.2 m/s: u = 13.02, w = 2.30 m/s); 45 s:
+    # Casau's Fig. 7 manoeuvre climbs ~26 m and its level regulator glides back at ~1 m/s (level
+    # flight from t = 31 s), so no 15 s episode could end within the task's altitude tolerance
+    transition=TransitionProfile(target_speed=13.2, ramp_acceleration=3.0, duration=45.0, altitude=50.0),
     notes="The wing's aerodynamic centre is at the CoM (Casau puts the aerodynamic moment on the tail only). "
     "The pitch-torque action is the elevator moment (Casau's 'torque as input'); the stabiliser's own lift "
     "and drag at α act at x_ac,hs with their moment. Thrust up to 2.5 m g and ±4 N·m are our choices: the level trim alone needs 1.47 N·m "
