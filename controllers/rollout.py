@@ -1,4 +1,4 @@
-"""The one episode loop: policies fly a batch of aircraft (a vector env, or one env as a batch of one) while observers watch.
+"""The one episode loop: a batch of policies flies a vector env (or one env as a batch of one); observers watch.
 
 Every tool that flies episodes goes through :func:`fly_batch`: the benchmark (K aircraft of a
 native vector env, one episode each), the recorder and the video (one env, wrapped in its
@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .batch import PolicyBatch
+from tailsitter.controllers.batch import PolicyBatch
 
 END_REASONS = ("crashed", "out_of_envelope", "diverged")
 """The ``info`` flags that explain a termination, in the order they are reported."""

@@ -82,7 +82,8 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
     finally:
         env.close()
     wall = time.perf_counter() - t0
-    print(f"{ENV_ID}, airframe {airframe}, policy {policy_name}, control period {control_dt * 1e3:g} ms, seed {args.seed}")
+    print(f"{ENV_ID}, airframe {airframe}, policy {policy_name}, control period {control_dt * 1e3:g} ms, "
+          f"seed {args.seed}")
     print(f"  flight time          {summary.time:.2f} s ({summary.steps} steps), {summary.reason}")
     print(f"  success              {summary.is_success}")
     print(f"  final speed          {summary.final_speed:.2f} m/s")

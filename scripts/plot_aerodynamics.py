@@ -20,6 +20,7 @@ import numpy as np
 
 from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel
 
+
 def shipped_data_dir() -> Path:
     """The folder of the airfoil tables shipped with the package (``tailsitter/assets/airfoils``)."""
     import importlib.resources

@@ -1,15 +1,15 @@
-"""The shipped Sheldahl–Klimas NACA 00xx tables (package data) and the fit of Pucci's NACA 0021 model (22) to them at Re = 160e3."""
+"""The shipped Sheldahl–Klimas NACA 00xx tables (package data) and Pucci's NACA 0021 model (22) fit at Re 160e3."""
 
 from __future__ import annotations
 
 import csv
 import importlib.resources
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 
 from tailsitter.envs.physics.aero import NACA0021_RE160K
 from tailsitter.scripts import plot_aerodynamics

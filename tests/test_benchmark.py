@@ -1,4 +1,4 @@
-"""tailsitter-benchmark: outputs, batched episodes equal to single-env ones, fair and reproducible seeds, who flies what, statistics at any K."""
+"""tailsitter-benchmark: outputs, batched = one env at a time, fair seeds, who flies what, statistics at any K."""
 
 from __future__ import annotations
 

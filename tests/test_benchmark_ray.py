@@ -1,4 +1,4 @@
-"""tailsitter-benchmark --backend ray: a real local Ray (started and stopped by the run) gives the table the local backend gives; its arguments are checked before anything flies."""
+"""tailsitter-benchmark --backend ray: a real local Ray gives the local backend's table; its arguments are checked."""
 
 from __future__ import annotations
 

@@ -16,10 +16,10 @@ import pytest
 import tailsitter  # noqa: F401
 from tailsitter.envs import ENV_ALIASES, ENV_IDS, resolve_env_id
 from tailsitter.scripts import benchmark as bench
-from tailsitter.scripts.benchmarking import backends as bench_backends
 from tailsitter.scripts import demo as demo_script
 from tailsitter.scripts import record as record_script
 from tailsitter.scripts import reproduce_casau, reproduce_consolini, reproduce_papers, reproduce_pucci
+from tailsitter.scripts.benchmarking import backends as bench_backends
 
 train_script = pytest.importorskip("tailsitter.scripts.train")
 

@@ -1,8 +1,9 @@
-"""Where the benchmark's groups fly: ``local`` (this machine, one group after the other, each a batch of K aircraft) or ``ray`` (each group a Ray task, on a cluster or a local Ray started here).
+"""Where the benchmark flies: ``local`` (one group after the other here) or ``ray`` (a Ray task per group).
 
-Both run the same :func:`~.episodes.fly_group` on the same :class:`~.episodes.Group` s and
-return the records in the groups' order (episodes by seed), so the same seeds give the same
-tables on either backend (timing metrics aside: they are wall clock).
+A group is K episodes of one (task, policy, sweep point), flown as a batch of K aircraft. Both
+backends run the same :func:`~tailsitter.scripts.benchmarking.episodes.fly_group` on the same
+groups and return the records in the groups' order (episodes by seed), so the same seeds give the
+same tables on either (to the last digit; the wall-clock compute times aside).
 """
 
 from __future__ import annotations
@@ -12,9 +13,9 @@ import socket
 from collections.abc import Callable
 from typing import Any
 
-from .conditions import Condition, sweep_conditions
-from .episodes import Group, GroupResult, fly_group
-from .policies import BASELINES, TASK_IDS, select_policies
+from tailsitter.scripts.benchmarking.conditions import Condition, sweep_conditions
+from tailsitter.scripts.benchmarking.episodes import Group, GroupResult, fly_group
+from tailsitter.scripts.benchmarking.policies import BASELINES, TASK_IDS, select_policies
 
 BACKENDS = ("local", "ray")
 

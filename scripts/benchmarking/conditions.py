@@ -1,4 +1,4 @@
-"""Flight conditions of the benchmark: the nominal one and the points of the robustness sweeps (gust, mass, aerodynamics, sensor noise), as env keyword arguments."""
+"""Benchmark conditions: nominal and the sweep points (gust, mass, aerodynamics, noise) as env arguments."""
 
 from __future__ import annotations
 
@@ -72,7 +72,8 @@ def sweep_conditions(sweep: str, gust_direction: tuple[float, float] = (0.0, 1.0
     return out
 
 
-def condition_env_kwargs(task: str, condition: Condition, policy_env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+def condition_env_kwargs(task: str, condition: Condition,
+                         policy_env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """The env keyword arguments of ``task`` flown under ``condition`` by a policy that needs
     ``policy_env_kwargs`` (its airframe, control period...).
 

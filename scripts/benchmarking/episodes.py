@@ -1,4 +1,4 @@
-"""One group of the benchmark: K episodes of one (task, policy, condition) flown as one vector env of K aircraft, and the flight-control metrics of each episode.
+"""One group of the benchmark: K episodes of a (task, policy, condition) as one vector env of K aircraft; metrics.
 
 Fairness: aircraft ``i`` of every group is sub-env ``i`` reset with ``seed = base_seed + i``; it
 flies exactly as ``gymnasium.make(id)`` reset with that seed (initial state, wind, sensor noise:
@@ -29,9 +29,8 @@ import numpy as np
 from tailsitter.controllers.rollout import Observer, control_dt, fly_batch, true_states
 from tailsitter.envs.physics.airframes import get_airframe
 from tailsitter.scripts import cli
-
-from .conditions import Condition, condition_env_kwargs
-from .policies import TASK_IDS, PolicySpec, policy_batch
+from tailsitter.scripts.benchmarking.conditions import Condition, condition_env_kwargs
+from tailsitter.scripts.benchmarking.policies import TASK_IDS, PolicySpec, policy_batch
 
 METRICS = (
     "success", "failure", "crashed", "time_to_success", "altitude_lost", "tracking_rms", "tracking_max",

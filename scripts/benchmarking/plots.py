@@ -1,4 +1,4 @@
-"""The benchmark's plots (matplotlib): bar charts of each task's nominal metrics with 95 % intervals, and success, tracking and altitude lost against each sweep's parameter."""
+"""The benchmark's plots (matplotlib): nominal metrics per task with 95 % intervals; curves over each sweep."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .conditions import SWEEP_LABELS
-from .policies import TASK_IDS
-from .report import column_labels, task_units
+from tailsitter.scripts.benchmarking.conditions import SWEEP_LABELS
+from tailsitter.scripts.benchmarking.policies import TASK_IDS
+from tailsitter.scripts.benchmarking.report import column_labels, task_units
 
 
 def _pyplot():

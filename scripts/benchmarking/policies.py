@@ -1,4 +1,4 @@
-"""Who flies what in the benchmark: each policy's requirements (tasks, airframes, control period), the (task, policy) pairs it fits, unique labels, and one batch of policies per group of episodes."""
+"""Who flies what in the benchmark: requirements, fitting (task, policy) pairs, unique labels, policy batches."""
 
 from __future__ import annotations
 

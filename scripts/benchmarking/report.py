@@ -1,4 +1,4 @@
-"""The benchmark's tables: ``benchmark.md`` (a table per task, the sweeps' success rates, notes), ``summary.csv``, ``episodes.csv`` written as episodes end, and unit labels per unit system."""
+"""The benchmark's tables: ``benchmark.md``, ``summary.csv``, ``episodes.csv`` (as episodes end), unit labels."""
 
 from __future__ import annotations
 
@@ -8,10 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from tailsitter.scripts import cli
-
-from .conditions import SWEEP_LABELS
-from .episodes import EPISODE_FIELDS
-from .policies import TASK_IDS
+from tailsitter.scripts.benchmarking.conditions import SWEEP_LABELS
+from tailsitter.scripts.benchmarking.episodes import EPISODE_FIELDS
+from tailsitter.scripts.benchmarking.policies import TASK_IDS
 
 TABLE_COLUMNS = (
     # (metric, header, unit kind (cli.UNIT_LABELS) or a fixed unit, format)
@@ -82,7 +81,8 @@ def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int)
         "clipped at 0 for metrics that cannot be negative. "
         "Tracking error is the task's `info['tracking_error']`: "
         + ", ".join(f"{k}: {v[0]}" for k, v in TRACKING.items()) + ". Compute time is wall clock on a shared "
-        "machine, per action (a batched predict's time divided by the aircraft it served). Units: SI; the `pvtol` airframe is Hauser's normalised PVTOL (m = 1, I = 1, g = 1, "
+        "machine, per action (a batched predict's time divided by the aircraft it served). "
+        "Units: SI; the `pvtol` airframe is Hauser's normalised PVTOL (m = 1, I = 1, g = 1, "
         "dimensionless time), its quantities are in normalised units (norm.).",
         "",
     ]

@@ -1,4 +1,4 @@
-"""Statistics of the benchmark over episodes: Wilson intervals for rates (scipy), Student-t intervals for means, clipped at 0 where a metric cannot be negative; undefined metrics stay missing."""
+"""Benchmark statistics: Wilson intervals (scipy) for rates, Student-t for means, clipped at 0; missing stays so."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .episodes import METRICS, NON_NEGATIVE_METRICS, RATE_METRICS
+from tailsitter.scripts.benchmarking.episodes import METRICS, NON_NEGATIVE_METRICS, RATE_METRICS
 
 
 def wilson_interval(successes: int, n: int) -> tuple[float, float]:
