@@ -73,18 +73,15 @@ def ray_problem(address: str | None) -> str | None:
 
 
 def start_ray(address: str | None) -> bool:
-    """Join the Ray cluster at ``address`` or, without one, start a local Ray on this machine's
-    loopback (no dashboard); True if this call started or joined it (:func:`stop_ray` then
+    """Join the Ray cluster at ``address`` or, without one, start a local Ray on this machine (a
+    single node, no dashboard; Ray joins instead the cluster that ``RAY_ADDRESS`` or a running
+    ``ray start`` names); True if this call started or joined it (:func:`stop_ray` then ends or
     leaves it)."""
     import ray
 
     if ray.is_initialized():
         return False
-    quiet = {"include_dashboard": False, "log_to_driver": False, "logging_level": logging.WARNING}
-    if address is None:
-        ray.init(_node_ip_address="127.0.0.1", **quiet)
-    else:
-        ray.init(address=address, **quiet)
+    ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
     return True
 
 
