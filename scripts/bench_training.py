@@ -29,7 +29,6 @@ import sys
 import time
 from typing import Any
 
-
 import tailsitter  # noqa: F401  (registers the env ids)
 from tailsitter.scripts import cli
 from tailsitter.scripts.cli import HelpFormatter
@@ -147,8 +146,9 @@ def measure(env: str, kind: str, n_envs: int, timesteps: int, seed: int = 0, pro
 
 def format_table(records: list[dict[str, Any]]) -> str:
     """A Markdown table: steps/s and the split of the wall time (µs per env step and share)."""
-    lines = ["| setup | n_steps/worker | env steps | wall s | CPU s | env steps/s | env | VecNormalize | "
-             "rollout rest (policy, buffer) | update |", "|---|---|---|---|---|---|---|---|---|---|"]
+    header = ("| setup | n_steps/worker | env steps | wall s | CPU s | env steps/s | env | VecNormalize | "
+              "rollout rest (policy, buffer) | update |")
+    lines = [header, "|---|---|---|---|---|---|---|---|---|---|"]
     for r in records:
         cells = []
         for key in ("env", "vecnormalize", "rollout_rest", "update"):

@@ -72,7 +72,7 @@ class TrainConfig:
             if not getattr(self, name) >= 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
 
-    def with_changes(self, **changes: Any) -> "TrainConfig":
+    def with_changes(self, **changes: Any) -> TrainConfig:
         return replace(self, **changes)
 
     @property
@@ -81,7 +81,7 @@ class TrainConfig:
         n_steps = self.hyperparams.get("n_steps")
         return None if n_steps is None else int(n_steps) * self.n_envs
 
-    def with_n_envs(self, n_envs: int, n_steps: int | None = None) -> "TrainConfig":
+    def with_n_envs(self, n_envs: int, n_steps: int | None = None) -> TrainConfig:
         """This config on ``n_envs`` workers. PPO: ``n_steps`` per worker as given, or (``None``) the
         smallest that keeps at least this config's steps per update, ``ceil(n_steps * n_envs /
         new n_envs)`` (1024 x 2 -> 32 x 64). ``n_steps`` is refused for off-policy algorithms."""
@@ -101,41 +101,41 @@ class TrainConfig:
 
 # --- shared defaults -------------------------------------------------------------------------
 
-_PPO = dict(
-    learning_rate=3e-4,
-    n_steps=1024,  # per worker: 2048 steps per update with 2 workers
-    batch_size=256,
-    n_epochs=10,
-    gamma=0.99,
-    gae_lambda=0.95,
-    clip_range=0.2,
-    ent_coef=0.0,
-    max_grad_norm=0.5,
-    policy_kwargs=dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-0.5),
-)
+_PPO = {
+    "learning_rate": 3e-4,
+    "n_steps": 1024,  # per worker: 2048 steps per update with 2 workers
+    "batch_size": 256,
+    "n_epochs": 10,
+    "gamma": 0.99,
+    "gae_lambda": 0.95,
+    "clip_range": 0.2,
+    "ent_coef": 0.0,
+    "max_grad_norm": 0.5,
+    "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "log_std_init": -0.5},
+}
 
-_SAC = dict(
-    learning_rate=3e-4,
-    buffer_size=300_000,
-    learning_starts=5_000,
-    batch_size=256,
-    tau=0.005,
-    gamma=0.99,
-    train_freq=1,
-    gradient_steps=1,
-    policy_kwargs=dict(net_arch=[128, 128]),
-)
+_SAC = {
+    "learning_rate": 3e-4,
+    "buffer_size": 300_000,
+    "learning_starts": 5_000,
+    "batch_size": 256,
+    "tau": 0.005,
+    "gamma": 0.99,
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "policy_kwargs": {"net_arch": [128, 128]},
+}
 
-_TD3 = dict(
-    learning_rate=1e-3,
-    buffer_size=300_000,
-    learning_starts=5_000,
-    batch_size=256,
-    gamma=0.99,
-    train_freq=1,
-    gradient_steps=1,
-    policy_kwargs=dict(net_arch=[128, 128]),
-)
+_TD3 = {
+    "learning_rate": 1e-3,
+    "buffer_size": 300_000,
+    "learning_starts": 5_000,
+    "batch_size": 256,
+    "gamma": 0.99,
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "policy_kwargs": {"net_arch": [128, 128]},
+}
 
 _POSITION = ("x", "z")
 

@@ -15,19 +15,19 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from gymnasium.wrappers.vector import DictInfoToList  # noqa: E402
-from stable_baselines3.common.monitor import Monitor  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize  # noqa: E402
+from gymnasium.wrappers.vector import DictInfoToList
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
-import tailsitter  # noqa: F401,E402
-from tailsitter.controllers.sb3_vec_env import (  # noqa: E402
+import tailsitter  # noqa: F401
+from tailsitter.controllers.sb3_vec_env import (
     KeepObservationEntries,
     RescaleVectorAction,
     SB3VecEnv,
     info_to_list,
 )
-from tailsitter.scripts.rl_configs import get_config  # noqa: E402
-from tailsitter.scripts.train_envs import make_native_vec_env, make_training_env  # noqa: E402
+from tailsitter.scripts.rl_configs import get_config
+from tailsitter.scripts.train_envs import make_native_vec_env, make_training_env
 
 ID = "TailSitter/Hover-v0"
 SHORT = {"duration": 1.0, "altitude": 2.0}  # 50-step episodes, 2 m up: time limits and crashes soon
@@ -212,7 +212,7 @@ def test_vec_normalize_on_top_matches_dummy_vec_env():
     np.testing.assert_allclose(first[0], first[1], atol=1e-9)
     ends = 0
     for k, actions in enumerate(random_actions(n, steps, seed=4)):
-        (obs, rew, done, infos), (obs_r, rew_r, done_r, infos_r) = (s.step(actions) for s in stacks)
+        (obs, rew, _, infos), (obs_r, rew_r, done_r, infos_r) = (s.step(actions) for s in stacks)
         np.testing.assert_allclose(obs, obs_r, atol=1e-7, err_msg=f"normalised obs, step {k}")
         np.testing.assert_allclose(rew, rew_r, atol=1e-5)
         for i in np.flatnonzero(done_r):  # VecNormalize normalises the terminal observation too

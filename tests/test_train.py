@@ -11,10 +11,10 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-import tailsitter  # noqa: F401,E402
-from tailsitter.controllers.sb3_policy import load_sb3_policy  # noqa: E402
-from tailsitter.scripts import train as train_script  # noqa: E402
-from tailsitter.scripts.rl_configs import CONFIGS, get_config  # noqa: E402
+import tailsitter  # noqa: F401
+from tailsitter.controllers.sb3_policy import load_sb3_policy
+from tailsitter.scripts import train as train_script
+from tailsitter.scripts.rl_configs import CONFIGS, get_config
 
 
 @pytest.fixture(scope="module")
@@ -146,7 +146,7 @@ def test_agent_keeps_its_trained_action_bounds_in_a_stronger_airframe(hover_run)
 
 
 def test_meta_records_task_and_control_period(hover_run):
-    out, record = hover_run
+    _, record = hover_run
     assert record["task"] == "hover" and record["control_dt"] == pytest.approx(0.02)
     assert record["airframe"] == "casau"
 
@@ -204,7 +204,7 @@ def test_native_agent_flies_a_single_env_as_it_flew_the_vector_env(native_run):
 
     from tailsitter.scripts.train_envs import make_native_vec_env
 
-    out, meta = native_run
+    out, _ = native_run
     agent = out / "final"
     single = gym.make("TailSitter/Hover-v0")
     policy = load_sb3_policy(agent, single)
