@@ -10,12 +10,13 @@ them).
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
 
 from tailsitter.controllers.base import Policy
-from tailsitter.controllers.registry import make_policy
+from tailsitter.controllers.registry import RandomPolicy, make_policy
 
 
 class PolicyBatch:
@@ -33,18 +34,24 @@ class PolicyBatch:
     @classmethod
     def make(cls, name: str, venv, **kwargs: Any) -> "PolicyBatch":
         """The policy ``name`` (a baseline, ``random`` or an agent: see :func:`make_policy`) for every
-        sub-env of ``venv``, each made for ``venv.unwrapped.single``, the env one sub-env is. A
-        seeded random floor draws each sub-env's stream from ``seed + i``."""
+        sub-env of ``venv``, made for ``venv.unwrapped.single``, the env one sub-env is. A seeded
+        random floor draws sub-env i's actions as a single env's floor seeded ``seed + i`` would."""
         single = venv.unwrapped.single
-        seed = kwargs.pop("seed", None)
-        first = make_policy(name, single, **kwargs, **({"seed": seed} if name == "random" else {}))
-        if hasattr(first, "predict_batch"):  # stateless: one loaded agent serves every aircraft
-            return cls([first] * venv.num_envs)
-        policies = [first]
-        for i in range(1, venv.num_envs):
-            extra = {"seed": None if seed is None else seed + i} if name == "random" else {}
-            policies.append(make_policy(name, single, **kwargs, **extra))
-        return cls(policies)
+        if name == "random":
+            seed = kwargs.pop("seed", None)
+            return cls([RandomPolicy(copy.deepcopy(single.action_space), seed=None if seed is None else seed + i)
+                        for i in range(venv.num_envs)])
+        return cls.from_prototype(make_policy(name, single, **kwargs), venv.num_envs)
+
+    @classmethod
+    def from_prototype(cls, policy: Policy, n: int) -> "PolicyBatch":
+        """``n`` copies of ``policy`` (fresh from ``reset()``): deep copies of a stateful controller
+        (cheaper than building each: Casau's regulators take about a second), the policy itself for
+        a stateless SB3 agent."""
+        if hasattr(policy, "predict_batch"):  # stateless: one loaded agent serves every aircraft
+            return cls([policy] * n)
+        policy.reset()
+        return cls([policy] + [copy.deepcopy(policy) for _ in range(n - 1)])
 
     @property
     def modes(self) -> list[str | None]:

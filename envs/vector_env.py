@@ -97,6 +97,7 @@ class TailSitterVectorEnv(VectorEnv):
         self._window = np.zeros((n, 2, 2))  # sampled wind at t = 0 and t = dt of the episode
         self._next_wind = np.zeros((n, 2))
         self._steps = np.zeros(n, dtype=np.int64)
+        self._hover_normalised = np.full(n, single._hover_normalised)
         self._done = np.zeros(n, dtype=bool)
         self._obs = np.zeros((n, self.observation_layout.size))
         self._started = False
@@ -159,7 +160,7 @@ class TailSitterVectorEnv(VectorEnv):
                | (np.abs(states[:, 0]) > e.max_distance))
         terminated = crashed | out
         truncated = ~terminated & (self._steps >= single._max_steps)
-        u0 = (thrust - single._thrust_mid) / single._thrust_half - single._hover_normalised
+        u0 = (thrust - single._thrust_mid) / single._thrust_half - self._hover_normalised
         u1 = torque / single._torque_max
         terms = self.tasks.reward_terms(t, states, u0 * u0 + u1 * u1)
         terms["crash"] = np.where(terminated, -single.crash_penalty, 0.0)
@@ -264,7 +265,11 @@ class TailSitterVectorEnv(VectorEnv):
                 self._noise_i[i] = 0
         if self._randomized and len(ids):
             af = single.airframe
-            self.fleet.set_mass(ids, af.mass * self._drawn["mass"][ids], af.inertia_yy * self._drawn["inertia"][ids])
+            mass = af.mass * self._drawn["mass"][ids]
+            self.fleet.set_mass(ids, mass, af.inertia_yy * self._drawn["inertia"][ids])
+            # the effort term's reference: each aircraft's own hover thrust, as a single env of that airframe has
+            hover = np.minimum(mass * af.gravity, af.thrust_max)
+            self._hover_normalised[ids] = (hover - single._thrust_mid) / single._thrust_half
         if self.wind.has_sampled and len(ids):  # the turbulence of the first control step
             times = np.zeros(self.num_envs)
             self._window[ids, 0] = self.wind.sampled(times, self._start[:, :2], ids)[ids]

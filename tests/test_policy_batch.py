@@ -46,3 +46,24 @@ def test_bad_batches_are_refused():
         batch.predict(np.zeros((3, 10)))
     with pytest.raises(ValueError, match="at least one"):
         PolicyBatch([])
+
+
+def test_a_seeded_random_floor_draws_each_sub_env_as_its_single_env():
+    venv = gym.make_vec("TailSitter/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    batch = PolicyBatch.make("random", venv, seed=4)
+    singles = [make_policy("random", gym.make("TailSitter/Hover-v0"), seed=4 + i) for i in range(3)]
+    obs = np.zeros((3, venv.single_observation_space.shape[0]))
+    for _ in range(5):
+        actions, _ = batch.predict(obs)
+        for i, policy in enumerate(singles):
+            np.testing.assert_array_equal(actions[i], policy.predict(obs[i])[0])
+    assert not np.array_equal(actions[0], actions[1])
+
+
+def test_copies_of_a_stateful_controller_are_independent():
+    venv = gym.make_vec("TailSitter/Recovery-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    batch = PolicyBatch.make("casau", venv)
+    assert batch.policies[0] is not batch.policies[1]
+    obs, _ = venv.reset(seed=0)
+    batch.predict(obs, episode_start=np.ones(2, dtype=bool))
+    assert batch.modes[0] is not None

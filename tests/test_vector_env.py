@@ -178,3 +178,20 @@ def test_render_draws_the_chosen_sub_env():
     sim = venv.unwrapped.single.sim
     np.testing.assert_array_equal(np.concatenate([sim.data.qpos, sim.data.qvel]), venv.unwrapped.fleet.states()[1])
     venv.close()
+
+
+def test_a_randomised_aircraft_flies_as_a_single_env_of_that_airframe():
+    """Mass and inertia factors fixed at 1.2 and 0.9: the same flight and rewards (the effort term's
+    hover thrust included) as a single env whose airframe has that mass and inertia."""
+    from tailsitter.envs.physics.airframes import PUCCI
+
+    venv = make_vec("TailSitter/Transition-v0", 2, randomization={"mass": (1.2, 1.2), "inertia": (0.9, 0.9)})
+    single = gym.make("TailSitter/Transition-v0", airframe=PUCCI.with_changes(mass=12.0, inertia_yy=0.9))
+    obs, _ = venv.reset(seed=2)
+    o, _ = single.reset(seed=2)
+    np.testing.assert_array_equal(obs[0], o)
+    for action in _actions(PUCCI, 2, 100):
+        obs, rewards, terminated, truncated, _ = venv.step(action)
+        o, r, te, tr, _ = single.step(action[0])
+        np.testing.assert_allclose(obs[0], o, atol=1e-9)
+        assert rewards[0] == pytest.approx(r, abs=1e-9) and (terminated[0], truncated[0]) == (te, tr)
