@@ -103,14 +103,14 @@ def test_one_rk4_step_is_rk4_of_the_reference_equations_with_a_gust():
     t0 = 0.012
     sim.data.time = t0  # and the aircraft's own clock, which the plugin reads
     sim.plugin_state[Slots.LOCAL_TIME] = sim.plugin_state[Slots.STEP_START] = t0
+
+    def f(t, s):
+        wx, wz = gust.velocity(t, 0.0, 0.0)
+        return np.array(reference_rhs(CASAU, thrust, torque, (wx, wz))(t, s))
+
+    y = y0.copy()
     for _ in range(3):  # into the gust, from a time that is not a step boundary
-        y = y0.copy() if _ == 0 else y
         sim.data.qpos[:], sim.data.qvel[:] = y[:3], y[3:]
-
-        def f(t, s):
-            wx, wz = gust.velocity(t, 0.0, 0.0)
-            return np.array(reference_rhs(CASAU, thrust, torque, (wx, wz))(t, s))
-
         t = sim.data.time
         k1 = f(t, y)
         k2 = f(t + h / 2, y + h / 2 * k1)
