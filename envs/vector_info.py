@@ -6,10 +6,13 @@ import numpy as np
 
 
 def with_masks(values: dict, mask: np.ndarray) -> dict:
-    """``values`` plus a ``_key`` mask for every key (Gymnasium's vector info convention)."""
+    """``values`` plus a ``_key`` mask for every key (Gymnasium's vector info convention); each
+    mask is its own row of one array (independent memory, one allocation)."""
     out = dict(values)
-    for key in values:
-        out["_" + key] = mask.copy()
+    masks = np.empty((len(values), len(mask)), dtype=bool)
+    masks[:] = mask
+    for key, row in zip(values, masks):
+        out["_" + key] = row
     return out
 
 
@@ -18,6 +21,16 @@ def copy_info(value):
     if isinstance(value, dict):
         return {k: copy_info(v) for k, v in value.items()}
     return value.copy() if isinstance(value, np.ndarray) else value
+
+
+def restrict_masks(info: dict, rows: np.ndarray) -> dict:
+    """``info`` with every ``_key`` mask (nested too) limited to ``rows`` (same-step ``final_info``)."""
+    for key, value in info.items():
+        if isinstance(value, dict):
+            restrict_masks(value, rows)
+        elif key.startswith("_") and isinstance(value, np.ndarray) and value.dtype == bool:
+            info[key] = value & rows
+    return info
 
 
 def merge_rows(info: dict, reset_info: dict, ids: np.ndarray) -> None:

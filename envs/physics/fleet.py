@@ -31,6 +31,9 @@ from tailsitter.envs.physics.native_aero import Slots
 _MAX_VALUE = 1e10
 """|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""
 
+_WINDOW = slice(Slots.TURBULENCE_T.start, Slots.TURBULENCE_1.stop)  # t0, t1, w0 (2), w1 (2)
+assert (Slots.TURBULENCE_0.start, Slots.TURBULENCE_1.start) == (_WINDOW.start + 2, _WINDOW.start + 4)
+
 
 def fleet_layout(n: int, nthread: int) -> tuple[int, int]:
     """``(nsim, per)``: the most simulations, at most ``nthread``, that split ``n`` aircraft evenly."""
@@ -172,12 +175,9 @@ class Fleet:
         time ``t0``, ``w1`` at ``t1`` [s], linear in between."""
         ps = self._ps
         t, a, b = Slots.TURBULENCE_T.start, Slots.TURBULENCE_0.start, Slots.TURBULENCE_1.start
-        if ids is None:  # every aircraft: plain slices
-            shape = (self.nsim, self.per)
-            ps[..., t] = np.reshape(t0, shape)
-            ps[..., t + 1] = np.reshape(t1, shape)
-            ps[..., a : a + 2] = np.reshape(w0, shape + (2,))
-            ps[..., b : b + 2] = np.reshape(w1, shape + (2,))
+        if ids is None:  # every aircraft: the window's six contiguous slots (t0, t1, w0, w1) in one write
+            window = np.concatenate([t0[:, None], t1[:, None], w0, w1], axis=1)
+            ps[..., _WINDOW] = window.reshape(self.nsim, self.per, 6)
             return
         s, j = self._where(ids)
         ps[s, j, t] = t0

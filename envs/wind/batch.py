@@ -20,6 +20,8 @@ from tailsitter.envs.physics import native_aero
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.wind import DrydenTurbulence, PluginWind, WindModel
 
+_NEXT_THREE = np.arange(3)
+
 
 class DrydenBank:
     """Dryden turbulence for N aircraft with the parameters of one :class:`DrydenTurbulence`."""
@@ -70,12 +72,13 @@ class DrydenBank:
     def _advance(self, index, ids: np.ndarray) -> None:
         """One filter step of aircraft ``ids`` (``index``: the same rows, possibly as a slice)."""
         t = self.t
-        full = ids[self._i[index] == self._block]
-        for i in full:  # a new block of normals, every 1024 steps of each aircraft
-            self._noise[i] = self._rngs[i].standard_normal(self._block)
-            self._i[i] = 0
         k = self._i[index]
-        n1, n2, n3 = self._noise[ids, k], self._noise[ids, k + 1], self._noise[ids, k + 2]
+        if (k == self._block).any():  # a new block of normals, every 1024 steps of each aircraft
+            for i in ids[k == self._block]:
+                self._noise[i] = self._rngs[i].standard_normal(self._block)
+                self._i[i] = 0
+            k = self._i[index]
+        n1, n2, n3 = self._noise[ids[:, None], k[:, None] + _NEXT_THREE].T
         self._i[index] = k + 3
         xi, z1, z2 = self._xi[index], self._z1[index], self._z2[index]  # views when index is a slice:
         new_xi = t._phi_u * xi + t._gain_u * n1                             # every new value is computed
