@@ -58,6 +58,7 @@ from tailsitter.envs.checks import positive_int, real
 from tailsitter.envs.frames import wrap_angle
 from tailsitter.envs.layout import ObservationLayout
 from tailsitter.envs.physics.airframes import Airframe, FlightEnvelope, get_airframe
+from tailsitter.envs.physics.ground import GroundClearance
 from tailsitter.envs.physics.model import INTEGRATORS
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from tailsitter.envs.physics.timing import control_and_physics_steps
@@ -143,6 +144,8 @@ class TailSitterEnv(gym.Env):
         if not (math.isfinite(self.crash_penalty) and self.crash_penalty >= 0):
             raise ValueError(f"crash_penalty must be a finite number >= 0, got {crash_penalty!r}")
         self.sim = Simulator(self.airframe, self.wind, physics_dt, control_dt, integrator, turbulence)
+        self._ground = GroundClearance(self.sim.model)
+        self._ground.check_start_bounds(self.task.name, *self.task.start_bounds())
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.sim.control_dt)}
         self._render_size = (positive_int("width", width), positive_int("height", height))
@@ -153,7 +156,8 @@ class TailSitterEnv(gym.Env):
         self._renderer = None
 
         self.observation_layout = ObservationLayout.with_task(self.task.observation_names)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(self.observation_layout.size,), dtype=np.float64)
+        size = self.observation_layout.size
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         a = self.airframe
         self._action_low = np.array([a.thrust_min, -a.torque_max])
         self._action_high = np.array([a.thrust_max, a.torque_max])
@@ -220,11 +224,13 @@ class TailSitterEnv(gym.Env):
 
     def _check_start(self, state: dict[str, float]) -> None:
         values = Simulator.check_state(state)
-        x, z, _, vx, vz, q = values
+        x, z, theta, vx, vz, q = values
         if z < 0:
             raise ValueError(f"initial altitude z must be >= 0 m (the ground is z = 0), got {z!r}")
         if not self.envelope.contains(x, z, vx, vz, q):
-            raise ValueError(f"initial state {dict(zip(STATE_KEYS, values))} is outside the flight envelope {self.envelope}")
+            raise ValueError(f"initial state {dict(zip(STATE_KEYS, values))} is outside the flight envelope "
+                             f"{self.envelope}")
+        self._ground.check_start(z, theta)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         # everything is checked before anything changes: a failed reset leaves the env as it was

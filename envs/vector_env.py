@@ -34,7 +34,7 @@ from tailsitter.envs.physics.fleet import Fleet
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import STATE_KEYS
 from tailsitter.envs.randomization import Randomization, make_randomization, randomization_rng
-from tailsitter.envs.vector_info import copy_info, mark_diverged, merge_rows, with_masks
+from tailsitter.envs.vector_info import copy_info, mark_diverged, merge_rows, restrict_masks, with_masks
 from tailsitter.envs.wind.batch import FleetWind
 
 _NOISE_BLOCK = 256
@@ -73,6 +73,12 @@ class TailSitterVectorEnv(VectorEnv):
         self.randomization = make_randomization(randomization)
         self._randomized = self.randomization.active
         self._nominal = Randomization.nominal()
+        if self.randomization.start:  # the randomised starts clear of the ground too
+            z, lo, hi = single.task.start_bounds()
+            widths = self.randomization.start
+            single._ground.check_start_bounds(f"{single.task.name} with randomization.start {widths}",
+                                              z - widths.get("z", 0.0), lo - widths.get("theta", 0.0),
+                                              hi + widths.get("theta", 0.0))
         sim = single.sim
         self.fleet = Fleet(single.airframe, n, sim.physics_dt, sim.frame_skip, sim.integrator, nthread)
         self.wind = FleetWind(single.wind, n)
@@ -186,7 +192,7 @@ class TailSitterVectorEnv(VectorEnv):
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             ended = np.flatnonzero(done)
-            final_info = {k: copy_info(v) for k, v in info.items()}
+            final_info = restrict_masks(copy_info(info), done)
             info["final_obs"] = np.array([obs[i].copy() if done[i] else None for i in range(n)], dtype=object)
             info["_final_obs"] = done.copy()
             info["final_info"], info["_final_info"] = final_info, done.copy()

@@ -125,7 +125,7 @@ def test_a_start_at_an_extreme_state_is_refused_not_turned_into_inf():
 
 def test_stepping_after_termination_raises_and_never_rewards_a_crash():
     env = gym.make("TailSitter/Hover-v0", wind="calm")
-    env.reset(seed=0, options={"state": {"z": 0.5, "vz": -6.0}})
+    env.reset(seed=0, options={"state": {"z": 0.75, "vz": -8.0}})
     terminated = False
     for _ in range(50):
         _, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))

@@ -94,7 +94,7 @@ def test_spaces_seeding_and_masks():
 
 def _crash_all(venv):
     """Reset every sub-env falling fast just above the ground: the next step crashes them."""
-    return venv.reset(seed=0, options={"state": {"z": 0.6, "vz": -8.0}})
+    return venv.reset(seed=0, options={"state": {"z": 0.75, "vz": -8.0}})
 
 
 def test_next_step_autoreset():
@@ -117,6 +117,22 @@ def test_same_step_autoreset_gives_the_final_observation():
     assert all(final[1] < 1.0 for final in info["final_obs"])  # on the ground
     np.testing.assert_allclose(obs[:, 1], 20.0, atol=1.5)  # already reset
     assert info["final_info"]["crashed"].all()
+
+
+def test_same_step_final_info_masks_only_the_ended_envs():
+    venv = make_vec("TailSitter/Hover-v0", 3, wind="calm", autoreset_mode="SameStep")
+    venv.reset(seed=0)
+    venv.reset(options={"reset_mask": np.array([False, True, False]), "state": {"z": 0.75, "vz": -8.0}})
+    _, _, terminated, _, info = venv.step(np.zeros((3, 2), dtype=np.float32))
+    ended = np.array([False, True, False])
+    np.testing.assert_array_equal(terminated, ended)
+    np.testing.assert_array_equal(info["_final_obs"], ended)
+    np.testing.assert_array_equal(info["_final_info"], ended)
+    final = info["final_info"]
+    for key in ("crashed", "time", "airspeed"):
+        np.testing.assert_array_equal(final["_" + key], ended)
+    np.testing.assert_array_equal(final["reward_terms"]["_crash"], ended)
+    assert final["crashed"][1] and info["_time"].all()  # the step's own info keeps every row
 
 
 def test_disabled_autoreset_needs_a_masked_reset():

@@ -109,6 +109,13 @@ class Task(ABC):
             state[key] += float(rng.uniform(-scale, scale))
         return state
 
+    def start_bounds(self) -> tuple[float, float, float]:
+        """``(lowest z [m], lowest θ [rad], highest θ [rad])`` of the states
+        :meth:`sample_initial_state` draws (the env checks them against the ground at construction)."""
+        state, noise = self.default_state(), self.config.reset_noise
+        dz, dth = noise.get("z", 0.0), noise.get("theta", 0.0)
+        return state["z"] - dz, state["theta"] - dth, state["theta"] + dth
+
     def reset(self, state: State) -> None:
         """Called once the initial state is set. The default implementation is a no-op."""
 

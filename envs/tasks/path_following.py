@@ -117,6 +117,11 @@ class PathFollowingTask(Task):
         scale = self.config.reset_noise.get("offset", 0.0)
         return self._start_state(self.config.start_offset + float(rng.uniform(-scale, scale)))
 
+    def start_bounds(self):
+        scale = self.config.reset_noise.get("offset", 0.0)
+        offsets = self.config.start_offset + np.linspace(-scale, scale, 33)
+        return min(self._start_state(float(o))["z"] for o in offsets), HOVER_PITCH, HOVER_PITCH
+
     def reset(self, state):
         self._s_guess = None
         self._last_s = None

@@ -58,6 +58,9 @@ class RecoveryTask(Task):
         state["q"] = float(rng.uniform(-c.max_initial_rate, c.max_initial_rate))
         return state
 
+    def start_bounds(self):
+        return self.config.altitude, -math.pi, math.pi
+
     def observation(self, t, state):
         return [wrap_angle(state.theta - HOVER_PITCH), state.vx, state.vz]
 
