@@ -20,6 +20,7 @@ or a dict), ``render_env`` and ``nthread`` (threads of the batch; default: the u
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import mujoco
@@ -250,17 +251,8 @@ class TailSitterVectorEnv(VectorEnv):
         """New episodes for sub-envs ``ids``, drawn as each single env draws its own; their info."""
         ids = np.asarray(ids, dtype=np.intp)
         single = self.single
-        for i, seed in zip(ids.tolist(), seeds):
-            if seed is not None or self._rngs[i] is None:
-                self._rngs[i], _ = seeding.np_random(seed)
-                self._random_rngs[i] = randomization_rng(seed)
-            rng = self._rngs[i]
-            wind_seed, noise_seed = rng.integers(0, 2**63 - 1, size=2)
-            state = dict(given) if given is not None else single.task.sample_initial_state(rng)
-            drawn = self.randomization.draw(self._random_rngs[i]) if self._randomized else self._nominal
-            for key in STATE_KEYS:
-                state[key] = float(state[key]) + drawn[f"start_{key}"]
-            single._check_start(state)
+        episodes = self._draw_episodes(ids, seeds, given)  # all drawn and checked before any write
+        for i, state, drawn, wind_seed, noise_seed in episodes:
             self._start[i] = [state[key] for key in STATE_KEYS]
             for key, value in drawn.items():
                 self._drawn[key][i] = value
@@ -289,6 +281,32 @@ class TailSitterVectorEnv(VectorEnv):
         self.tasks.reset(ids, start[ids])
         self._obs[ids] = self._observations(np.zeros(self.num_envs), start, ids)
         return self._reset_info(ids, start[ids])
+
+    def _draw_episodes(self, ids: np.ndarray, seeds: list, given: dict | None) -> list[tuple]:
+        """Each sub-env's start, randomisation and wind and noise seeds, drawn from its generators as
+        a single env draws them, and checked; if one start is refused, every generator is restored
+        (the sub-envs are left as they were) and the error raised."""
+        single = self.single
+        saved = {i: (copy.deepcopy(self._rngs[i]), copy.deepcopy(self._random_rngs[i])) for i in ids.tolist()}
+        episodes = []
+        try:
+            for i, seed in zip(ids.tolist(), seeds):
+                if seed is not None or self._rngs[i] is None:
+                    self._rngs[i], _ = seeding.np_random(seed)
+                    self._random_rngs[i] = randomization_rng(seed)
+                rng = self._rngs[i]
+                wind_seed, noise_seed = rng.integers(0, 2**63 - 1, size=2)
+                state = dict(given) if given is not None else single.task.sample_initial_state(rng)
+                drawn = self.randomization.draw(self._random_rngs[i]) if self._randomized else self._nominal
+                for key in STATE_KEYS:
+                    state[key] = float(state[key]) + drawn[f"start_{key}"]
+                single._check_start(state)
+                episodes.append((i, state, drawn, wind_seed, noise_seed))
+        except Exception:
+            for i, (rng, random_rng) in saved.items():
+                self._rngs[i], self._random_rngs[i] = rng, random_rng
+            raise
+        return episodes
 
     def _place(self, ids: np.ndarray) -> None:
         """Aircraft ``ids`` at their episode's start: state, clock 0, wind, aerodynamic scale."""

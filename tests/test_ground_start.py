@@ -65,3 +65,21 @@ def test_the_vector_env_refuses_a_start_in_the_ground_and_keeps_its_state():
         venvs[0].reset(options={"reset_mask": np.array([False, True]), "state": {"z": 0.3}})
     actions = np.tile([9.0, 0.0], (2, 1))
     np.testing.assert_array_equal(venvs[0].step(actions)[0], venvs[1].step(actions)[0])  # as if never asked
+
+
+def test_a_vector_reset_refused_for_one_sub_env_changes_none():
+    """The second sub-env's randomised start leaves the envelope: the reset raises, and every
+    sub-env (the first, drawn before, included) flies on as if it had never been asked."""
+    kwargs = {"vectorization_mode": "vector_entry_point", "randomization": {"start": {"vx": 1.0}}}
+    venvs = [gym.make_vec("TailSitter/Hover-v0", 3, **kwargs) for _ in range(2)]
+    for venv in venvs:
+        venv.reset(seed=0)
+    max_speed = venvs[0].single.envelope.max_speed
+    with pytest.raises(ValueError, match="outside the flight envelope"):
+        venvs[0].reset(options={"state": {"vx": max_speed - 0.5}})
+    actions = np.tile([9.0, 0.0], (3, 1))
+    for _ in range(2):  # the second step: generators of the next episodes untouched too
+        np.testing.assert_array_equal(venvs[0].step(actions)[0], venvs[1].step(actions)[0])
+    for venv in venvs:
+        venv.reset()
+    np.testing.assert_array_equal(venvs[0].step(actions)[0], venvs[1].step(actions)[0])
