@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import Policy
+from tailsitter.controllers.base import Policy
 
 MODEL_FILE = "model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"

@@ -54,23 +54,22 @@ def _int(text: str, minimum: int) -> int:
 
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
-    return value
+    return _float(text, allow_zero=False)
 
 
 def non_negative_float(text: str) -> float:
     """argparse type: a finite number >= 0."""
+    return _float(text, allow_zero=True)
+
+
+def _float(text: str, allow_zero: bool) -> float:
+    expected = f"expected a finite number {'>=' if allow_zero else '>'} 0, got {text!r}"
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+        raise argparse.ArgumentTypeError(expected) from None
+    if not (math.isfinite(value) and (value >= 0 if allow_zero else value > 0)):
+        raise argparse.ArgumentTypeError(expected)
     return value
 
 

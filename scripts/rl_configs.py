@@ -36,7 +36,12 @@ class TrainConfig:
     """How to train one agent on one env id.
 
     Attributes:
-        env_id: Gymnasium id; ``env_kwargs`` go to ``gymnasium.make`` (airframe, wind, task options).
+        env_id: Gymnasium id; ``env_kwargs`` go to ``gymnasium.make`` (airframe, control period, task
+            options): the env the agent is for, recorded in ``meta.json`` and used by the loaders.
+        train_env_kwargs: arguments of the training env only, on top of ``env_kwargs`` (sensor
+            noise, wind...): conditions the agent trains under, not part of the env it is for.
+        randomization: the native vector env's per-aircraft randomisation of the training env
+            (:class:`tailsitter.envs.randomization.Randomization` fields; ``{}``: none).
         algo: ``"ppo"``, ``"sac"`` or ``"td3"``.
         total_timesteps: environment steps over all workers.
         n_envs: parallel workers (aircraft); ``vec_env``: ``"native"`` (one batched vector env),
@@ -54,6 +59,8 @@ class TrainConfig:
     n_envs: int = 2
     vec_env: str = "native"
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    train_env_kwargs: dict[str, Any] = field(default_factory=dict)
+    randomization: dict[str, Any] = field(default_factory=dict)
     norm_obs: bool = True
     norm_reward: bool = True
     clip_obs: float = 10.0
@@ -68,6 +75,9 @@ class TrainConfig:
             raise ValueError(f"unknown algorithm {self.algo!r}; expected one of {ALGORITHMS}")
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        if self.randomization and self.vec_env != "native":
+            raise ValueError(f"per-aircraft randomization needs the native vector env (vec_env='native'), "
+                             f"not {self.vec_env!r}")
         for name in ("total_timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
             if not getattr(self, name) >= 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")

@@ -36,9 +36,10 @@ import numpy as np
 import tailsitter  # noqa: F401  (registers the env ids)
 from tailsitter.controllers.sb3_policy import META_FILE, MODEL_FILE, VECNORMALIZE_FILE
 from tailsitter.envs import ENV_ALIASES, ENV_TASKS
-from tailsitter.scripts import cli
+from tailsitter.scripts import cli, train_options
 from tailsitter.scripts.cli import HelpFormatter
-from tailsitter.scripts.rl_configs import ALGORITHMS, VEC_ENVS, TrainConfig, get_config
+from tailsitter.scripts.rl_configs import ALGORITHMS, VEC_ENVS, TrainConfig, get_config  # noqa: F401  (public here too)
+from tailsitter.scripts.train_curves import plot_training_curve, read_monitor  # noqa: F401  (public here too)
 from tailsitter.scripts.train_envs import (  # noqa: F401  (SelectObservation, make_training_env: public here too)
     SelectObservation,
     describe_vec_env,
@@ -55,12 +56,19 @@ def _algorithm(name: str):
 
 
 def _hyperparams(config: TrainConfig) -> dict[str, Any]:
+    """The algorithm's keyword arguments: the config's, with ``action_noise_std`` (TD3: 0.1 by
+    default; SAC: none unless given) made a Gaussian action noise on the normalised action."""
     params = {k: (dict(v) if isinstance(v, dict) else v) for k, v in config.hyperparams.items()}
-    if config.algo == "td3" and "action_noise_std" not in params:
+    std = params.pop("action_noise_std", 0.1 if config.algo == "td3" else None)
+    if std is not None and "action_noise" not in params:
         from stable_baselines3.common.noise import NormalActionNoise
 
-        params["action_noise"] = NormalActionNoise(np.zeros(2), 0.1 * np.ones(2))
+        params["action_noise"] = NormalActionNoise(np.zeros(2), float(std) * np.ones(2))
     return params
+
+
+class HyperparameterError(ValueError):
+    """The algorithm refused its hyper-parameters (raised before any step is trained)."""
 
 
 def save_agent(model, vecnorm, directory: Path, meta: dict[str, Any]) -> Path:
@@ -124,62 +132,15 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
     return callbacks
 
 
-def read_monitor(directory: Path) -> np.ndarray:
-    """Episodes of every worker's ``*.monitor.csv`` as rows ``(return, length, wall time)``, by wall time."""
-    rows = []
-    for path in sorted(Path(directory).glob("*.monitor.csv")):
-        with path.open() as f:
-            f.readline()  # '#{"t_start": ...}'
-            header = f.readline().strip().split(",")
-            i_r, i_l, i_t = header.index("r"), header.index("l"), header.index("t")
-            for line in f:
-                cells = line.strip().split(",")
-                if len(cells) == len(header):
-                    rows.append((float(cells[i_r]), float(cells[i_l]), float(cells[i_t])))
-    rows.sort(key=lambda r: r[2])
-    return np.array(rows, dtype=np.float64).reshape(-1, 3)
+def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = True, verbose: int = 0,
+          tensorboard: str | Path | None = None, command: list[str] | None = None) -> dict[str, Any]:
+    """Train one agent; returns the training record (also in ``out/final/meta.json``).
 
-
-def plot_training_curve(out: Path, title: str) -> Path:
-    """``training_curve.png``: episode return of the workers and the deterministic evaluations."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    episodes = read_monitor(out / "monitor")
-    if len(episodes):
-        steps = np.cumsum(episodes[:, 1])
-        ret = episodes[:, 0]
-        ax_r.plot(steps, ret, ".", ms=2, alpha=0.3, color="tab:gray", label="training episodes")
-        w = max(1, len(ret) // 50)
-        smooth = np.convolve(ret, np.ones(w) / w, mode="valid")
-        ax_r.plot(steps[w - 1:], smooth, color="tab:blue", label=f"training, mean of {w}")
-    evaluations = out / "eval" / "evaluations.npz"
-    if evaluations.is_file():
-        data = np.load(evaluations)
-        t, r = data["timesteps"], data["results"]
-        ax_r.errorbar(t, r.mean(axis=1), yerr=r.std(axis=1), color="tab:red", capsize=2, label="evaluation (deterministic)")
-        if "successes" in data and data["successes"].size:
-            ax_s.plot(t, data["successes"].mean(axis=1), "o-", color="tab:green")
-    ax_r.set_ylabel("episode return")
-    ax_r.legend(loc="lower right", fontsize=8)
-    ax_r.set_title(title)
-    ax_s.set_ylabel("evaluation success rate")
-    ax_s.set_ylim(-0.05, 1.05)
-    ax_s.set_xlabel("environment steps")
-    for ax in (ax_r, ax_s):
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = out / "training_curve.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = True, verbose: int = 0) -> dict[str, Any]:
-    """Train one agent; returns the training record (also in ``out/final/meta.json``)."""
+    ``tensorboard``: a folder for SB3's TensorBoard logs (needs the tensorboard package);
+    ``command``: the command line recorded in ``meta.json``. The training env's sub-env ``i`` is
+    seeded ``seed + i``, the evaluation's ``seed + 10000 + i``: train with seeds far from the
+    benchmark's (0.. by default) so that it is flown on episodes the training never saw.
+    """
     import stable_baselines3
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
@@ -195,7 +156,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
     # evaluation: all episodes at once on the native env; one env otherwise (as before)
     native = config.vec_env == "native"
     eval_env = make_vec_env(config, seed + 10_000, None, n_envs=config.eval_episodes if native else 1,
-                            vec_env=config.vec_env if native else "dummy")
+                            vec_env=config.vec_env if native else "dummy", training=False)
     normalise = config.norm_obs or config.norm_reward
     if normalise:
         gamma = config.hyperparams.get("gamma", 0.99)
@@ -219,17 +180,29 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         "drop_observations": list(config.drop_observations),
         "action_bounds": [base.action_space.low.tolist(), base.action_space.high.tolist()],
         "seed": seed,
+        "total_timesteps": config.total_timesteps,
+        "train_env_kwargs": config.train_env_kwargs,
+        "randomization": config.randomization,
         "vectorization": vectorization,
         "config": asdict(config),
         "stable_baselines3": stable_baselines3.__version__,
         "torch": torch.__version__,
+        "command": command,
     }
     probe.close()
 
-    model = _algorithm(config.algo)("MlpPolicy", train_env, seed=seed, device="cpu", verbose=verbose, **_hyperparams(config))
+    try:
+        model = _algorithm(config.algo)("MlpPolicy", train_env, seed=seed, device="cpu", verbose=verbose,
+                                        tensorboard_log=None if tensorboard is None else str(tensorboard),
+                                        **_hyperparams(config))
+    except (TypeError, ValueError, AssertionError) as error:  # SB3 checks its arguments with asserts too
+        train_env.close()
+        eval_env.close()
+        raise HyperparameterError(f"{config.algo.upper()} refused the hyper-parameters: {error}") from None
     callbacks = _make_callbacks(config, out, train_env if normalise else None, eval_env, meta, train_env.num_envs, progress)
     start = time.perf_counter()
-    model.learn(total_timesteps=config.total_timesteps, callback=callbacks)
+    model.learn(total_timesteps=config.total_timesteps, callback=callbacks,
+                tb_log_name=f"{ENV_TASKS[config.env_id]}_{config.algo}")
     wall = time.perf_counter() - start
 
     record = {**meta, "timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
@@ -281,7 +254,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-episodes", type=cli.positive_int, help="episodes per evaluation (default: the config's)")
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="checkpoint every this many env steps "
                    "(default: the config's)")
-    p.add_argument("--seed", type=cli.non_negative_int, default=0, help="seed of the model and of worker i (seed + i)")
+    p.add_argument("--env-kwarg", action="append", metavar="KEY=VALUE", help="argument of gymnasium.make for the "
+                   "env the agent is for (repeatable; Python literals, else strings): airframe=casau, control_dt=0.01, "
+                   "duration=45, path=spline, sensor_noise=casau, wind=\"{'type': 'constant', 'vx': 3}\"; recorded in "
+                   "meta.json, the benchmark and the loaders build the agent's env with them (default: none)")
+    p.add_argument("--train-env-kwarg", action="append", metavar="KEY=VALUE", help="argument of the training env "
+                   "only, on top of --env-kwarg (repeatable): conditions to train under, e.g. sensor_noise=casau or a "
+                   "wind; evaluation and the benchmark fly the agent's own env (default: none)")
+    p.add_argument("--randomization", action="append", metavar="SPEC", help="per-aircraft randomisation of the "
+                   "training env, drawn at each reset (repeatable, merged; native vector env only): mass=0.8,1.2, "
+                   "inertia=LO,HI, aero_scale=LO,HI (factors), wind_x=-3,3, wind_z=LO,HI [m/s], start.vx=0.5 "
+                   "(half-width, SI), or a JSON object of those fields (default: none)")
+    p.add_argument("--hp", action="append", metavar="NAME=VALUE", help="hyper-parameter of the algorithm "
+                   "(repeatable; checked against its signature): learning_rate=3e-4, n_steps=256 (PPO: per worker), "
+                   "gamma=0.995, policy_kwargs=\"{'net_arch': [128, 128]}\" (merged into the config's); default: "
+                   "scripts/rl_configs.py")
+    p.add_argument("--drop-observations", nargs="*", metavar="NAME", help="observation entries (layout names) the "
+                   "agent does not see (default: the config's, e.g. x z for hover)")
+    p.add_argument("--tensorboard", metavar="DIR", help="write SB3's TensorBoard logs to DIR (needs the tensorboard "
+                   "package; default: no logs)")
+    p.add_argument("--seed", type=cli.non_negative_int, default=0, help="seed of the model and of worker i (seed + i); "
+                   "the benchmark flies seeds 0.. by default: train with seeds far from them")
     p.add_argument("--out", help="output folder (default: runs/<task>_<algo>)")
     p.add_argument("--export", help="also copy the chosen agent to this folder, e.g. models/hover_ppo (default: no copy)")
     p.add_argument("--export-which", choices=("best", "final"), default="best",
@@ -300,14 +293,11 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        config = get_config(args.env, args.algo)
-        overrides = {"total_timesteps": args.timesteps, "vec_env": args.vec_env, "eval_freq": args.eval_freq,
-                     "eval_episodes": args.eval_episodes, "checkpoint_freq": args.checkpoint_freq}
-        config = config.with_changes(**{k: v for k, v in overrides.items() if v is not None})
-        if args.n_envs is not None or args.n_steps is not None:
-            config = config.with_n_envs(args.n_envs or config.n_envs, n_steps=args.n_steps)
+        config = train_options.configure(args)
     except ValueError as error:
         parser.error(str(error))
+    if args.tensorboard and train_options.tensorboard_problem():
+        parser.error(train_options.tensorboard_problem())
     short = ENV_TASKS[config.env_id]
     out = Path(args.out or os.path.join("runs", f"{short}_{config.algo}"))
     problems = [cli.output_dir_problem(out, args.overwrite, "--out")]
@@ -316,7 +306,12 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     for problem in problems:
         if problem:
             parser.error(problem)
-    record = train(config, out, seed=args.seed, progress=not args.no_progress, verbose=args.verbose)
+    try:
+        record = train(config, out, seed=args.seed, progress=not args.no_progress, verbose=args.verbose,
+                       tensorboard=args.tensorboard, command=["tailsitter-train", *(sys.argv[1:] if argv is None else argv)])
+    except HyperparameterError as error:
+        shutil.rmtree(out, ignore_errors=True)  # a fresh (or --overwrite) folder: nothing of value in it yet
+        parser.error(f"--hp: {error}")
     print(f"trained {config.algo} on {config.env_id} ({config.vec_env}, {config.n_envs} envs): "
           f"{record['timesteps']} steps in {record['wall_time_s']} s ({record['steps_per_s']} steps/s); "
           f"agent in {out / 'final'}; curve {record['curve']}")

@@ -47,40 +47,54 @@ class SelectObservation(gym.ObservationWrapper):
         return observation[self.kept]
 
 
-def make_training_env(config: TrainConfig, monitor_file: str | None = None) -> gym.Env:
-    """One worker: the env as the agent sees it (selected observation, actions in [-1, 1])."""
+def make_training_env(config: TrainConfig, monitor_file: str | None = None, training: bool = False) -> gym.Env:
+    """One worker: the env as the agent sees it (selected observation, actions in [-1, 1]);
+    ``training``: with the config's ``train_env_kwargs`` on top of its ``env_kwargs``."""
     from stable_baselines3.common.monitor import Monitor
 
-    env = gym.make(config.env_id, **config.env_kwargs)
+    env = gym.make(config.env_id, **env_arguments(config, training))
     env = SelectObservation(env, tuple(config.drop_observations))
     env = gym.wrappers.RescaleAction(env, np.float32(-1.0), np.float32(1.0))
     return Monitor(env, monitor_file, info_keywords=INFO_KEYWORDS)
 
 
+def env_arguments(config: TrainConfig, training: bool) -> dict[str, Any]:
+    """The env arguments of the agent's env (``env_kwargs``), and for ``training`` those of the
+    training env (``train_env_kwargs`` on top; a ``weights`` dict made the task's ``RewardWeights``)."""
+    from tailsitter.scripts.train_options import with_reward_weights
+
+    return with_reward_weights(config.env_id, {**config.env_kwargs, **(config.train_env_kwargs if training else {})})
+
+
 class _EnvFactory:
     """Picklable worker constructor (SubprocVecEnv)."""
 
-    def __init__(self, config: TrainConfig, monitor_file: str | None):
+    def __init__(self, config: TrainConfig, monitor_file: str | None, training: bool):
         self.config = config
         self.monitor_file = monitor_file
+        self.training = training
 
     def __call__(self):
         import torch
 
         torch.set_num_threads(1)
-        return make_training_env(self.config, self.monitor_file)
+        return make_training_env(self.config, self.monitor_file, self.training)
 
 
-def make_native_vec_env(config: TrainConfig, n_envs: int, monitor_file: str | None = None, **vector_kwargs: Any):
+def make_native_vec_env(config: TrainConfig, n_envs: int, monitor_file: str | None = None, training: bool = False,
+                        **vector_kwargs: Any):
     """``n_envs`` aircraft of the native vector env as an SB3 ``VecEnv`` (``VecMonitor`` over
-    :class:`~tailsitter.controllers.sb3_vec_env.SB3VecEnv`); ``vector_kwargs`` go to
+    :class:`~tailsitter.controllers.sb3_vec_env.SB3VecEnv`); ``training``: the training env (the
+    config's ``train_env_kwargs`` and ``randomization`` applied); ``vector_kwargs`` go to
     ``gymnasium.make_vec`` (``nthread``, ``randomization``)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from tailsitter.controllers.sb3_vec_env import KeepObservationEntries, RescaleVectorAction, SB3VecEnv
 
+    if training and config.randomization:
+        vector_kwargs = {"randomization": config.randomization, **vector_kwargs}
     vector = gym.make_vec(config.env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
-                          **config.env_kwargs, **vector_kwargs)
+                          **env_arguments(config, training), **vector_kwargs)
     kept = kept_observation_indices(tuple(vector.unwrapped.observation_layout.names), tuple(config.drop_observations))
     vector = KeepObservationEntries(vector, kept)
     vector = RescaleVectorAction(vector, np.float32(-1.0), np.float32(1.0))
@@ -88,18 +102,21 @@ def make_native_vec_env(config: TrainConfig, n_envs: int, monitor_file: str | No
 
 
 def make_vec_env(config: TrainConfig, seed: int, monitor_dir: Path | None, n_envs: int | None = None,
-                 vec_env: str | None = None):
+                 vec_env: str | None = None, training: bool = True):
     """The (un-normalised) vectorised env of ``config`` (or ``n_envs`` / ``vec_env`` instead of the
-    config's), sub-env ``i`` seeded ``seed + i``; monitor files in ``monitor_dir`` (``None``: none)."""
+    config's), sub-env ``i`` seeded ``seed + i``; monitor files in ``monitor_dir`` (``None``: none).
+    ``training``: the training env (``train_env_kwargs`` and ``randomization`` applied); otherwise
+    the agent's own env (evaluation)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     n = n_envs or config.n_envs
     kind = vec_env or config.vec_env
     if kind == "native":
-        venv = make_native_vec_env(config, n, str(monitor_dir / "vector") if monitor_dir is not None else None)
+        venv = make_native_vec_env(config, n, str(monitor_dir / "vector") if monitor_dir is not None else None,
+                                   training=training)
     else:
-        factories = [_EnvFactory(config, str(monitor_dir / f"worker{i}") if monitor_dir is not None else None)
-                     for i in range(n)]
+        factories = [_EnvFactory(config, str(monitor_dir / f"worker{i}") if monitor_dir is not None else None,
+                                 training) for i in range(n)]
         venv = (SubprocVecEnv(factories, start_method="forkserver") if kind == "subproc" and n > 1
                 else DummyVecEnv(factories))
     venv.seed(seed)

@@ -1,0 +1,115 @@
+"""The README's results table, from a benchmark's ``summary.csv``.
+
+One row per (task, policy) flown at the nominal condition: success with its Wilson 95 % interval,
+the task's tracking error (RMS over the episode, mean over the episodes), and for every sweep in
+the file the lowest success rate over its points (with the point where it falls). Agents are
+labelled with their training budget and wall time when their ``meta.json`` is found (shipped
+agents by name, or a folder).
+
+    python -m tailsitter.scripts.results_table results/benchmark [--out table.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+from tailsitter.scripts import cli
+
+TRACKING = {"hover": ("position error", "m"), "transition": ("velocity error", "m/s"),
+            "recovery": ("speed", "m/s"), "path_following": ("distance to path", "norm.")}
+"""The task's ``info["tracking_error"]`` and its unit (the benchmark's report has the same)."""
+SWEEP_UNITS = {"wind": "gust {:g} m/s", "mass": "mass ×{:g}", "aero": "aero ×{:g}", "noise": "noise ×{:g}"}
+
+
+def read_summary(path: Path) -> list[dict]:
+    """The rows of a benchmark's ``summary.csv`` (numbers as floats, empty cells as None)."""
+    with Path(path).open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
+        for key, value in row.items():
+            if key in ("task", "policy", "airframe", "units", "sweep"):
+                continue
+            row[key] = float(value) if value not in ("", None) else None
+    return rows
+
+
+def agent_label(policy: str) -> str:
+    """``policy`` with its algorithm, budget and training wall time when it is an agent."""
+    try:
+        from tailsitter.controllers.sb3_policy import agent_directory
+
+        meta = json.loads((agent_directory(policy) / "meta.json").read_text())
+    except (ValueError, OSError, json.JSONDecodeError):
+        return policy
+    steps = meta.get("timesteps") or meta.get("total_timesteps")
+    wall = meta.get("run_wall_time_s", meta.get("wall_time_s"))
+    parts = [meta.get("algo", "").upper()]
+    if steps:
+        parts.append(f"{steps / 1e6:.2g} M steps")
+    if wall:
+        parts.append(f"{wall / 60:.1f} min")
+    return f"{policy} ({', '.join(p for p in parts if p)})"
+
+
+def _percent(row: dict) -> str:
+    return f"{row['success']:.0%} [{row['success_lo']:.0%}, {row['success_hi']:.0%}]"
+
+
+def results_table(rows: list[dict]) -> str:
+    """The Markdown table (see the module docstring)."""
+    sweeps = list(dict.fromkeys(r["sweep"] for r in rows if r["sweep"] != "nominal"))
+    header = ["task", "policy", "airframe", "success (95 % CI)", "tracking RMS"] + [f"{s} sweep: lowest success"
+                                                                                     for s in sweeps]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        if row["sweep"] != "nominal":
+            continue
+        what, unit = TRACKING.get(row["task"], ("tracking error", ""))
+        rms = "–" if row.get("tracking_rms") is None else f"{row['tracking_rms']:.3g} {unit} ({what})"
+        cells = [row["task"], agent_label(row["policy"]), row["airframe"], f"{_percent(row)} of {row['episodes']:.0f}",
+                 rms]
+        for sweep in sweeps:
+            points = [r for r in rows if r["task"] == row["task"] and r["policy"] == row["policy"] and r["sweep"] == sweep]
+            if not points:
+                cells.append("–")
+                continue
+            worst = min(points, key=lambda r: (r["success"], r["value"]))
+            cells.append(f"{worst['success']:.0%} ({SWEEP_UNITS[sweep].format(worst['value'])})")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.results_table", description=__doc__.split("\n\n")[0],
+                                formatter_class=cli.HelpFormatter)
+    p.add_argument("results", help="a benchmark's --out folder (with summary.csv) or the summary.csv itself")
+    p.add_argument("--out", help="also write the table to this file (default: print only)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    path = Path(args.results)
+    path = path / "summary.csv" if path.is_dir() else path
+    if not path.is_file():
+        parser.error(f"{path}: no such file (expected a benchmark's summary.csv or its folder)")
+    try:
+        rows = read_summary(path)
+        if not rows or "success" not in rows[0]:
+            raise KeyError("success")
+    except (KeyError, ValueError) as error:
+        parser.error(f"{path}: not a benchmark summary ({error})")
+    table = results_table(rows)
+    print(table, end="")
+    if args.out:
+        Path(args.out).write_text(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
