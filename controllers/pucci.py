@@ -350,13 +350,8 @@ class PucciController(Policy):
             thrust, omega, torque, omega_dot, xddot, theta_p, f.alpha, v_tilde, n, f.F_p_body.copy(), mu_s, xdot_r, xdot
         )
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """``[thrust (N), pitch torque (N·m)]`` clipped to the airframe's bounds; ``state`` passed through."""
         self.reset_if_episode_start(episode_start)
         cmd = self.command(observation)

@@ -26,6 +26,7 @@ from tqdm import tqdm
 import tailsitter  # noqa: F401
 from tailsitter.envs import resolve_env_id
 from tailsitter.envs.physics.fleet import default_threads
+from tailsitter.scripts import figures
 
 RESTART_EVERY = 200
 
@@ -89,10 +90,7 @@ def measure(env_id: str, sizes, trials: int, budget: int) -> list[dict]:
 
 
 def plot(rows: list[dict], out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for env_id in dict.fromkeys(r["env_id"] for r in rows):
@@ -108,11 +106,7 @@ def plot(rows: list[dict], out: Path) -> Path:
     ax.set_ylabel("aircraft-substeps/s ÷ bare one-aircraft mj_step")
     ax.set_title(f"Native vector env on {default_threads()} CPU threads (tasks included)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return figures.save(fig, out)
 
 
 def main(argv: list[str] | None = None) -> int:

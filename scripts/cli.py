@@ -120,6 +120,18 @@ def output_dir_problem(path: str | Path, overwrite: bool, option: str) -> str | 
     return f"{option} {path}: {problem}" if problem else None
 
 
+def parse_args_with_out_dir(parser: argparse.ArgumentParser, argv: list[str] | None,
+                            overwrite: bool = True) -> argparse.Namespace:
+    """``parser.parse_args(argv)`` with its ``--out`` folder checked (:func:`output_dir_problem`:
+    argparse's ``error:`` line, exit status 2) and made, before any work."""
+    args = parser.parse_args(argv)
+    problem = output_dir_problem(args.out, overwrite, "--out")
+    if problem:
+        parser.error(problem)
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    return args
+
+
 def _unit_table(labels) -> dict[str, str]:
     """The unit of each kind of quantity a summary prints, from :mod:`tailsitter.envs.viewers.units`."""
     table = {"length": labels.length, "speed": labels.speed, "time": labels.time, "force": labels.force,

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from tailsitter.envs.physics.aero import NACA0021_RE5E6, NACA0021_RE160K, BlendedNacaModel
+from tailsitter.scripts import figures
 
 
 def shipped_data_dir() -> Path:
@@ -76,10 +77,7 @@ def rms_errors(data_dir: Path = DEFAULT_DATA_DIR) -> dict[tuple[str, str], dict[
 
 def plot(data_dir: Path, out: Path, max_alpha_deg: float, name: str) -> Path:
     """``out/name``: c_L and c_D of the three models against the tables, α from 0 to ``max_alpha_deg`` [deg]."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     fig, ax = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
     grid = np.linspace(0.0, math.radians(max_alpha_deg), 1000)
@@ -103,12 +101,7 @@ def plot(data_dir: Path, out: Path, max_alpha_deg: float, name: str) -> Path:
         ax[1, j].set_xlabel("α [deg]")
     ax[0, 0].legend(fontsize=8)
     fig.suptitle("Pucci et al. (17), (19), (22) with parameters (23) vs Sheldahl & Klimas")
-    fig.tight_layout()
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / name
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return figures.save(fig, out / name)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,6 +22,7 @@ from tailsitter.controllers.casau import MODES, CasauController
 from tailsitter.controllers.casau_model import NominalModel, world_to_casau_state
 from tailsitter.controllers.lqr import level_trim
 from tailsitter.envs.physics.airframes import CASAU, Airframe
+from tailsitter.scripts import figures
 
 PAPER_LEVEL_TRIM = {"u": 13.4, "w": 2.4, "theta_deg": 10.0}
 """Casau VII-A level equilibrium (u ≈ 13.4 m/s, w ≈ 2.4 m/s, θ ≈ 10°)."""
@@ -149,10 +150,7 @@ def time_to_level(history) -> float | None:
 
 def plot_run(result: dict, title: str, path: Path) -> None:
     """Figs. 13/14-style panel: u, w, θ, q, inputs, mode vs time, and the x–z trajectory."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
     import matplotlib.ticker
 
     t = result["t"]
@@ -203,9 +201,7 @@ def plot_run(result: dict, title: str, path: Path) -> None:
     ax.legend(fontsize=7, markerscale=4)
     ax.grid(alpha=0.3)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    figures.save(fig, path)
 
 
 def trim_table() -> list[str]:
@@ -244,11 +240,7 @@ def main(argv=None) -> int:
     from tailsitter.scripts import cli
 
     parser = build_parser()
-    args = parser.parse_args(argv)
-    problem = cli.output_dir_problem(args.out, True, "--out")
-    if problem:
-        parser.error(problem)
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = cli.parse_args_with_out_dir(parser, argv)
     for line in trim_table():
         print(line)
     paper_sequences = {

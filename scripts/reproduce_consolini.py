@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tailsitter.scripts import figures
+
 PAPER = {
     "spline_length": 22.06,
     "spline_max_curvature_below": 0.75,
@@ -124,7 +126,7 @@ def _draw_aircraft(ax, x, z, roll, size, color="k"):
 
 
 def plot_path(name: str, run: dict, ivp: dict | None, out: Path) -> Path:
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     ctl = run["controller"]
     path, m = ctl.path, ctl.manifold
@@ -163,15 +165,11 @@ def plot_path(name: str, run: dict, ivp: dict | None, out: Path) -> Path:
     ax.set_ylabel("η4 = ds/dt")
     ax.set_title("phase portrait on Γ2*, separatrix H = H̄ dashed")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    file = out / f"{name}_path.png"
-    fig.savefig(file, dpi=110)
-    plt.close(fig)
-    return file
+    return figures.save(fig, out / f"{name}_path.png")
 
 
 def plot_time(name: str, run: dict, ivp: dict | None, out: Path) -> Path:
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     t = run["t"]
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
@@ -196,15 +194,11 @@ def plot_time(name: str, run: dict, ivp: dict | None, out: Path) -> Path:
     axes[3].set_ylabel("η4 = ds/dt")
     axes[3].set_xlabel("t (normalised)")
     axes[0].set_title(f"{name}: Consolini (23), control period {CONTROL_DT}")
-    fig.tight_layout()
-    file = out / f"{name}_time.png"
-    fig.savefig(file, dpi=110)
-    plt.close(fig)
-    return file
+    return figures.save(fig, out / f"{name}_time.png")
 
 
 def plot_curvature(out: Path) -> Path:
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     from tailsitter.envs.tasks.paths import make_path
 
@@ -218,11 +212,7 @@ def plot_curvature(out: Path) -> Path:
     ax.set_ylabel("curvature φ'")
     ax.set_title("curvature and bound (3) sqrt((2π/L)² + (μ/ε)²), μ/ε = 1 (dashed); Fig. 6(b) style")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    file = out / "curvature.png"
-    fig.savefig(file, dpi=110)
-    plt.close(fig)
-    return file
+    return figures.save(fig, out / "curvature.png")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -249,11 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     from tailsitter.scripts import cli
 
     parser = build_parser()
-    args = parser.parse_args(argv)
-    problem = cli.output_dir_problem(args.out, True, "--out")
-    if problem:
-        parser.error(problem)
-    args.out.mkdir(parents=True, exist_ok=True)
+    args = cli.parse_args_with_out_dir(parser, argv)
 
     from tailsitter.controllers.consolini import RollDynamicsManifold
     from tailsitter.envs.tasks.paths import make_path

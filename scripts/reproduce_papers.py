@@ -19,7 +19,6 @@ from pathlib import Path
 
 from tailsitter.scripts import cli
 
-
 STEPS = ("pucci", "casau", "consolini", "aerodynamics")
 
 

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tailsitter.scripts import figures
+
 PAPER = {
     "theta_end_deg": -86.0,  # "converges towards -90°"; Fig. 5 ends near -86°
     "alpha_end_deg": 4.0,
@@ -115,10 +117,7 @@ def summary(d: dict) -> dict[str, float]:
 
 def plot_fig5(d: dict, path: Path) -> None:
     """Fig. 5's six panels, Pucci's convention (i0 down, j0 forward; θ_p = 0 thrust up), degrees."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     t = d["t"]
     fig, ax = plt.subplots(6, 1, figsize=(8, 13), sharex=True)
@@ -144,9 +143,7 @@ def plot_fig5(d: dict, path: Path) -> None:
         if a.get_legend_handles_labels()[0]:
             a.legend(loc="best", fontsize=8)
     fig.suptitle(f"Pucci et al. Fig. 5 scenario in TailSitter/Transition-v0 (control dt {d['control_dt']} s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    figures.save(fig, path)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -168,16 +165,12 @@ def main(argv: list[str] | None = None) -> int:
     from tailsitter.scripts import cli
 
     parser = build_parser()
-    args = parser.parse_args(argv)
-    problem = cli.output_dir_problem(args.out, True, "--out")
-    if problem:
-        parser.error(problem)
+    args = cli.parse_args_with_out_dir(parser, argv)
     from tailsitter.controllers.pucci import PucciConfig
 
     if not (args.control_dt > 0 and (args.torque_max is None or args.torque_max > 0) and args.altitude_gain >= 0):
         parser.error("--control-dt and --torque-max must be positive, --altitude-gain >= 0")
     d = fly_section_v(args.control_dt, args.torque_max, PucciConfig(altitude_gain=args.altitude_gain))
-    args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "pucci_fig5.png"
     plot_fig5(d, path)
     s = summary(d)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tailsitter.scripts import figures
+
 
 def read_monitor(directory: Path) -> np.ndarray:
     """Episodes of every worker's ``*.monitor.csv`` as rows ``(return, length, wall time)``, by wall time."""
@@ -26,10 +28,7 @@ def read_monitor(directory: Path) -> np.ndarray:
 
 def plot_training_curve(out: Path, title: str) -> Path:
     """``training_curve.png``: episode return of the workers and the deterministic evaluations."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     episodes = read_monitor(out / "monitor")
@@ -55,8 +54,4 @@ def plot_training_curve(out: Path, title: str) -> Path:
     ax_s.set_xlabel("environment steps")
     for ax in (ax_r, ax_s):
         ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = out / "training_curve.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return figures.save(fig, out / "training_curve.png", dpi=120)

@@ -35,6 +35,7 @@ import numpy as np
 from scipy.signal import welch
 
 from tailsitter.envs.wind import LOW_ALTITUDE_W20, DrydenTurbulence
+from tailsitter.scripts import figures
 
 CONTROL_DT = 0.02
 PHYSICS_DT = 0.005
@@ -116,10 +117,7 @@ def analyse(n_control: int = 100_000, seed: int = 0) -> dict:
 
 
 def plot(results: dict, out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = figures.pyplot()
 
     fig, axes = plt.subplots(len(results), 2, figsize=(11, 4 * len(results)), squeeze=False)
     for row, (name, entry) in enumerate(results.items()):
@@ -139,11 +137,7 @@ def plot(results: dict, out: Path) -> Path:
             ax.legend(fontsize=8)
     fig.suptitle(f"Dryden wind at {PHYSICS_DT * 1e3:g} ms substeps; control period {CONTROL_DT * 1e3:g} ms "
                  "(dotted: its Nyquist frequency)")
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return figures.save(fig, out)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,6 +26,7 @@ from tailsitter.envs.physics.airframes import CASAU, PUCCI, PVTOL
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from tailsitter.envs.wind import ConstantWind, OneCosineGust
+from tailsitter.scripts.bench_integrators import cases as integrator_cases
 
 DURATION = 5.0
 
@@ -51,14 +52,9 @@ def reference(airframe, state0, thrust, torque, duration, wind=(0.0, 0.0)):
 
 
 def _cases():
-    out = {}
-    for af, speed in ((PUCCI, 20.0), (CASAU, 13.0)):
-        out[f"{af.name}_glide"] = (af, [0, 500, 0.1, speed, 0, 0], 0.0, 0.0, (0.0, 0.0))
-        out[f"{af.name}_dive"] = (af, [0, 500, -0.6, speed * math.cos(0.6), -speed * math.sin(0.6), 0], 0.0, 0.0,
-                                  (0.0, 0.0))
-        out[f"{af.name}_powered_climb"] = (af, [0, 500, 0.3, speed, 0, 0], 0.6 * af.weight, 0.0, (-3.0, 0.0))
-        out[f"{af.name}_tumble"] = (af, [0, 500, 1.0, 5.0, 0, 8.0], 0.3 * af.weight, 0.0, (0.0, 0.0))
-    # hovering into a gusty side: α sweeps through the post-stall range, slipstream on
+    """The integrator benchmark's flights (glide, dive, powered climb, tumble on both airframes),
+    and hovering into a gusty side wind: α sweeps through the post-stall range, slipstream on."""
+    out = {name.replace(" ", "_"): case for name, case in integrator_cases().items()}
     out["casau_hover_wind"] = (CASAU, [0, 500, math.pi / 2, 0, 0, 0], CASAU.weight, 0.02, (4.0, -1.0))
     return out
 

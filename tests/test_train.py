@@ -246,20 +246,6 @@ def test_n_envs_keeps_ppo_steps_per_update():
         config.with_changes(vec_env="threads")
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--algo", "sac", "--n-steps", "64"], "PPO"),
-    (["--vec-env", "threads"], "invalid choice"),
-    (["--n-envs", "0"], "expected an integer >= 1"),
-])
-def test_bad_vectorisation_arguments_exit_2(tmp_path, capsys, argv, message):
-    with pytest.raises(SystemExit) as info:
-        train_script.run(["--env", "hover", "--out", str(tmp_path / "run"), "--no-progress", *argv])
-    assert info.value.code == 2
-    err = capsys.readouterr().err
-    assert "error:" in err and message in err
-    assert not (tmp_path / "run").exists()
-
-
 def test_bench_training_measures_a_short_native_run(capsys):
     from tailsitter.scripts import bench_training
 

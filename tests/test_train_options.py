@@ -101,6 +101,9 @@ def test_randomization_specs_merge():
 
 
 @pytest.mark.parametrize("argv, message", [
+    (["--algo", "sac", "--n-steps", "64"], "PPO"),  # vectorisation
+    (["--vec-env", "threads"], "invalid choice"),
+    (["--n-envs", "0"], "expected an integer >= 1"),
     (["--env-kwarg", "duration"], "expected KEY=VALUE"),
     (["--env-kwarg", "bogus=1"], "--env-kwarg: unknown option"),
     (["--env-kwarg", "airframe=nosuch"], "--env-kwarg:"),

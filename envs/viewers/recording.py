@@ -25,6 +25,7 @@ from pathlib import Path
 
 import gymnasium as gym
 
+from tailsitter.envs.viewers.episode_sink import EpisodeSinkWrapper
 from tailsitter.envs.viewers.rerun_geometry import mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
 from tailsitter.envs.viewers.rerun_logger import FlightLogger
 from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes
@@ -33,7 +34,7 @@ __all__ = ["FlightLogger", "RerunRecorder", "has_modes", "maybe_record_rerun", "
            "pitch_quaternion_wxyz", "record_rerun"]
 
 
-class RerunRecorder(gym.Wrapper):
+class RerunRecorder(EpisodeSinkWrapper):
     """Gymnasium wrapper logging every reset and step of a tailsitter env to Rerun.
 
     ``RerunRecorder(env, "out/flight.rrd")`` writes a file; ``spawn=True`` / ``connect=True|URL``
@@ -43,28 +44,12 @@ class RerunRecorder(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, path: str | Path | None = None, *, enabled: bool = True, **logger_kwargs):
-        super().__init__(env)
-        self.enabled = bool(enabled)
-        self.logger = FlightLogger(env, path, **logger_kwargs) if self.enabled else None
-        if not self.enabled:
-            # pass-through: bind the inner env's methods directly (no extra Python frame per step)
-            self.step = env.step  # type: ignore[method-assign]
-            self.reset = env.reset  # type: ignore[method-assign]
+        super().__init__(env, FlightLogger(env, path, **logger_kwargs) if enabled else None)
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        obs, info = self.env.reset(seed=seed, options=options)
-        self.logger.on_reset(seed)
-        return obs, info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        self.logger.on_step(reward, terminated, truncated, info)
-        return obs, reward, terminated, truncated, info
-
-    def close(self):
-        if self.logger is not None:
-            self.logger.close()
-        super().close()
+    @property
+    def logger(self) -> FlightLogger | None:
+        """The Rerun logger (None when disabled)."""
+        return self.sink
 
 
 def maybe_record_rerun(env: gym.Env, path: str | Path | None = None, **kwargs) -> gym.Env:

@@ -23,6 +23,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from tailsitter.envs.viewers.episode_sink import EpisodeSinkWrapper
 from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors
 from tailsitter.envs.viewers.reference_geometry import ReferenceGeometry, reference_geometry, reference_values
 from tailsitter.envs.viewers.render import ChaseCamera, OffscreenRenderer, Overlay
@@ -95,14 +96,17 @@ class FlightVideo:
 
     # --- frames -----------------------------------------------------------------------------
 
-    def on_reset(self) -> None:
+    def on_reset(self, seed: int | None = None) -> None:
+        """A new episode (``seed`` unused): its first frame."""
         self._steps = 0
         x, z = self.sim.state_tuple()[:2]
         self._trail = [(x, z)]
         self._reference = reference_geometry(self.task, (x, z), self.sim.control_dt)
         self._capture()
 
-    def on_step(self, terminated: bool = False, truncated: bool = False) -> None:
+    def on_step(self, reward: float = 0.0, terminated: bool = False, truncated: bool = False,
+                info: dict | None = None) -> None:
+        """One control step flown: the trail grows; a frame every ``frame_skip`` steps."""
         self._steps += 1
         x, z = self.sim.state_tuple()[:2]
         self._trail.append((x, z))
@@ -167,7 +171,7 @@ class FlightVideo:
         self.renderer.close()
 
 
-class VideoRecorder(gym.Wrapper):
+class VideoRecorder(EpisodeSinkWrapper):
     """Gymnasium wrapper writing an MP4 of every episode (see :class:`FlightVideo` for options).
 
     ``enabled=False`` makes it a pass-through (no renderer, no file). The file is complete after
@@ -175,29 +179,14 @@ class VideoRecorder(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, path: str | Path | None = None, *, enabled: bool = True, **video_kwargs):
-        super().__init__(env)
-        self.enabled = bool(enabled) and path is not None
         if enabled and path is None:
             raise ValueError("VideoRecorder needs a path (.mp4) when enabled")
-        self.video = FlightVideo(env, path, **video_kwargs) if self.enabled else None
-        if not self.enabled:
-            self.step = env.step  # type: ignore[method-assign]
-            self.reset = env.reset  # type: ignore[method-assign]
+        super().__init__(env, FlightVideo(env, path, **video_kwargs) if enabled else None)
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        obs, info = self.env.reset(seed=seed, options=options)
-        self.video.on_reset()
-        return obs, info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        self.video.on_step(terminated, truncated)
-        return obs, reward, terminated, truncated, info
-
-    def close(self):
-        if self.video is not None:
-            self.video.close()
-        super().close()
+    @property
+    def video(self) -> FlightVideo | None:
+        """The video writer (None when disabled)."""
+        return self.sink
 
 
 def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, seed: int | None = 0,

@@ -6,19 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
+from tailsitter.scripts import figures
 from tailsitter.scripts.benchmarking.conditions import SWEEP_LABELS
 from tailsitter.scripts.benchmarking.policies import TASK_IDS
 from tailsitter.scripts.benchmarking.report import column_labels, task_units
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
 
 PLOT_METRICS = ("success", "failure", "time_to_success", "altitude_lost", "tracking_rms", "thrust_rms",
                 "torque_rms", "compute_ms")
@@ -41,7 +32,7 @@ def bar_data(sel: list[dict], metric: str) -> tuple[np.ndarray, np.ndarray, np.n
 
 def task_figure(task: str, rows: list[dict]):
     """Bar charts of the nominal metrics of one task with their 95 % intervals (a matplotlib figure)."""
-    plt = _pyplot()
+    plt = figures.pyplot()
     sel = [r for r in rows if r["task"] == task and r["sweep"] == "nominal"]
     names = [r["policy"] for r in sel]
     fig, axes = plt.subplots(2, 4, figsize=(14, 6))
@@ -65,25 +56,17 @@ def task_figure(task: str, rows: list[dict]):
 
 def plot_task(path: Path, task: str, rows: list[dict]) -> Path:
     """``<task>_metrics.png``: :func:`task_figure` saved to ``path``."""
-    plt = _pyplot()
-    fig = task_figure(task, rows)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return figures.save(task_figure(task, rows), path)
 
 
 def plot_sweep(path: Path, task: str, sweep: str, rows: list[dict]) -> Path:
     """``sweep_<task>_<sweep>.png``: :func:`sweep_figure` saved to ``path``."""
-    plt = _pyplot()
-    fig = sweep_figure(task, sweep, rows)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return figures.save(sweep_figure(task, sweep, rows), path)
 
 
 def sweep_figure(task: str, sweep: str, rows: list[dict]):
     """Success rate, tracking RMS and altitude lost against the sweep parameter, per policy."""
-    plt = _pyplot()
+    plt = figures.pyplot()
     sel = [r for r in rows if r["task"] == task and r["sweep"] == sweep]
     labels = column_labels(task, task_units(sel, task))
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
