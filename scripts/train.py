@@ -254,21 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-episodes", type=cli.positive_int, help="episodes per evaluation (default: the config's)")
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="checkpoint every this many env steps "
                    "(default: the config's)")
-    p.add_argument("--env-kwarg", action="append", metavar="KEY=VALUE", help="argument of gymnasium.make for the "
-                   "env the agent is for (repeatable; Python literals, else strings): airframe=casau, control_dt=0.01, "
-                   "duration=45, path=spline, sensor_noise=casau, wind=\"{'type': 'constant', 'vx': 3}\"; recorded in "
-                   "meta.json, the benchmark and the loaders build the agent's env with them (default: none)")
-    p.add_argument("--train-env-kwarg", action="append", metavar="KEY=VALUE", help="argument of the training env "
-                   "only, on top of --env-kwarg (repeatable): conditions to train under, e.g. sensor_noise=casau or a "
-                   "wind; evaluation and the benchmark fly the agent's own env (default: none)")
-    p.add_argument("--randomization", action="append", metavar="SPEC", help="per-aircraft randomisation of the "
-                   "training env, drawn at each reset (repeatable, merged; native vector env only): mass=0.8,1.2, "
-                   "inertia=LO,HI, aero_scale=LO,HI (factors), wind_x=-3,3, wind_z=LO,HI [m/s], start.vx=0.5 "
-                   "(half-width, SI), or a JSON object of those fields (default: none)")
-    p.add_argument("--hp", action="append", metavar="NAME=VALUE", help="hyper-parameter of the algorithm "
-                   "(repeatable; checked against its signature): learning_rate=3e-4, n_steps=256 (PPO: per worker), "
-                   "gamma=0.995, policy_kwargs=\"{'net_arch': [128, 128]}\" (merged into the config's); default: "
-                   "scripts/rl_configs.py")
+    train_options.add_arguments(p)
     p.add_argument("--drop-observations", nargs="*", metavar="NAME", help="observation entries (layout names) the "
                    "agent does not see (default: the config's, e.g. x z for hover)")
     p.add_argument("--tensorboard", metavar="DIR", help="write SB3's TensorBoard logs to DIR (needs the tensorboard "

@@ -42,6 +42,31 @@ EXTRA_HYPERPARAMETERS = {"td3": ("action_noise_std",), "sac": ("action_noise_std
 """Hyper-parameters of ours: ``action_noise_std`` [normalised action] -> ``NormalActionNoise``."""
 
 
+STEERING_OPTIONS: dict[str, tuple[str, str]] = {
+    "--env-kwarg": ("KEY=VALUE", "argument of gymnasium.make for the env the agent is for (repeatable; Python "
+                    "literals, else strings): airframe=casau, control_dt=0.01, duration=45, path=spline, "
+                    "sensor_noise=casau, wind=\"{'type': 'constant', 'vx': 3}\"; recorded in meta.json, the "
+                    "benchmark and the loaders build the agent's env with them (default: none)"),
+    "--train-env-kwarg": ("KEY=VALUE", "argument of the training env only, on top of --env-kwarg (repeatable): "
+                          "conditions to train under, e.g. sensor_noise=casau or a wind; evaluation and the "
+                          "benchmark fly the agent's own env (default: none)"),
+    "--randomization": ("SPEC", "per-aircraft randomisation of the training env, drawn at each reset (repeatable, "
+                        "merged; native vector env only): mass=0.8,1.2, inertia=LO,HI, aero_scale=LO,HI (factors), "
+                        "wind_x=-3,3, wind_z=LO,HI [m/s], start.vx=0.5 (half-width, SI), or a JSON object of those "
+                        "fields (default: none)"),
+    "--hp": ("NAME=VALUE", "hyper-parameter of the algorithm (repeatable; checked against its signature): "
+             "learning_rate=3e-4, n_steps=256 (PPO: per worker), gamma=0.995, policy_kwargs=\"{'net_arch': "
+             "[128, 128]}\" (merged into the config's); default: scripts/rl_configs.py"),
+}
+"""The repeatable steering options: flag -> (metavar, help)."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the :data:`STEERING_OPTIONS` to ``tailsitter-train``'s parser (each repeatable)."""
+    for flag, (metavar, text) in STEERING_OPTIONS.items():
+        parser.add_argument(flag, action="append", metavar=metavar, help=text)
+
+
 def with_reward_weights(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
     """``kwargs`` with a ``weights`` dict (``{'position': 1.0}``: weights of some of the task's
     reward terms, the others the task's own) made the task's
