@@ -40,7 +40,10 @@ TRANSIENT = 4.0
 
 def fly_env(name: str, duration: float, offset: float, margin: float, k1: float, k2: float,
             control_dt: float = CONTROL_DT) -> dict:
-    """One episode in the env; returns arrays (time, distance, progress, speed, roll, thrust, torque, x, z)."""
+    """One episode in the env from the roll-dynamics manifold ``offset`` off the path; arrays of the
+    observation times ``t``, ``x``, ``z`` (from the path's origin), the env's ``d`` (distance to the
+    path), ``progress``, ``speed``, ``roll`` (wrapped), the actions ``thrust``, ``torque``, the
+    ``clipped`` flags and the controller's own distance ``own_d`` (its projection, ξ₁)."""
     import gymnasium as gym
 
     import tailsitter  # noqa: F401
@@ -57,15 +60,16 @@ def fly_env(name: str, duration: float, offset: float, margin: float, k1: float,
         action, _ = ctl.predict(obs, episode_start=np.array([first]))
         first = False
         o = lay.decode(obs)
-        rows.append((o["x"] - ctl.config.origin[0], o["z"] - ctl.config.origin[1], o["path_distance"],
-                     o["path_progress"], o["path_speed"], o["theta"] - math.pi / 2, action[0], action[1]))
+        row = (o["x"] - ctl.config.origin[0], o["z"] - ctl.config.origin[1], o["path_distance"], o["path_progress"],
+               o["path_speed"], o["theta"] - math.pi / 2, action[0], action[1])
+        own_d = ctl.diagnostics.xi[0]
         obs, _, term, trunc, info = env.step(action)
-        rows[-1] = (info["time"] - control_dt, *rows[-1], info["action_clipped"])
+        rows.append((info["time"] - control_dt, *row, info["action_clipped"], own_d))
         if term or trunc:
             break
     env.close()
     r = np.array(rows, dtype=float)
-    keys = ("t", "x", "z", "d", "progress", "speed", "roll", "thrust", "torque", "clipped")
+    keys = ("t", "x", "z", "d", "progress", "speed", "roll", "thrust", "torque", "clipped", "own_d")
     out = {k: r[:, i] for i, k in enumerate(keys)}
     out["roll"] = (out["roll"] + math.pi) % (2 * math.pi) - math.pi
     out["terminated"] = bool(term)

@@ -29,6 +29,7 @@ from tailsitter.controllers.consolini import (
 from tailsitter.envs.frames import pitch_to_pvtol_roll
 from tailsitter.envs.physics.airframes import get_airframe
 from tailsitter.envs.tasks.paths import PATH_NAMES, make_path
+from tailsitter.scripts.reproduce_consolini import fly_env
 
 START_OFFSET = -0.05
 ENERGY_MARGIN = 0.1
@@ -181,26 +182,8 @@ TRANSIENT = 4.0
 
 
 def _fly(name):
-    env = gym.make("TailSitter/PathFollowing-v0", airframe="pvtol", path=name, control_dt=CONTROL_DT,
-                   duration=DURATION[name])
-    ctl = ConsoliniController.from_env(env)
-    st = manifold_start_state(ctl.manifold, offset=START_OFFSET, energy_margin=ENERGY_MARGIN,
-                              origin=ctl.config.origin)
-    obs, _ = env.reset(seed=0, options={"state": st})
-    lay = env.unwrapped.observation_layout
-    rows, episode_start = [], True
-    while True:
-        action, _ = ctl.predict(obs, episode_start=np.array([episode_start]))
-        episode_start = False
-        own_d = ctl.diagnostics.xi[0]
-        o = lay.decode(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        rows.append((info["time"], o["path_distance"], o["path_progress"], o["path_speed"], o["theta"],
-                     action[0], action[1], info["action_clipped"], own_d))
-        if terminated or truncated:
-            break
-    env.close()
-    return np.array(rows, dtype=float), terminated, ctl
+    run = fly_env(name, DURATION[name], START_OFFSET, ENERGY_MARGIN, k1=1.0, k2=1.0, control_dt=CONTROL_DT)
+    return run, run["terminated"], run["controller"]
 
 
 @pytest.fixture(scope="module", params=PATH_NAMES)
@@ -210,18 +193,18 @@ def flight(request):
 
 def test_flight_converges_and_stays_on_path(flight):
     name, r, terminated, ctl = flight
-    t, d = r[:, 0], r[:, 1]
+    t, d = r["t"], r["d"]
     assert not terminated
     assert t[-1] == pytest.approx(DURATION[name], abs=2 * CONTROL_DT)
     assert abs(d[0]) == pytest.approx(abs(START_OFFSET), abs=1e-6)
     assert np.max(np.abs(d[t > TRANSIENT])) < DISTANCE_BOUND[name]
     # the controller's own projection agrees with the env's (same path, same origin)
-    np.testing.assert_allclose(r[:, 8], r[:, 1], atol=1e-9)
+    np.testing.assert_allclose(r["own_d"], r["d"], atol=1e-9)
 
 
 def test_flight_traverses_whole_curve(flight):
     name, r, _, ctl = flight
-    t, progress, speed = r[:, 0], r[:, 2], r[:, 3]
+    t, progress, speed = r["t"], r["progress"], r["speed"]
     wraps = np.flatnonzero((progress[:-1] > 0.9) & (progress[1:] < 0.1))
     assert len(wraps) >= 1
     assert not np.any((progress[:-1] < 0.1) & (progress[1:] > 0.9))  # never wraps backwards
@@ -233,8 +216,7 @@ def test_flight_traverses_whole_curve(flight):
 
 def test_flight_roll_bounded_zero_mean_no_full_rotation(flight):
     name, r, _, ctl = flight
-    t, progress, theta = r[:, 0], r[:, 2], r[:, 4]
-    roll = (theta - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+    t, progress, roll = r["t"], r["progress"], r["roll"]
     s = np.linspace(0, ctl.path.length, 2000, endpoint=False)
     f_max = float(np.max(np.abs(ctl.manifold.f(s))))  # max |roll| on Γ2*
     assert np.max(np.abs(roll)) < f_max + 0.05  # G4: bounded by the virtual constraint
@@ -251,8 +233,8 @@ def test_flight_roll_bounded_zero_mean_no_full_rotation(flight):
 
 def test_flight_inputs_within_wide_bounds(flight):
     name, r, _, ctl = flight
-    assert not np.any(r[:, 7])  # never clipped with the wide bounds
-    thrust, torque = r[:, 5], r[:, 6]
+    assert not np.any(r["clipped"])  # never clipped with the wide bounds
+    thrust, torque = r["thrust"], r["torque"]
     # ... and far outside the preset's (thrust in [0, 4], |torque| <= 4) on every path
     assert np.max(np.abs(torque)) > 4.0 and (np.min(thrust) < 0.0 or np.max(thrust) > 4.0)
 
