@@ -32,7 +32,7 @@ class PolicyBatch:
         self.name = getattr(first, "name", type(first).__name__)
 
     @classmethod
-    def make(cls, name: str, venv, **kwargs: Any) -> "PolicyBatch":
+    def make(cls, name: str, venv, **kwargs: Any) -> PolicyBatch:
         """The policy ``name`` (a baseline, ``random`` or an agent: see :func:`make_policy`) for every
         sub-env of ``venv``, made for ``venv.unwrapped.single``, the env one sub-env is. A seeded
         random floor draws sub-env i's actions as a single env's floor seeded ``seed + i`` would."""
@@ -44,7 +44,7 @@ class PolicyBatch:
         return cls.from_prototype(make_policy(name, single, **kwargs), venv.num_envs)
 
     @classmethod
-    def from_prototype(cls, policy: Policy, n: int) -> "PolicyBatch":
+    def from_prototype(cls, policy: Policy, n: int) -> PolicyBatch:
         """``n`` copies of ``policy`` (fresh from ``reset()``): deep copies of a stateful controller
         (cheaper than building each: Casau's regulators take about a second), the policy itself for
         a stateless SB3 agent."""

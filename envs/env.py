@@ -69,7 +69,7 @@ from tailsitter.envs.wind import make_wind
 DEFAULT_AIRFRAME = {"hover": "casau", "transition": "pucci", "recovery": "casau", "path_following": "pvtol"}
 """The airframe each task flies when ``airframe`` is not given (each paper's scenario)."""
 
-def make_env(**kwargs) -> "TailSitterEnv":
+def make_env(**kwargs) -> TailSitterEnv:
     """The entry point of the registered ids: a :class:`TailSitterEnv` built from ``kwargs``.
 
     A function rather than the class, so that ``gymnasium.make`` hands every argument to the

@@ -42,7 +42,7 @@ class ObservationLayout:
             raise ValueError(f"duplicate names in observation layout {self.names}")
 
     @classmethod
-    def with_task(cls, task_names: tuple[str, ...]) -> "ObservationLayout":
+    def with_task(cls, task_names: tuple[str, ...]) -> ObservationLayout:
         return cls(STATE_NAMES + tuple(task_names))
 
     @property

@@ -42,7 +42,7 @@ _NOISE_BLOCK = 256
 """Sensor-noise draws kept per sub-env (6 normals per observation, as the single env draws them)."""
 
 
-def make_vector_env(num_envs: int = 1, **kwargs) -> "TailSitterVectorEnv":
+def make_vector_env(num_envs: int = 1, **kwargs) -> TailSitterVectorEnv:
     """The ``vector_entry_point`` of the registered ids."""
     return TailSitterVectorEnv(num_envs=num_envs, **kwargs)
 

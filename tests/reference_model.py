@@ -115,7 +115,7 @@ def reference_rhs(airframe, thrust: float, torque: float, wind=(0.0, 0.0)):
     m, inertia, g, eps = airframe.mass, airframe.inertia_yy, airframe.gravity, airframe.torque_force_coupling
 
     def rhs(t, y):
-        x, z, th, vx, vz, q = y
+        _x, _z, th, vx, vz, q = y
         fx, fz, moment = ref_wrench(airframe, th, vx, vz, q, wind[0], wind[1], thrust)
         nx, nz = math.cos(th), math.sin(th)
         bx, bz = -nz, nx

@@ -162,7 +162,7 @@ def test_continuous_including_across_pi(name):
 @pytest.mark.parametrize("which", sorted(MODELS_23))
 def test_taylor_limits_19_22(which):
     """Near α = 0: c_L ≈ c2 α, c_D ≈ c0 + c3 α² (second-order Taylor expansion of (19))."""
-    c0, c1, c2, c3, *_ = PARAMS_23[which]
+    c0, _c1, c2, c3, *_ = PARAMS_23[which]
     for m in (SmallAngleModel(c0, c2, c3), MODELS_23[which]):
         for a in (1e-3, -1e-3, 1e-2, -1e-2):
             cl, cd = m.coefficients(a)
@@ -264,7 +264,7 @@ def test_head_wind_level_flight():
     """Flying forward in still air (air from ahead), level, α = +5°: drag backwards, lift up."""
     V = 15.0
     theta = 5 * DEG
-    f, lift, drag, u, u_perp = _lift_drag_vectors(V, 0.0, theta)
+    f, lift, drag, _u, _u_perp = _lift_drag_vectors(V, 0.0, theta)
     cl, cd = NACA0021_RE160K.coefficients(theta)
     assert cl > 0
     assert f[0] == pytest.approx(-HALF_RHO_A * V * V * cd, rel=1e-12)  # backwards
@@ -279,7 +279,7 @@ def test_head_wind_level_flight():
 def test_tail_wind():
     """At rest, level, wind from behind (v_air = (-V, 0)): α = -π, drag pushes forward, no lift."""
     V = 8.0
-    f, lift, drag, *_ = _lift_drag_vectors(-V, 0.0, 0.0)
+    f, lift, _drag, *_ = _lift_drag_vectors(-V, 0.0, 0.0)
     cd = NACA0021_RE160K.c0
     assert f[0] == pytest.approx(HALF_RHO_A * V * V * cd, rel=1e-9)
     assert abs(f[1]) < 1e-12 * V * V
@@ -292,7 +292,7 @@ def test_vertical_descent_in_hover():
     from tailsitter.envs.frames import angle_of_attack
 
     assert angle_of_attack(math.pi / 2, 0.0, -V) == pytest.approx(-math.pi, abs=1e-15)
-    f, lift, drag, *_ = _lift_drag_vectors(0.0, -V, math.pi / 2)
+    f, lift, _drag, *_ = _lift_drag_vectors(0.0, -V, math.pi / 2)
     assert f[1] == pytest.approx(HALF_RHO_A * V * V * NACA0021_RE160K.c0, rel=1e-9)
     assert abs(f[0]) < 1e-12
     assert abs(lift) < 1e-12

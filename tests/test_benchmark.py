@@ -289,7 +289,7 @@ def test_wilson_interval_matches_the_closed_form():
 
 
 def test_t_interval_skips_undefined_values():
-    mean, lo, hi, n = statistics.t_interval([1.0, 2.0, 3.0, math.nan])
+    mean, _lo, hi, n = statistics.t_interval([1.0, 2.0, 3.0, math.nan])
     assert n == 3 and mean == pytest.approx(2.0)
     assert hi - mean == pytest.approx(4.302653 * 1.0 / math.sqrt(3), rel=1e-5)  # t(0.975, 2) s / sqrt(n)
 
@@ -340,7 +340,7 @@ def test_error_bars_are_never_negative_and_undefined_metrics_are_missing():
     rows = statistics.summarise(_synthetic_records(3))
     sel = [r for r in rows if r["sweep"] == "nominal"]
     for metric in plots.PLOT_METRICS:
-        values, err, defined = plots.bar_data(sel, metric)
+        _values, err, defined = plots.bar_data(sel, metric)
         assert np.all(err >= 0), metric
         assert np.array_equal(defined, np.isfinite([r[metric] for r in sel]))
     fig = plots.task_figure("hover", sel)

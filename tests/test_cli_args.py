@@ -317,7 +317,7 @@ def test_ctrl_c_on_the_benchmark_console_script_exits_130_and_keeps_the_episodes
             assert process.poll() is None, process.communicate()
             time.sleep(0.1)
         process.send_signal(signal.SIGINT)
-        stdout, stderr = process.communicate(timeout=120)
+        _stdout, stderr = process.communicate(timeout=120)
     finally:
         if process.poll() is None:
             process.kill()

@@ -298,7 +298,7 @@ def test_level_to_hover_branch_of_the_automaton():
             assert ctrl.mode == "level"
             ctrl.set_target("hover")
         action, _ = ctrl.predict(obs)
-        obs, _, terminated, truncated, _ = env.step(action)
+        obs, _, terminated, _truncated, _ = env.step(action)
         assert not terminated
     assert rc.mode_sequence(ctrl.mode_history) == ["hover", "transition", "level", "transition", "hover"]
     s = env.unwrapped.state

@@ -192,7 +192,7 @@ def flight(request):
 
 
 def test_flight_converges_and_stays_on_path(flight):
-    name, r, terminated, ctl = flight
+    name, r, terminated, _ctl = flight
     t, d = r["t"], r["d"]
     assert not terminated
     assert t[-1] == pytest.approx(DURATION[name], abs=2 * CONTROL_DT)
@@ -203,7 +203,7 @@ def test_flight_converges_and_stays_on_path(flight):
 
 
 def test_flight_traverses_whole_curve(flight):
-    name, r, _, ctl = flight
+    name, r, _, _ctl = flight
     t, progress, speed = r["t"], r["progress"], r["speed"]
     wraps = np.flatnonzero((progress[:-1] > 0.9) & (progress[1:] < 0.1))
     assert len(wraps) >= 1
@@ -215,7 +215,7 @@ def test_flight_traverses_whole_curve(flight):
 
 
 def test_flight_roll_bounded_zero_mean_no_full_rotation(flight):
-    name, r, _, ctl = flight
+    _name, r, _, ctl = flight
     t, progress, roll = r["t"], r["progress"], r["roll"]
     s = np.linspace(0, ctl.path.length, 2000, endpoint=False)
     f_max = float(np.max(np.abs(ctl.manifold.f(s))))  # max |roll| on Γ2*
@@ -232,7 +232,7 @@ def test_flight_roll_bounded_zero_mean_no_full_rotation(flight):
 
 
 def test_flight_inputs_within_wide_bounds(flight):
-    name, r, _, ctl = flight
+    _name, r, _, _ctl = flight
     assert not np.any(r["clipped"])  # never clipped with the wide bounds
     thrust, torque = r["thrust"], r["torque"]
     # ... and far outside the preset's (thrust in [0, 4], |torque| <= 4) on every path

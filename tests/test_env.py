@@ -163,7 +163,7 @@ def test_crash_into_the_ground_terminates():
     env = gym.make("TailSitter/Hover-v0")
     env.reset(seed=0, options={"state": {"z": 1.0, "theta": math.pi / 2, "vz": -5.0}})
     for _ in range(100):
-        _, reward, terminated, truncated, info = env.step(np.array([0.0, 0.0]))
+        _, _reward, terminated, truncated, info = env.step(np.array([0.0, 0.0]))
         if terminated:
             break
     assert terminated and info["crashed"] and not truncated
@@ -176,7 +176,7 @@ def test_soft_touchdown_is_not_a_crash():
     env.reset(seed=0, options={"state": {"z": 1.0, "theta": math.pi / 2}})
     crashed = touched = False
     for _ in range(50):
-        _, _, terminated, _, info = env.step(np.array([0.8 * CASAU.weight, 0.0]))
+        _, _, _terminated, _, info = env.step(np.array([0.8 * CASAU.weight, 0.0]))
         crashed |= info["crashed"]
         touched |= env.unwrapped.sim.in_contact
     assert touched and not crashed and env.unwrapped.state["z"] < 0.7
@@ -200,7 +200,7 @@ def test_divergence_ends_the_episode_with_a_flag_and_finite_observation():
     obs, _ = env.reset(seed=0)
     terminated, info = False, {}
     for _ in range(50):
-        obs, reward, terminated, truncated, info = env.step(np.array([absurd.weight, 1e6]))
+        obs, reward, terminated, _truncated, info = env.step(np.array([absurd.weight, 1e6]))
         assert np.all(np.isfinite(obs)) and math.isfinite(reward)
         if terminated:
             break
@@ -270,7 +270,7 @@ def test_hover_target_is_the_nominal_point_and_reset_noise_displaces_the_start()
     env = gym.make("TailSitter/Hover-v0", wind="calm", altitude=15.0)
     errors = []
     for seed in range(5):
-        obs, info = env.reset(seed=seed)
+        obs, _info = env.reset(seed=seed)
         assert env.unwrapped.task.target == (0.0, 15.0)
         d = env.unwrapped.observation_layout.decode(obs)
         errors.append(math.hypot(d["x_error"], d["z_error"]))

@@ -128,7 +128,7 @@ def test_stepping_after_termination_raises_and_never_rewards_a_crash():
     env.reset(seed=0, options={"state": {"z": 0.75, "vz": -8.0}})
     terminated = False
     for _ in range(50):
-        _, reward, terminated, truncated, info = env.step(np.zeros(2, dtype=np.float32))
+        _, reward, terminated, _truncated, info = env.step(np.zeros(2, dtype=np.float32))
         if terminated:
             break
     assert terminated and info["crashed"] and reward < 0  # the premise: a crash

@@ -17,8 +17,7 @@ def _write_table(path, model, noise=0.0):
     cl = cl + noise
     with open(path, "w") as f:
         f.write("alpha_deg,cl,cd\n")
-        for a, l, d in zip(alpha_deg, cl, cd):
-            f.write(f"{a:g},{float(l)!r},{float(d)!r}\n")
+        f.writelines(f"{a:g},{float(lift)!r},{float(drag)!r}\n" for a, lift, drag in zip(alpha_deg, cl, cd))
 
 
 def test_plot_aerodynamics_rms_and_pngs(tmp_path, capsys):

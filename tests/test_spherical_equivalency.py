@@ -323,7 +323,7 @@ def test_mu_tau():
 
 def test_project_conversion():
     # hover: θ = π/2 -> θ_p = 0, i = i0 (down), thrust -T i up
-    xdot, th_p = from_project(0.0, 0.0, math.pi / 2)
+    _xdot, th_p = from_project(0.0, 0.0, math.pi / 2)
     assert th_p == pytest.approx(0.0, abs=1e-15)
     np.testing.assert_allclose(rotation(th_p)[:, 0], [1.0, 0.0], atol=1e-15)
     # gravity (0, -g) in the world is +g e1 in Pucci's coordinates

@@ -112,7 +112,7 @@ def test_next_step_autoreset():
 def test_same_step_autoreset_gives_the_final_observation():
     venv = make_vec("TailSitter/Hover-v0", 3, wind="calm", autoreset_mode="SameStep")
     _crash_all(venv)
-    obs, rewards, terminated, _, info = venv.step(np.zeros((3, 2), dtype=np.float32))
+    obs, _rewards, terminated, _, info = venv.step(np.zeros((3, 2), dtype=np.float32))
     assert terminated.all() and info["_final_obs"].all()
     assert all(final[1] < 1.0 for final in info["final_obs"])  # on the ground
     np.testing.assert_allclose(obs[:, 1], 20.0, atol=1.5)  # already reset
@@ -141,7 +141,7 @@ def test_disabled_autoreset_needs_a_masked_reset():
     venv.step(np.zeros((3, 2), dtype=np.float32))
     with pytest.raises(RuntimeError, match="reset_mask"):
         venv.step(np.zeros((3, 2), dtype=np.float32))
-    obs, info = venv.reset(options={"reset_mask": np.array([True, True, True])})
+    _obs, info = venv.reset(options={"reset_mask": np.array([True, True, True])})
     assert info["_time"].all()
     venv.step(np.zeros((3, 2), dtype=np.float32))
 

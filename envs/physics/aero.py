@@ -100,12 +100,12 @@ class BlendedNacaModel(_CompiledModel):
     k_drag: float
 
     @property
-    def small_angle(self) -> "SmallAngleModel":
+    def small_angle(self) -> SmallAngleModel:
         """Its small-angle part (19)."""
         return SmallAngleModel(self.c0, self.c2, self.c3)
 
     @property
-    def large_angle(self) -> "FlatPlateModel":
+    def large_angle(self) -> FlatPlateModel:
         """Its large-angle part (17)."""
         return FlatPlateModel(self.c0, self.c1)
 

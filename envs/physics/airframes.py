@@ -177,11 +177,11 @@ class Airframe:
         """m g [N]."""
         return self.mass * self.gravity
 
-    def with_changes(self, **changes) -> "Airframe":
+    def with_changes(self, **changes) -> Airframe:
         """A copy with some fields replaced (e.g. for model-mismatch sweeps)."""
         return replace(self, **changes)
 
-    def with_aero_scale(self, scale: float) -> "Airframe":
+    def with_aero_scale(self, scale: float) -> Airframe:
         """A copy whose every aerodynamic force (lift, drag, slipstream drag) is ``scale`` times this one's.
 
         Force is proportional to a surface's area and the slipstream drag to its washed area, so

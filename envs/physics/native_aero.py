@@ -117,7 +117,7 @@ def _raise(err: ctypes.Array, what: str) -> None:
     raise ValueError(f"{what}: {err.value.decode()}")
 
 
-def pack_params(airframe: "Airframe") -> np.ndarray:
+def pack_params(airframe: Airframe) -> np.ndarray:
     """The flat parameter array of ``airframe`` (layout in ``envs/native/aero_model.h``)."""
     if len(airframe.surfaces) > MAX_SURFACES:
         raise ValueError(f"airframe {airframe.name!r} has {len(airframe.surfaces)} surfaces; at most {MAX_SURFACES}")

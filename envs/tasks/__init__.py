@@ -40,7 +40,22 @@ def make_task(name: str, airframe: Airframe, **kwargs) -> Task:
 
 
 __all__ = [
-    "TASKS", "make_task", "RewardWeights", "State", "Task", "TaskBatch",
-    "HoverConfig", "HoverTask", "HoverBatch", "TransitionConfig", "TransitionTask", "TransitionBatch",
-    "RecoveryConfig", "RecoveryTask", "RecoveryBatch", "PathFollowingConfig", "PathFollowingTask", "PathFollowingBatch",
+    "TASKS",
+    "HoverBatch",
+    "HoverConfig",
+    "HoverTask",
+    "PathFollowingBatch",
+    "PathFollowingConfig",
+    "PathFollowingTask",
+    "RecoveryBatch",
+    "RecoveryConfig",
+    "RecoveryTask",
+    "RewardWeights",
+    "State",
+    "Task",
+    "TaskBatch",
+    "TransitionBatch",
+    "TransitionConfig",
+    "TransitionTask",
+    "make_task",
 ]

@@ -74,7 +74,7 @@ class RewardWeights:
 class Task(ABC):
     """Reference, observation block, reward, success for one flight task."""
 
-    batch_class: "type[TaskBatch]"
+    batch_class: type[TaskBatch]
     """The vectorised form of the task (:class:`TaskBatch`)."""
 
     name: str
@@ -89,7 +89,7 @@ class Task(ABC):
         self.airframe = airframe
         self.config = config
 
-    def batch(self, n: int) -> "TaskBatch":
+    def batch(self, n: int) -> TaskBatch:
         """``n`` copies of this task for the vector env."""
         return self.batch_class(self, n)
 

@@ -163,7 +163,7 @@ class CassiniOval(Path):
 PATH_NAMES = ("circle", "spline", "cassini")
 
 
-def make_path(name: "str | Path") -> Path:
+def make_path(name: str | Path) -> Path:
     """A preset by name (``circle``: unit circle, ``spline``: Consolini Section 5.1,
     ``cassini``: Consolini Section 5.2) or a :class:`Path` passed through."""
     if isinstance(name, Path):

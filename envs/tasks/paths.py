@@ -380,4 +380,4 @@ from tailsitter.envs.tasks.path_presets import (  # noqa: E402  (they subclass P
     make_path,
 )
 
-__all__ = ["Projection", "Path", "PATH_NAMES", "CassiniOval", "Circle", "PeriodicCubicSpline", "make_path"]
+__all__ = ["PATH_NAMES", "CassiniOval", "Circle", "Path", "PeriodicCubicSpline", "Projection", "make_path"]

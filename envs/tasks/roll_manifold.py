@@ -53,7 +53,7 @@ class RollDynamicsManifold:
         phi1, phi2 = np.empty_like(s), np.empty_like(s)
         for i, si in enumerate(s):
             _, _, _, _, phi, kap, dkap = self.path.geometry_at(si)
-            f, f1, f2 = self.constraint(si, phi, kap, dkap)
+            f, _f1, f2 = self.constraint(si, phi, kap, dkap)
             den = kap - self.delta0
             phi1[i] = self.mu_over_eps * self.gravity * math.sin(f) / den
             phi2[i] = (self.mu_over_eps * math.sin(f - phi) * kap - f2) / den

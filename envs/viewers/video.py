@@ -131,7 +131,7 @@ class FlightVideo:
     def overlay(self) -> Overlay:
         """The decorations of the frame at the current instant (what each written frame draws)."""
         sim = self.sim
-        x, z, th, vx, vz, _ = sim.state_tuple()
+        _x, _z, th, vx, vz, _ = sim.state_tuple()
         overlay = Overlay()
         vectors = flight_vectors(sim, self.scales, reference_values(self.task, sim.time))
         for name, arrows in vectors.items():

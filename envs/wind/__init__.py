@@ -19,7 +19,19 @@ from tailsitter.envs.wind.models import ConstantWind, OneCosineGust, PluginWind,
 from tailsitter.envs.wind.specs import CASAU_GUST_START, PRESETS, make_wind
 
 __all__ = [
-    "FT", "KNOT", "LOW_ALTITUDE_W20", "CASAU_GUST_START", "PRESETS", "DrydenParameters", "DrydenTurbulence",
-    "dryden_vertical_discretisation", "mil_f_8785c_low_altitude", "ConstantWind", "OneCosineGust", "PluginWind",
-    "SumWind", "WindModel", "make_wind",
+    "CASAU_GUST_START",
+    "FT",
+    "KNOT",
+    "LOW_ALTITUDE_W20",
+    "PRESETS",
+    "ConstantWind",
+    "DrydenParameters",
+    "DrydenTurbulence",
+    "OneCosineGust",
+    "PluginWind",
+    "SumWind",
+    "WindModel",
+    "dryden_vertical_discretisation",
+    "make_wind",
+    "mil_f_8785c_low_altitude",
 ]

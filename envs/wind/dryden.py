@@ -193,7 +193,7 @@ class DrydenTurbulence(WindModel):
         self._out = _ZERO
 
     @classmethod
-    def low_altitude(cls, altitude: float, w20: float, airspeed: float, dt: float) -> "DrydenTurbulence":
+    def low_altitude(cls, altitude: float, w20: float, airspeed: float, dt: float) -> DrydenTurbulence:
         """MIL-F-8785C low-altitude turbulence (:func:`mil_f_8785c_low_altitude`).
 
         Args:

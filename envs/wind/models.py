@@ -66,16 +66,16 @@ class WindModel(ABC):
     def velocity(self, t: float, x: float, z: float) -> tuple[float, float]:
         """Wind ``(wx, wz)`` [m/s] at time ``t`` [s] and position ``(x, z)`` [m], world frame."""
 
-    def plugin_wind(self) -> "PluginWind":
+    def plugin_wind(self) -> PluginWind:
         """How the compiled aerodynamics see this model; by default it is sampled once per control step."""
         return PluginWind(sampled=(self,))
 
-    def __add__(self, other: object) -> "WindModel":
+    def __add__(self, other: object) -> WindModel:
         if isinstance(other, WindModel):
             return SumWind(self, other)
         return NotImplemented
 
-    def __radd__(self, other: object) -> "WindModel":
+    def __radd__(self, other: object) -> WindModel:
         # Lets ``sum([w1, w2, ...])`` work (it starts from the integer 0).
         if isinstance(other, int) and not isinstance(other, bool) and other == 0:
             return self
@@ -102,7 +102,7 @@ class ConstantWind(WindModel):
     def velocity(self, t: float, x: float, z: float) -> tuple[float, float]:
         return self._v
 
-    def plugin_wind(self) -> "PluginWind":
+    def plugin_wind(self) -> PluginWind:
         return PluginWind(constant=self._v)
 
 
@@ -167,7 +167,7 @@ class OneCosineGust(WindModel):
         c = 1.0 - math.cos(self._omega * s)
         return self._half_amp_x * c, self._half_amp_z * c
 
-    def plugin_wind(self) -> "PluginWind":
+    def plugin_wind(self) -> PluginWind:
         return PluginWind(gusts=(self,))
 
 
@@ -208,7 +208,7 @@ class SumWind(WindModel):
             wz += b
         return wx, wz
 
-    def plugin_wind(self) -> "PluginWind":
+    def plugin_wind(self) -> PluginWind:
         total = PluginWind()
         for m in self.components:
             total = total + m.plugin_wind()
@@ -230,14 +230,14 @@ class PluginWind:
     gusts: tuple[OneCosineGust, ...] = ()
     sampled: tuple[WindModel, ...] = ()
 
-    def __add__(self, other: "PluginWind") -> "PluginWind":
+    def __add__(self, other: PluginWind) -> PluginWind:
         return PluginWind(
             (self.constant[0] + other.constant[0], self.constant[1] + other.constant[1]),
             self.gusts + other.gusts,
             self.sampled + other.sampled,
         )
 
-    def limit_gusts(self, max_gusts: int) -> "PluginWind":
+    def limit_gusts(self, max_gusts: int) -> PluginWind:
         """The same wind with at most ``max_gusts`` exact gusts; the others are sampled."""
         if len(self.gusts) <= max_gusts:
             return self
