@@ -333,3 +333,22 @@ def test_impact_speed_is_measured_at_the_substep_of_contact():
     state = env.unwrapped.state
     assert math.hypot(state["vx"], state["vz"]) < CASAU.touchdown_speed < 2.5 < env.unwrapped.sim.contact_speed
     assert terminated and info["crashed"]
+
+
+
+@pytest.mark.parametrize("direction, speeds, expected", [
+    (0, [-3.0, -1.0, 0.5, 3.0], [2.0, 1.0, 0.5, 2.0]),    # either way, capped at 2 m/s
+    (1, [-3.0, -1.0, 0.5, 3.0], [-2.0, -1.0, 0.5, 2.0]),  # along the path earns, against it costs
+    (-1, [-3.0, -1.0, 0.5, 3.0], [2.0, 1.0, -0.5, -2.0]),
+])
+def test_path_following_progress_term_in_its_direction(direction, speeds, expected):
+    from tailsitter.envs.tasks.path_following import PathFollowingConfig, progress_reward
+
+    config = PathFollowingConfig(progress_weight=0.5, progress_direction=direction)
+    np.testing.assert_array_equal(progress_reward(config, np.array(speeds)), 0.5 * np.array(expected))
+    assert progress_reward(config, speeds[1]) == 0.5 * expected[1]  # scalar and batch alike
+
+
+def test_path_following_progress_direction_is_checked():
+    with pytest.raises(ValueError, match="progress_direction must be -1, 0 or"):
+        gym.make("TailSitter/PathFollowing-v0", progress_direction=2)

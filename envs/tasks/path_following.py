@@ -42,8 +42,22 @@ class PathFollowingConfig:
     reset_noise: dict = field(default_factory=lambda: {"offset": 0.02})
     success_distance: float = 0.1
     weights: RewardWeights = RewardWeights(position=1.0, velocity=0.2)
-    progress_weight: float = 0.1  # per m/s of speed along the path (either direction)
+    progress_weight: float = 0.1  # per m/s of speed along the path
     progress_speed_cap: float = 2.0  # [m/s] speed beyond which progress earns no more reward
+    progress_direction: int = 0
+    """0: speed along the path in either direction earns progress (a swing about the lowest
+    point earns it too); +1: only travel in the path's direction (increasing arc length, the
+    direction of the manifold start and of Consolini's controller) earns it, and travel against
+    it costs as much; -1: the reverse."""
+
+
+def progress_reward(config: PathFollowingConfig, path_speed):
+    """The progress term for ``path_speed`` ds/dt [m/s] (a float or an array): ``progress_weight``
+    times the speed along the path, capped at ``progress_speed_cap``, in the config's direction."""
+    cap = config.progress_speed_cap
+    if config.progress_direction == 0:
+        return config.progress_weight * np.minimum(np.abs(path_speed), cap)
+    return config.progress_weight * np.clip(config.progress_direction * path_speed, -cap, cap)
 
 
 class PathFollowingTask(Task):
@@ -73,6 +87,8 @@ class PathFollowingTask(Task):
         start = config.start or ("manifold" if airframe.torque_force_coupling > 0 else "rest")
         if start not in ("manifold", "rest"):
             raise ValueError(f"PathFollowingConfig.start must be 'manifold' or 'rest', got {config.start!r}")
+        if config.progress_direction not in (-1, 0, 1) or isinstance(config.progress_direction, bool):
+            raise ValueError(f"PathFollowingConfig.progress_direction must be -1, 0 or +1, got {config.progress_direction!r}")
         if start == "manifold" and not airframe.torque_force_coupling > 0:
             raise ValueError(
                 f"start='manifold' needs Hauser's torque-force coupling (airframe 'pvtol'); {airframe.name!r} has none"
@@ -173,7 +189,7 @@ class PathFollowingTask(Task):
             "alive": w.alive,
             "position": -w.position * abs(obs[0]),
             "velocity": -w.velocity * abs(obs[1]),
-            "progress": self.config.progress_weight * min(abs(obs[3]), self.config.progress_speed_cap),
+            "progress": float(progress_reward(self.config, obs[3])),
             "effort": -w.effort * effort,
         }
 
@@ -241,7 +257,7 @@ class PathFollowingBatch(TaskBatch):
             "alive": np.full(self.n, w.alive),
             "position": -w.position * np.abs(obs[:, 0]),
             "velocity": -w.velocity * np.abs(obs[:, 1]),
-            "progress": self.config.progress_weight * np.minimum(np.abs(obs[:, 3]), self.config.progress_speed_cap),
+            "progress": progress_reward(self.config, obs[:, 3]),
             "effort": -w.effort * effort,
         }
 
