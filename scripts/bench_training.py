@@ -4,7 +4,7 @@ Each setup ``kind:N`` trains PPO with the task's hyper-parameters (:mod:`tailsit
 on ``N`` workers, built as ``tailsitter-train`` builds them (:func:`tailsitter.scripts.train_envs.make_vec_env`,
 ``VecNormalize`` on top, torch on one thread), for ``--timesteps`` env steps. Only the vectorisation
 differs between setups: PPO's ``n_steps`` per worker is scaled so that every setup collects the
-config's steps per update (1024 x 2 = 2048 on Hover: 32 x 64), hence the same number of updates,
+config's steps per update (128 x 64 = 8192 on Hover: 4096 x 2), hence the same number of updates,
 minibatches and epochs per env step. No evaluation or checkpoints (``tailsitter-train`` adds them).
 
 Wall time [s] of ``model.learn`` is split into:

@@ -1,9 +1,10 @@
 """Hyper-parameters of the RL agents, one readable dataclass per (task, algorithm).
 
-Reward shaping is NOT here: it lives in the env's task config (``envs/tasks.py``,
-``RewardWeights``). What is here is how the agent is trained: the algorithm and its
-hyper-parameters, the budget, the vectorisation, the observation normalisation and which
-observation entries the agent sees.
+The reward is the env's own (each task's config in ``envs/tasks/``, ``RewardWeights``), and
+the benchmark reports it; a config may train under other weights or task options
+(``train_env_kwargs``, e.g. a stronger position term for Hover), which ``meta.json`` records.
+What is here is how the agent is trained: the algorithm and its hyper-parameters, the budget,
+the vectorisation, the observation normalisation and which observation entries the agent sees.
 
 Vectorisation: ``vec_env="native"`` (the default) trains on the batched
 :class:`tailsitter.envs.vector_env.TailSitterVectorEnv` (``gymnasium.make_vec``, all aircraft in
@@ -124,6 +125,12 @@ _PPO = {
     "policy_kwargs": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "log_std_init": -0.5},
 }
 
+_PPO_NATIVE = {**_PPO, "n_steps": 128, "batch_size": 1024}
+"""PPO on 64 aircraft of the native vector env: 128 steps each per update (8192), minibatches of
+1024, 10 epochs (80 gradient steps per update, as 2048 x 10 / 256 before, on 4x the samples):
+tailsitter-train on Hover ran at 8.2 k env steps/s with it against 5.4 k with 32 steps each (the
+update, not the env, takes most of the time)."""
+
 _SAC = {
     "learning_rate": 3e-4,
     "buffer_size": 300_000,
@@ -151,8 +158,11 @@ _POSITION = ("x", "z")
 
 CONFIGS: dict[tuple[str, str], TrainConfig] = {
     # Hover (casau, 10 s = 500 steps).
+    # models/hover_ppo: 3 M steps; the task's position and velocity terms 5x and 3x (the env's
+    # weights left the agent 0.4 m off the point at the end, 64 % success on fresh seeds)
     ("TailSitter/Hover-v0", "ppo"): TrainConfig(
-        "TailSitter/Hover-v0", "ppo", total_timesteps=600_000, drop_observations=_POSITION, hyperparams=_PPO
+        "TailSitter/Hover-v0", "ppo", total_timesteps=3_000_000, n_envs=64, drop_observations=_POSITION,
+        train_env_kwargs={"weights": {"position": 0.5, "velocity": 0.3}}, hyperparams=_PPO_NATIVE,
     ),
     ("TailSitter/Hover-v0", "sac"): TrainConfig(
         "TailSitter/Hover-v0", "sac", total_timesteps=60_000, norm_reward=False,
@@ -168,8 +178,10 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
         drop_observations=_POSITION, hyperparams=_SAC, eval_freq=10_000, eval_episodes=5,
     ),
     # Recovery (casau, any attitude; 10 s). Absolute altitude kept: the ground is 80 m below.
+    # models/recovery_ppo: 3 M steps (every evaluation a success from 180 k on)
     ("TailSitter/Recovery-v0", "ppo"): TrainConfig(
-        "TailSitter/Recovery-v0", "ppo", total_timesteps=1_000_000, drop_observations=("x",), hyperparams=_PPO
+        "TailSitter/Recovery-v0", "ppo", total_timesteps=3_000_000, n_envs=64, drop_observations=("x",),
+        hyperparams=_PPO_NATIVE,
     ),
     ("TailSitter/Recovery-v0", "sac"): TrainConfig(
         "TailSitter/Recovery-v0", "sac", total_timesteps=100_000, norm_reward=False,

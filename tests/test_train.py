@@ -175,7 +175,8 @@ def native_run(tmp_path_factory):
     """PPO on 8 aircraft of the native vector env, through the command line."""
     out = tmp_path_factory.mktemp("hover_ppo_native")
     code = train_script.main([
-        "--env", "hover", "--n-envs", "8", "--timesteps", "2048", "--eval-freq", "1024", "--eval-episodes", "2",
+        "--env", "hover", "--n-envs", "8", "--n-steps", "256", "--timesteps", "2048", "--eval-freq", "1024",
+        "--eval-episodes", "2",
         "--checkpoint-freq", "1024", "--no-progress", "--out", str(out),
     ])
     assert code == 0
@@ -190,7 +191,7 @@ def test_native_run_records_its_vectorisation(native_run):
     assert vec["stack"].endswith("KeepObservationEntries > TailSitterVectorEnv")
     assert "SameStep" not in vec["autoreset"] and vec["nthread"] >= 1
     assert vec["eval"].endswith("TailSitterVectorEnv")
-    # the steps per update of the config (1024 x 2) kept over 8 workers
+    # --n-steps per worker: one rollout of 256 x 8
     assert record["config"]["hyperparams"]["n_steps"] == 256 and record["timesteps"] == 2048
     assert 0 < record["env_step_time_s"] < record["wall_time_s"]
     assert (out / "monitor" / "vector.monitor.csv").is_file()
@@ -234,9 +235,9 @@ def test_native_agent_flies_a_single_env_as_it_flew_the_vector_env(native_run):
 
 def test_n_envs_keeps_ppo_steps_per_update():
     config = get_config("hover", "ppo")
-    assert config.vec_env == "native" and config.steps_per_update == 2048
-    assert config.with_n_envs(64).hyperparams["n_steps"] == 32
-    assert config.with_n_envs(3).hyperparams["n_steps"] == 683  # at least 2048 per update
+    assert config.vec_env == "native" and config.n_envs == 64 and config.steps_per_update == 8192
+    assert config.with_n_envs(2).hyperparams["n_steps"] == 4096
+    assert config.with_n_envs(3).hyperparams["n_steps"] == 2731  # at least 8192 per update
     assert config.with_n_envs(64, n_steps=16).steps_per_update == 1024
     sac = get_config("hover", "sac")
     assert sac.with_n_envs(16).n_envs == 16 and sac.steps_per_update is None
@@ -250,13 +251,13 @@ def test_bench_training_measures_a_short_native_run(capsys):
     from tailsitter.scripts import bench_training
 
     record = bench_training.measure("TailSitter/Hover-v0", "native", 16, timesteps=256, progress=False)
-    assert record["n_steps"] == 128 and record["timesteps"] == 2048  # one rollout of the config's 2048 steps
+    assert record["n_steps"] == 512 and record["timesteps"] == 8192  # one rollout of the config's 8192 steps
     split = record["split_s"]
     assert all(v > 0 for v in split.values()), split  # each timer sits where it should (no negative rest)
     assert record["nthread"] >= 1
     assert 0 < record["adapter_s"]["vector_env_step"] < split["env"]
     table = bench_training.format_table([record])
-    assert "| native:16 | 128 | 2048 |" in table
+    assert "| native:16 | 512 | 8192 |" in table
     for argv in (["--setups", "native:0"], ["--setups", "threads:4"], ["--timesteps", "0"]):
         with pytest.raises(SystemExit) as info:
             bench_training.main(argv)
