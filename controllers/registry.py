@@ -10,8 +10,9 @@ name           policy                                                           
 ``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol, 2 ms)
 a path         a saved SB3 agent (its directory or ``model.zip``) through
                :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
-an agent name  a shipped agent (``hover_ppo``, ``hover_sac``, ``transition_ppo``:   the env it was
-               package data, found from any working directory)                      trained on
+an agent name  a shipped agent (``hover_ppo``, ``transition_ppo``, ``recovery_ppo``,  the env it was
+               ``path_following_ppo``: package data, found from any working           trained on
+               directory)
 =============  ===================================================================  =====================
 
 What a baseline fits is its class's :attr:`~tailsitter.controllers.base.Policy.requirements` (typed
