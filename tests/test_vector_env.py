@@ -211,3 +211,13 @@ def test_a_randomised_aircraft_flies_as_a_single_env_of_that_airframe():
         o, r, te, tr, _ = single.step(action[0])
         np.testing.assert_allclose(obs[0], o, atol=1e-9)
         assert rewards[0] == pytest.approx(r, abs=1e-9) and (terminated[0], truncated[0]) == (te, tr)
+
+
+@pytest.mark.parametrize("n, nthread, layout", [
+    (1, 2, (1, 1)), (2, 2, (1, 2)), (12, 2, (1, 12)), (16, 2, (2, 8)), (64, 2, (2, 32)), (64, 4, (4, 16)),
+    (9, 3, (1, 9)), (27, 3, (3, 9)), (1024, 1, (1, 1024)),
+])
+def test_fleet_layout_keeps_at_least_8_aircraft_per_simulation(n, nthread, layout):
+    from tailsitter.envs.physics.fleet import fleet_layout
+
+    assert fleet_layout(n, nthread) == layout

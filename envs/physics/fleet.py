@@ -35,11 +35,19 @@ _WINDOW = slice(Slots.TURBULENCE_T.start, Slots.TURBULENCE_1.stop)  # t0, t1, w0
 assert (Slots.TURBULENCE_0.start, Slots.TURBULENCE_1.start) == (_WINDOW.start + 2, _WINDOW.start + 4)
 
 
+MIN_AIRCRAFT_PER_SIM = 8
+"""A second simulation (thread) is only worth it with this many aircraft in each. Measured on the
+2-CPU machine (Hover, vector env step, 1 vs 2 threads, median of 5 interleaved trials): 2
+threads took 1.04x the time of one at N = 2 and 1.13x at N = 4, 0.98-1.05x at N = 8-64, 0.83x at
+256 and 0.74x at 1024; the fleet's step alone 0.73-0.84x from N = 16 on."""
+
+
 def fleet_layout(n: int, nthread: int) -> tuple[int, int]:
-    """``(nsim, per)``: the most simulations, at most ``nthread``, that split ``n`` aircraft evenly."""
+    """``(nsim, per)``: the most simulations, at most ``nthread``, that split ``n`` aircraft evenly
+    with at least :data:`MIN_AIRCRAFT_PER_SIM` in each (one simulation for fewer aircraft)."""
     if n < 1 or nthread < 1:
         raise ValueError(f"need n >= 1 aircraft and nthread >= 1, got {n}, {nthread}")
-    nsim = max(d for d in range(1, min(n, nthread) + 1) if n % d == 0)
+    nsim = max(d for d in range(1, min(n, nthread) + 1) if n % d == 0 and (d == 1 or n // d >= MIN_AIRCRAFT_PER_SIM))
     return nsim, n // nsim
 
 
