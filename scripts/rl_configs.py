@@ -189,8 +189,12 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     ),
     # Path following (Hauser's PVTOL, normalised units; 40 s = 2000 steps). The path block is
     # relative; the absolute position is kept because the path is fixed in the world.
+    # models/path_following_ppo: 3 M steps (best evaluation at 2.28 M), rewarded for travel in the
+    # path's direction only (either way, it learnt to swing about the lowest point) and 2x the
+    # position term. It laps the circle ~10 times in 40 s but 0.3 off the path: 10 % success.
     ("TailSitter/PathFollowing-v0", "ppo"): TrainConfig(
-        "TailSitter/PathFollowing-v0", "ppo", total_timesteps=1_000_000, hyperparams={**_PPO, "n_steps": 2048}
+        "TailSitter/PathFollowing-v0", "ppo", total_timesteps=3_000_000, n_envs=64, hyperparams=_PPO_NATIVE,
+        train_env_kwargs={"progress_weight": 1.0, "progress_direction": 1, "weights": {"position": 2.0}},
     ),
     ("TailSitter/PathFollowing-v0", "sac"): TrainConfig(
         "TailSitter/PathFollowing-v0", "sac", total_timesteps=100_000, norm_reward=False,
