@@ -20,7 +20,6 @@ or a dict), ``render_env`` and ``nthread`` (threads of the batch; default: the u
 
 from __future__ import annotations
 
-import copy
 from typing import Any
 
 import mujoco
@@ -45,6 +44,18 @@ _NOISE_BLOCK = 256
 def make_vector_env(num_envs: int = 1, **kwargs) -> TailSitterVectorEnv:
     """The ``vector_entry_point`` of the registered ids."""
     return TailSitterVectorEnv(num_envs=num_envs, **kwargs)
+
+
+def _saved_state(rng: np.random.Generator | None) -> tuple:
+    """A generator and its bit generator's state (a reset that is refused puts both back)."""
+    return rng, None if rng is None else rng.bit_generator.state
+
+
+def _restored(saved: tuple) -> np.random.Generator | None:
+    rng, state = saved
+    if rng is not None:
+        rng.bit_generator.state = state
+    return rng
 
 
 class TailSitterVectorEnv(VectorEnv):
@@ -287,7 +298,7 @@ class TailSitterVectorEnv(VectorEnv):
         a single env draws them, and checked; if one start is refused, every generator is restored
         (the sub-envs are left as they were) and the error raised."""
         single = self.single
-        saved = {i: (copy.deepcopy(self._rngs[i]), copy.deepcopy(self._random_rngs[i])) for i in ids.tolist()}
+        saved = {i: (_saved_state(self._rngs[i]), _saved_state(self._random_rngs[i])) for i in ids.tolist()}
         episodes = []
         try:
             for i, seed in zip(ids.tolist(), seeds):
@@ -304,7 +315,7 @@ class TailSitterVectorEnv(VectorEnv):
                 episodes.append((i, state, drawn, wind_seed, noise_seed))
         except Exception:
             for i, (rng, random_rng) in saved.items():
-                self._rngs[i], self._random_rngs[i] = rng, random_rng
+                self._rngs[i], self._random_rngs[i] = _restored(rng), _restored(random_rng)
             raise
         return episodes
 
