@@ -282,9 +282,7 @@ class TailSitterEnv(gym.Env):
         terminated = crashed or out_of_envelope
         truncated = (not terminated) and self._steps >= self._max_steps
 
-        u0 = (thrust - self._thrust_mid) / self._thrust_half - self._hover_normalised
-        u1 = torque / self._torque_max
-        terms = task.reward_terms(t, state, u0 * u0 + u1 * u1)
+        terms = task.reward_terms(t, state, self.effort(thrust, torque, self._hover_normalised))
         terms["crash"] = -self.crash_penalty if terminated else 0.0
         values = self._observation_values(state)
         if not math.isfinite(sum(values)):
@@ -293,6 +291,14 @@ class TailSitterEnv(gym.Env):
         self._last_obs = values
         info = self._info(state, thrust_cmd, torque_cmd, thrust, torque, clipped, terms, crashed, out_of_envelope)
         return np.array(values), float(sum(terms.values())), terminated, truncated, info
+
+    def effort(self, thrust, torque, hover_normalised):
+        """The effort term's squared normalised action: thrust [N] as a deviation from hover thrust
+        (``hover_normalised``, in the normalised units of the thrust range) and torque [N·m] over its
+        bound; floats, or arrays of N aircraft (the vector env's, each with its own hover thrust)."""
+        u0 = (thrust - self._thrust_mid) / self._thrust_half - hover_normalised
+        u1 = torque / self._torque_max
+        return u0 * u0 + u1 * u1
 
     def render(self):
         if self.render_mode != "rgb_array":

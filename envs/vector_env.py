@@ -172,15 +172,10 @@ class TailSitterVectorEnv(VectorEnv):
             self.tasks.reset(resetting, states[resetting])
         t = self.fleet.local_times()
         crashed = self.fleet.contact_speeds() > single._touchdown_speed
-        e = single.envelope
-        out = ((states[:, 3] * states[:, 3] + states[:, 4] * states[:, 4] > e.max_speed * e.max_speed)
-               | (states[:, 1] > e.max_altitude) | (np.abs(states[:, 5]) > e.max_pitch_rate)
-               | (np.abs(states[:, 0]) > e.max_distance))
+        out = ~single.envelope.contains(states[:, 0], states[:, 1], states[:, 3], states[:, 4], states[:, 5])
         terminated = crashed | out
         truncated = ~terminated & (self._steps >= single._max_steps)
-        u0 = (thrust - single._thrust_mid) / single._thrust_half - self._hover_normalised
-        u1 = torque / single._torque_max
-        terms = self.tasks.reward_terms(t, states, u0 * u0 + u1 * u1)
+        terms = self.tasks.reward_terms(t, states, single.effort(thrust, torque, self._hover_normalised))
         terms["crash"] = np.where(terminated, -single.crash_penalty, 0.0)
         everyone = not len(resetting)
         ids = None if everyone else np.flatnonzero(active)

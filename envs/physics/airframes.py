@@ -36,13 +36,14 @@ class FlightEnvelope:
                            ("max_distance", "m")):
             object.__setattr__(self, name, positive(f"FlightEnvelope.{name}", getattr(self, name), unit))
 
-    def contains(self, x: float, z: float, vx: float, vz: float, q: float) -> bool:
-        """Whether the state is inside (speed, altitude, pitch rate, distance)."""
+    def contains(self, x, z, vx, vz, q):
+        """Whether the state is inside (speed, altitude, pitch rate, distance): a bool for floats,
+        a bool array for arrays of N states (x, z [m], vx, vz [m/s], q [rad/s])."""
         return (
-            vx * vx + vz * vz <= self.max_speed * self.max_speed
-            and z <= self.max_altitude
-            and abs(q) <= self.max_pitch_rate
-            and abs(x) <= self.max_distance
+            (vx * vx + vz * vz <= self.max_speed * self.max_speed)
+            & (z <= self.max_altitude)
+            & (abs(q) <= self.max_pitch_rate)
+            & (abs(x) <= self.max_distance)
         )
 
 
