@@ -1,4 +1,4 @@
-"""End-to-end tests of scripts/reproduce_pucci.py and scripts/plot_aerodynamics.py (no /work/shared)."""
+"""End-to-end tests of scripts/reproduce_pucci.py and scripts/plot_aerodynamics.py (reads no files outside the project)."""
 
 from __future__ import annotations
 
