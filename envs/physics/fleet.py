@@ -108,7 +108,7 @@ class Fleet:
     def plugin_state(self, ids=None) -> np.ndarray:
         """Plugin state blocks ``(N or len(ids), STATE_SIZE)`` (a copy)."""
         flat = self._ps.reshape(self.n, native_aero.STATE_SIZE)
-        return flat if ids is None else flat[np.asarray(ids)]
+        return flat.copy() if ids is None else flat[np.asarray(ids)]
 
     def local_times(self) -> np.ndarray:
         """Each aircraft's clock [s] (0 at its reset)."""
@@ -181,19 +181,12 @@ class Fleet:
     def set_turbulence(self, ids, t0: np.ndarray, t1: np.ndarray, w0: np.ndarray, w1: np.ndarray) -> None:
         """The sampled-wind window of aircraft ``ids`` (``None``: all): ``w0`` ``(k, 2)`` at their
         time ``t0``, ``w1`` at ``t1`` [s], linear in between."""
-        ps = self._ps
-        t, a, b = Slots.TURBULENCE_T.start, Slots.TURBULENCE_0.start, Slots.TURBULENCE_1.start
-        if ids is None:  # every aircraft: the window's six contiguous slots (t0, t1, w0, w1) in one write
-            window = np.concatenate([t0[:, None], t1[:, None], w0, w1], axis=1)
-            ps[..., _WINDOW] = window.reshape(self.nsim, self.per, 6)
-            return
-        s, j = self._where(ids)
-        ps[s, j, t] = t0
-        ps[s, j, t + 1] = t1
-        ps[s, j, a] = w0[:, 0]
-        ps[s, j, a + 1] = w0[:, 1]
-        ps[s, j, b] = w1[:, 0]
-        ps[s, j, b + 1] = w1[:, 1]
+        window = np.concatenate([t0[:, None], t1[:, None], w0, w1], axis=1)  # six contiguous slots, one write
+        if ids is None:
+            self._ps[..., _WINDOW] = window.reshape(self.nsim, self.per, 6)
+        else:
+            s, j = self._where(ids)
+            self._ps[s, j, _WINDOW] = window
 
     def data_of(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """One simulation materialised (model, data) holding aircraft ``i`` (for rendering)."""
