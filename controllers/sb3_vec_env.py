@@ -285,16 +285,18 @@ class KeepObservationEntries(VectorObservationWrapper):
 
 
 class RescaleVectorAction(VectorActionWrapper):
-    """Actions in ``[min_action, max_action]`` mapped affinely onto the env's Box bounds, the whole
-    batch at once, by the same function as ``gymnasium.wrappers.RescaleAction`` applies to one
-    action (:func:`gymnasium.wrappers.utils.rescale_box`; elementwise, so each row is bit for bit
-    the single wrapper's). Gymnasium's ``wrappers.vector.RescaleAction`` loops over the rows."""
+    """Actions in ``[min_action, max_action]`` mapped affinely onto the env's Box bounds (or onto
+    ``onto``, a box inside them: the agent's action bounds), the whole batch at once, by the same
+    function as ``gymnasium.wrappers.RescaleAction`` applies to one action
+    (:func:`gymnasium.wrappers.utils.rescale_box`; elementwise, so each row is bit for bit the
+    single wrapper's). Gymnasium's ``wrappers.vector.RescaleAction`` loops over the rows."""
 
-    def __init__(self, env: VectorEnv, min_action: float | np.floating, max_action: float | np.floating):
+    def __init__(self, env: VectorEnv, min_action: float | np.floating, max_action: float | np.floating,
+                 onto: gym.spaces.Box | None = None):
         from gymnasium.wrappers.utils import rescale_box
 
         super().__init__(env)
-        space = env.single_action_space
+        space = env.single_action_space if onto is None else onto
         if not isinstance(space, gym.spaces.Box):
             raise TypeError(f"RescaleVectorAction needs a Box action space, got {space}")
         self.single_action_space, _, self._backward = rescale_box(space, min_action, max_action)

@@ -22,6 +22,7 @@ error to the reference: the tasks are invariant to where the aircraft is, and an
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -49,6 +50,10 @@ class TrainConfig:
             ``"dummy"`` (single envs in one process) or ``"subproc"`` (one process each).
         norm_obs, norm_reward: VecNormalize switches; ``clip_obs``: clip of the normalised obs.
         drop_observations: observation entries (layout names) hidden from the agent.
+        action_bounds: ``((thrust_min, torque_min), (thrust_max, torque_max))`` [N, N·m]: the box the
+            agent's [-1, 1]² is mapped onto, inside the env's action bounds (``None``: the env's).
+            A narrower box gives the agent's exploration and resolution the scale of the task
+            (Hauser's PVTOL hovers at a thrust of 1 in bounds of [-40, 120]).
         hyperparams: keyword arguments of the SB3 algorithm (``policy_kwargs`` included).
         eval_freq: evaluate every this many env steps (total over workers); ``eval_episodes`` each time.
         checkpoint_freq: save a checkpoint every this many env steps (total over workers).
@@ -66,6 +71,7 @@ class TrainConfig:
     norm_reward: bool = True
     clip_obs: float = 10.0
     drop_observations: tuple[str, ...] = ()
+    action_bounds: tuple[tuple[float, float], tuple[float, float]] | None = None
     hyperparams: dict[str, Any] = field(default_factory=dict)
     eval_freq: int = 20_000
     eval_episodes: int = 10
@@ -82,6 +88,8 @@ class TrainConfig:
         for name in ("total_timesteps", "n_envs", "eval_freq", "eval_episodes", "checkpoint_freq"):
             if not getattr(self, name) >= 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.action_bounds is not None:
+            object.__setattr__(self, "action_bounds", check_action_bounds(self.action_bounds))
 
     def with_changes(self, **changes: Any) -> TrainConfig:
         return replace(self, **changes)
@@ -108,6 +116,20 @@ class TrainConfig:
         elif isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1:
             raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
         return replace(self, n_envs=n_envs, hyperparams={**self.hyperparams, "n_steps": n_steps})
+
+
+def check_action_bounds(bounds: Any) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``((thrust_min, torque_min), (thrust_max, torque_max))`` as floats, each minimum below its
+    maximum; ``ValueError`` otherwise. (Whether the box fits the env's bounds is the env's to say:
+    :func:`tailsitter.scripts.train_envs.agent_action_space`.)"""
+    try:
+        (t0, q0), (t1, q1) = bounds
+        low, high = (float(t0), float(q0)), (float(t1), float(q1))
+    except (TypeError, ValueError):
+        raise ValueError(f"action_bounds must be ((thrust_min, torque_min), (thrust_max, torque_max)), got {bounds!r}") from None
+    if not all(math.isfinite(v) for v in low + high) or not (low[0] < high[0] and low[1] < high[1]):
+        raise ValueError(f"action_bounds must be finite with each minimum below its maximum, got {bounds!r}")
+    return low, high
 
 
 # --- shared defaults -------------------------------------------------------------------------

@@ -41,6 +41,7 @@ from tailsitter.scripts.cli import HelpFormatter
 from tailsitter.scripts.rl_configs import ALGORITHMS, VEC_ENVS, TrainConfig, get_config  # noqa: F401  (public here too)
 from tailsitter.scripts.train_curves import plot_training_curve, read_monitor  # noqa: F401  (public here too)
 from tailsitter.scripts.train_envs import (  # noqa: F401  (SelectObservation, make_training_env: public here too)
+    agent_action_space,
     SelectObservation,
     describe_vec_env,
     find_adapter,
@@ -169,6 +170,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
 
     probe = gym.make(config.env_id, **config.env_kwargs)
     base = probe.unwrapped
+    space = agent_action_space(config, base.action_space)
     meta = {
         "algo": config.algo,
         "env_id": config.env_id,
@@ -178,7 +180,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         "control_dt": base.dt,
         "observation_names": list(base.observation_layout.names),
         "drop_observations": list(config.drop_observations),
-        "action_bounds": [base.action_space.low.tolist(), base.action_space.high.tolist()],
+        "action_bounds": [space.low.tolist(), space.high.tolist()],
         "seed": seed,
         "total_timesteps": config.total_timesteps,
         "train_env_kwargs": config.train_env_kwargs,
@@ -255,6 +257,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="checkpoint every this many env steps "
                    "(default: the config's)")
     train_options.add_arguments(p)
+    p.add_argument("--thrust-range", nargs=2, type=float, metavar=("MIN", "MAX"), help="thrust [N] the agent's "
+                   "action -1..1 spans, inside the env's bounds (default: the config's, else the env's bounds)")
+    p.add_argument("--torque-range", nargs=2, type=float, metavar=("MIN", "MAX"), help="torque [N·m] the agent's "
+                   "action -1..1 spans, inside the env's bounds (default: as --thrust-range)")
     p.add_argument("--drop-observations", nargs="*", metavar="NAME", help="observation entries (layout names) the "
                    "agent does not see (default: the config's, e.g. x z for hover)")
     p.add_argument("--tensorboard", metavar="DIR", help="write SB3's TensorBoard logs to DIR (needs the tensorboard "

@@ -4,7 +4,9 @@ Every path shows the agent the same thing: the observation without the entries t
 (selected by layout name, :func:`tailsitter.controllers.sb3_policy.kept_observation_indices`) and
 actions in [-1, 1], mapped onto ``[thrust (N), torque (N·m)]`` by Gymnasium's ``rescale_box``,
 the map :mod:`tailsitter.controllers.sb3_policy` inverts when an agent flies. So an agent trained
-on either path loads and flies single envs the same way.
+on either path loads and flies single envs the same way. The box [-1, 1]² is mapped onto is the
+agent's action bounds (:func:`agent_action_space`: the config's ``action_bounds``, else the env's),
+which ``meta.json`` records.
 
 * ``native`` (default): ``gymnasium.make_vec(env_id, num_envs=N,
   vectorization_mode="vector_entry_point")`` -> :class:`~tailsitter.controllers.sb3_vec_env.KeepObservationEntries`
@@ -47,6 +49,30 @@ class SelectObservation(gym.ObservationWrapper):
         return observation[self.kept]
 
 
+def agent_action_space(config: TrainConfig, env_space: gym.spaces.Box) -> gym.spaces.Box:
+    """The box the agent's [-1, 1]² is mapped onto [N, N·m]: the config's ``action_bounds``, which
+    must lie inside the env's ``env_space`` (``ValueError`` otherwise), or ``env_space`` itself."""
+    if config.action_bounds is None:
+        return env_space
+    low, high = (np.asarray(b, dtype=np.float32) for b in config.action_bounds)
+    if np.any(low < env_space.low) or np.any(high > env_space.high):
+        raise ValueError(f"action bounds {[low.tolist(), high.tolist()]} [thrust (N), torque (N·m)] reach outside "
+                         f"the env's {[env_space.low.tolist(), env_space.high.tolist()]}")
+    return gym.spaces.Box(low, high, dtype=env_space.dtype)
+
+
+class NarrowAction(gym.ActionWrapper):
+    """The env with a narrower action box (actions pass through unchanged): what
+    ``RescaleAction`` then maps [-1, 1] onto."""
+
+    def __init__(self, env: gym.Env, space: gym.spaces.Box):
+        super().__init__(env)
+        self.action_space = space
+
+    def action(self, action):
+        return action
+
+
 def make_training_env(config: TrainConfig, monitor_file: str | None = None, training: bool = False) -> gym.Env:
     """One worker: the env as the agent sees it (selected observation, actions in [-1, 1]);
     ``training``: with the config's ``train_env_kwargs`` on top of its ``env_kwargs``."""
@@ -54,6 +80,9 @@ def make_training_env(config: TrainConfig, monitor_file: str | None = None, trai
 
     env = gym.make(config.env_id, **env_arguments(config, training))
     env = SelectObservation(env, tuple(config.drop_observations))
+    space = agent_action_space(config, env.action_space)
+    if space is not env.action_space:
+        env = NarrowAction(env, space)
     env = gym.wrappers.RescaleAction(env, np.float32(-1.0), np.float32(1.0))
     return Monitor(env, monitor_file, info_keywords=INFO_KEYWORDS)
 
@@ -97,7 +126,8 @@ def make_native_vec_env(config: TrainConfig, n_envs: int, monitor_file: str | No
                           **env_arguments(config, training), **vector_kwargs)
     kept = kept_observation_indices(tuple(vector.unwrapped.observation_layout.names), tuple(config.drop_observations))
     vector = KeepObservationEntries(vector, kept)
-    vector = RescaleVectorAction(vector, np.float32(-1.0), np.float32(1.0))
+    vector = RescaleVectorAction(vector, np.float32(-1.0), np.float32(1.0),
+                                 onto=agent_action_space(config, vector.single_action_space))
     return VecMonitor(SB3VecEnv(vector), monitor_file, info_keywords=INFO_KEYWORDS)
 
 

@@ -254,6 +254,29 @@ def configure(args: argparse.Namespace) -> TrainConfig:
             raise ValueError(f"--drop-observations: no entries {unknown} in the observation {tuple(names)}")
         config = config.with_changes(drop_observations=tuple(args.drop_observations))
     check_env_kwargs(config.env_id, config.env_kwargs, config.train_env_kwargs, config.randomization)
+    return with_action_ranges(config, getattr(args, "thrust_range", None), getattr(args, "torque_range", None))
+
+
+def with_action_ranges(config: TrainConfig, thrust: list[float] | None, torque: list[float] | None) -> TrainConfig:
+    """``config`` with ``--thrust-range`` / ``--torque-range`` as its agent's action bounds (the
+    other range the config's, else the env's), checked against the env's bounds."""
+    if thrust is None and torque is None:
+        return config
+    import gymnasium
+
+    from tailsitter.scripts.rl_configs import check_action_bounds
+    from tailsitter.scripts.train_envs import agent_action_space
+
+    space = gymnasium.make(config.env_id, **config.env_kwargs).action_space
+    (t0, q0), (t1, q1) = config.action_bounds or (tuple(space.low.tolist()), tuple(space.high.tolist()))
+    t0, t1 = thrust or (t0, t1)
+    q0, q1 = torque or (q0, q1)
+    flag = "--thrust-range/--torque-range"
+    try:
+        config = config.with_changes(action_bounds=check_action_bounds(((t0, q0), (t1, q1))))
+        agent_action_space(config, space)
+    except ValueError as error:
+        raise ValueError(f"{flag}: {error}") from None
     return config
 
 

@@ -25,7 +25,7 @@ STEERED = [
     "--train-env-kwarg", "weights={'position': 0.4}", "--randomization", "mass=0.8,1.2",
     "--randomization", '{"aero_scale": [0.9, 1.1], "start": {"vx": 0.5}}',
     "--hp", "learning_rate=1e-4", "--hp", "n_steps=64", "--hp", "policy_kwargs={'net_arch': [16, 16]}",
-    "--drop-observations", "x", "z", "x_error",
+    "--drop-observations", "x", "z", "x_error", "--thrust-range", "5", "30",
 ]
 
 
@@ -42,6 +42,9 @@ def test_options_are_recorded_in_meta(steered_run):
     assert meta["train_env_kwargs"] == {"sensor_noise": "casau", "weights": {"position": 0.4}}
     assert meta["randomization"] == {"mass": [0.8, 1.2], "aero_scale": [0.9, 1.1], "start": {"vx": 0.5}}
     assert meta["drop_observations"] == ["x", "z", "x_error"]
+    # the agent's action box: the thrust given, the torque the env's own (Casau: +-4 N·m)
+    assert meta["action_bounds"] == [[5.0, -4.0], [30.0, 4.0]]
+    assert meta["config"]["action_bounds"] == [[5.0, -4.0], [30.0, 4.0]]
     assert meta["seed"] == 1000000 and meta["total_timesteps"] == 2048 and meta["wall_time_s"] > 0
     assert meta["command"][0] == "tailsitter-train" and "--randomization" in meta["command"]
     hp = meta["config"]["hyperparams"]
@@ -60,6 +63,23 @@ def test_hyperparameters_reach_the_model_and_kwargs_the_training_env(steered_run
     lines = (out / "monitor" / "vector.monitor.csv").read_text().splitlines()[2:]
     lengths = [int(line.split(",")[1]) for line in lines]
     assert lengths and max(lengths) == 50
+
+
+def test_the_agent_flies_inside_its_action_bounds_in_the_single_and_the_vector_env(steered_run):
+    """[-1, 1] maps onto the narrowed box in training (vector env) and when the agent flies a single env."""
+    out, meta = steered_run
+    env = gym.make("TailSitter/Hover-v0", **meta["env_kwargs"])
+    policy = load_sb3_policy(out / "final", env)
+    assert policy.meta["narrower_than_env"]
+    config = get_config("hover", "ppo").with_changes(n_envs=2, action_bounds=((5.0, -4.0), (30.0, 4.0)))
+    rescale = find_adapter(make_vec_env(config, 0, None)).vector_env
+    corners = rescale.actions(np.array([[-1.0, -1.0], [1.0, 1.0]], dtype=np.float32))
+    np.testing.assert_allclose(corners, [[5.0, -4.0], [30.0, 4.0]], rtol=1e-6)
+    obs, _ = env.reset(seed=3)
+    for _ in range(20):
+        action, _ = policy.predict(obs)
+        assert 5.0 - 1e-4 <= action[0] <= 30.0 + 1e-4 and -4.0 - 1e-6 <= action[1] <= 4.0 + 1e-6
+        obs, *_ = env.step(action)
 
 
 def test_train_only_conditions_apply_to_the_training_env_not_the_evaluation():
@@ -125,6 +145,10 @@ def test_randomization_specs_merge():
     (["--hp", "policy_kwargs=128"], "dict literal"),
     (["--algo", "sac", "--hp", "n_epochs=3"], "SAC has no hyper-parameter 'n_epochs'"),
     (["--drop-observations", "y"], "no entries ['y']"),
+    (["--thrust-range", "-1", "20"], "reach outside the env's"),  # Casau's thrust is >= 0
+    (["--torque-range", "2", "-2"], "each minimum below its maximum"),
+    (["--torque-range", "nan", "2"], "each minimum below its maximum"),
+    (["--thrust-range", "5"], "expected 2 arguments"),
 ])
 def test_bad_steering_arguments_exit_2_before_training(tmp_path, capsys, argv, message):
     with pytest.raises(SystemExit) as info:
