@@ -211,12 +211,16 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     ),
     # Path following (Hauser's PVTOL, normalised units; 40 s = 2000 steps). The path block is
     # relative; the absolute position is kept because the path is fixed in the world.
-    # models/path_following_ppo: 3 M steps (best evaluation at 2.28 M), rewarded for travel in the
-    # path's direction only (either way, it learnt to swing about the lowest point) and 2x the
-    # position term. It laps the circle ~10 times in 40 s but 0.3 off the path: 10 % success.
+    # models/path_following_ppo: 5 M steps. The agent's actions span thrust [-4, 8] and torque
+    # [-8, 8] (the env's [-40, 120] and +-120 are sized for Consolini's controller, and the PVTOL
+    # hovers at a thrust of 1: on them every agent flew bang-bang, 0.3 off the path); progress in
+    # the path's direction only (either way, it learnt to swing about the lowest point), 20x the
+    # env's and capped at 0.5 m/s; 4x the position term.
     ("TailSitter/PathFollowing-v0", "ppo"): TrainConfig(
-        "TailSitter/PathFollowing-v0", "ppo", total_timesteps=3_000_000, n_envs=64, hyperparams=_PPO_NATIVE,
-        train_env_kwargs={"progress_weight": 1.0, "progress_direction": 1, "weights": {"position": 2.0}},
+        "TailSitter/PathFollowing-v0", "ppo", total_timesteps=5_000_000, n_envs=64, hyperparams=_PPO_NATIVE,
+        action_bounds=((-4.0, -8.0), (8.0, 8.0)),
+        train_env_kwargs={"progress_weight": 2.0, "progress_direction": 1, "progress_speed_cap": 0.5,
+                          "weights": {"position": 4.0}},
     ),
     ("TailSitter/PathFollowing-v0", "sac"): TrainConfig(
         "TailSitter/PathFollowing-v0", "sac", total_timesteps=100_000, norm_reward=False,
