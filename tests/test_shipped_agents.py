@@ -1,0 +1,64 @@
+"""The shipped agents fly their tasks: each succeeds on the first benchmark seeds, as measured in
+docs/results.md (so a change of the env, the loader or the package data that breaks an agent
+shows here, not only in a benchmark run)."""
+
+from __future__ import annotations
+
+import functools
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+import tailsitter  # noqa: E402, F401
+from tailsitter.controllers.registry import make_policy, policy_env_kwargs  # noqa: E402
+from tailsitter.envs import resolve_env_id  # noqa: E402
+
+SEEDS = range(4)
+
+# agent -> (task, successes needed on SEEDS). Measured on seeds 0-49 (docs/results.md): hover_ppo
+# 94 %, hover_ppo_randomized 82 %, the others 100 %.
+AGENTS = {
+    "hover_ppo": ("hover", 3),
+    "hover_ppo_randomized": ("hover", 3),
+    "transition_ppo": ("transition", 4),
+    "recovery_ppo": ("recovery", 4),
+    "path_following_ppo": ("path_following", 4),
+}
+
+
+@functools.cache
+def fly(name: str, task: str):
+    """Each seed's (is_success at the end, tracking errors of every step)."""
+    env = gym.make(resolve_env_id(task), **policy_env_kwargs(name))
+    policy = make_policy(name, env)
+    out = []
+    for seed in SEEDS:
+        obs, _ = env.reset(seed=seed)
+        policy.reset()
+        errors = []
+        while True:
+            action, _ = policy.predict(obs)
+            obs, _, terminated, truncated, info = env.step(action)
+            errors.append(info["tracking_error"])
+            if terminated or truncated:
+                break
+        out.append((bool(info["is_success"]) and not terminated, np.array(errors)))
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_shipped_agent_succeeds_on_the_first_benchmark_seeds(name):
+    task, needed = AGENTS[name]
+    successes = sum(success for success, _ in fly(name, task))
+    assert successes >= needed, f"{name}: {successes} of {len(SEEDS)} episodes succeeded, expected >= {needed}"
+
+
+def test_path_following_agent_stays_within_the_success_distance_all_the_way_round():
+    """Not only at the last instant: after 5 s (250 steps) the agent keeps within 0.1 of the circle
+    (the success distance) on every lap; its largest distance was 0.079 on the selection seeds."""
+    for success, errors in fly("path_following_ppo", "path_following"):
+        assert success
+        assert errors[250:].max() < 0.1, errors[250:].max()
