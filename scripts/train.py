@@ -41,8 +41,8 @@ from tailsitter.scripts.cli import HelpFormatter
 from tailsitter.scripts.rl_configs import ALGORITHMS, VEC_ENVS, TrainConfig, get_config  # noqa: F401  (public here too)
 from tailsitter.scripts.train_curves import plot_training_curve, read_monitor  # noqa: F401  (public here too)
 from tailsitter.scripts.train_envs import (  # noqa: F401  (SelectObservation, make_training_env: public here too)
-    agent_action_space,
     SelectObservation,
+    agent_action_space,
     describe_vec_env,
     find_adapter,
     make_training_env,
