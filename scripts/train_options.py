@@ -259,8 +259,9 @@ def configure(args: argparse.Namespace) -> TrainConfig:
 
 def with_action_ranges(config: TrainConfig, thrust: list[float] | None, torque: list[float] | None) -> TrainConfig:
     """``config`` with ``--thrust-range`` / ``--torque-range`` as its agent's action bounds (the
-    other range the config's, else the env's), checked against the env's bounds."""
-    if thrust is None and torque is None:
+    other range the config's, else the env's); the bounds, given or the config's, are checked
+    against the bounds of the env the agent is for."""
+    if thrust is None and torque is None and config.action_bounds is None:
         return config
     import gymnasium
 
@@ -271,12 +272,12 @@ def with_action_ranges(config: TrainConfig, thrust: list[float] | None, torque: 
     (t0, q0), (t1, q1) = config.action_bounds or (tuple(space.low.tolist()), tuple(space.high.tolist()))
     t0, t1 = thrust or (t0, t1)
     q0, q1 = torque or (q0, q1)
-    flag = "--thrust-range/--torque-range"
+    flag = "--thrust-range/--torque-range" if thrust or torque else "the config's action_bounds (scripts/rl_configs.py)"
     try:
         config = config.with_changes(action_bounds=check_action_bounds(((t0, q0), (t1, q1))))
         agent_action_space(config, space)
     except ValueError as error:
-        raise ValueError(f"{flag}: {error}") from None
+        raise ValueError(f"{flag}: {error}; give --thrust-range and --torque-range inside the env's bounds") from None
     return config
 
 

@@ -149,6 +149,8 @@ def test_randomization_specs_merge():
     (["--torque-range", "2", "-2"], "each minimum below its maximum"),
     (["--torque-range", "nan", "2"], "each minimum below its maximum"),
     (["--thrust-range", "5"], "expected 2 arguments"),
+    # path_following's config spans thrust [-4, 8]: outside Casau's airframe's [0, 40.2]
+    (["--env", "path_following", "--env-kwarg", "airframe=casau"], "the config's action_bounds"),
 ])
 def test_bad_steering_arguments_exit_2_before_training(tmp_path, capsys, argv, message):
     with pytest.raises(SystemExit) as info:
