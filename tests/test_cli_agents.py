@@ -93,7 +93,7 @@ def test_agent_for_another_airframe_task_or_control_period_is_refused(agent):
 def test_shipped_agents_are_found_by_name_from_any_folder(tmp_path, monkeypatch, hover_env):
     monkeypatch.chdir(tmp_path)
     assert set(shipped_agents()) == {"hover_ppo", "hover_ppo_randomized", "transition_ppo", "recovery_ppo",
-                               "path_following_ppo"}
+                                     "recovery_ppo_noise_trained", "path_following_ppo"}
     assert agent_directory("hover_ppo") == SHIPPED / "hover_ppo"
     policy = make_policy("hover_ppo", hover_env)
     obs, _ = hover_env.reset(seed=0)

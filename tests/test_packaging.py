@@ -24,7 +24,8 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
     (wheel,) = wheel_dir.glob("tailsitter-*.whl")
     with zipfile.ZipFile(wheel) as archive:
         names = set(archive.namelist())
-    for agent in ("hover_ppo", "hover_ppo_randomized", "transition_ppo", "recovery_ppo", "path_following_ppo"):
+    for agent in ("hover_ppo", "hover_ppo_randomized", "transition_ppo", "recovery_ppo", "recovery_ppo_noise_trained",
+                  "path_following_ppo"):
         for name in ("model.zip", "vecnormalize.pkl", "meta.json"):
             assert f"tailsitter/models/{agent}/{name}" in names, f"{agent}/{name} not in the wheel"
     assert any(n.endswith(".dist-info/licenses/LICENSE") or n.endswith(".dist-info/LICENSE") for n in names)

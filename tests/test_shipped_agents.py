@@ -25,6 +25,7 @@ AGENTS = {
     "hover_ppo_randomized": ("hover", 3),
     "transition_ppo": ("transition", 4),
     "recovery_ppo": ("recovery", 4),
+    "recovery_ppo_noise_trained": ("recovery", 4),
     "path_following_ppo": ("path_following", 4),
 }
 
@@ -54,6 +55,22 @@ def test_shipped_agent_succeeds_on_the_first_benchmark_seeds(name):
     task, needed = AGENTS[name]
     successes = sum(success for success, _ in fly(name, task))
     assert successes >= needed, f"{name}: {successes} of {len(SEEDS)} episodes succeeded, expected >= {needed}"
+
+
+def test_noise_trained_recovery_agent_recovers_under_ten_times_casaus_sensor_noise():
+    """Trained under 5x Casau's noise, it kept 100 % at 10x in the benchmark (recovery_ppo: 50 %)."""
+    noise = {"velocity": 1.0, "pitch": 10 * np.radians(0.1), "pitch_rate": 10 * np.radians(0.05)}
+    env = gym.make("TailSitter/Recovery-v0", sensor_noise=noise)
+    policy = make_policy("recovery_ppo_noise_trained", env)
+    for seed in SEEDS:
+        obs, _ = env.reset(seed=seed)
+        policy.reset()
+        while True:
+            action, _ = policy.predict(obs)
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        assert info["is_success"] and not terminated, seed
 
 
 def test_path_following_agent_stays_within_the_success_distance_all_the_way_round():
