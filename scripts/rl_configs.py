@@ -215,7 +215,7 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     # [-8, 8] (the env's [-40, 120] and +-120 are sized for Consolini's controller, and the PVTOL
     # hovers at a thrust of 1: on them every agent flew bang-bang, 0.3 off the path); progress in
     # the path's direction only (either way, it learnt to swing about the lowest point), 20x the
-    # env's and capped at 0.5 m/s; 4x the position term.
+    # env's and capped at a path speed of 0.5 (normalised); 4x the position term.
     ("TailSitter/PathFollowing-v0", "ppo"): TrainConfig(
         "TailSitter/PathFollowing-v0", "ppo", total_timesteps=5_000_000, n_envs=64, hyperparams=_PPO_NATIVE,
         action_bounds=((-4.0, -8.0), (8.0, 8.0)),
