@@ -15,6 +15,7 @@ pytest.importorskip("stable_baselines3")
 import tailsitter  # noqa: E402, F401
 from tailsitter.controllers.registry import make_policy, policy_env_kwargs  # noqa: E402
 from tailsitter.envs import resolve_env_id  # noqa: E402
+from tailsitter.scripts.benchmarking.conditions import sweep_conditions  # noqa: E402
 
 SEEDS = range(4)
 
@@ -30,10 +31,10 @@ AGENTS = {
 }
 
 
-@functools.cache
-def fly(name: str, task: str):
-    """Each seed's (is_success at the end, tracking errors of every step)."""
-    env = gym.make(resolve_env_id(task), **policy_env_kwargs(name))
+def episodes(name: str, task: str, **env_kwargs):
+    """Each seed's (success: is_success at the end and not terminated, tracking errors of every
+    step) for the agent ``name`` on ``task``'s env made with its own and ``env_kwargs``."""
+    env = gym.make(resolve_env_id(task), **policy_env_kwargs(name), **env_kwargs)
     policy = make_policy(name, env)
     out = []
     for seed in SEEDS:
@@ -50,6 +51,10 @@ def fly(name: str, task: str):
     return out
 
 
+fly = functools.cache(episodes)
+"""The nominal episodes, flown once per agent for all the tests."""
+
+
 @pytest.mark.parametrize("name", sorted(AGENTS))
 def test_shipped_agent_succeeds_on_the_first_benchmark_seeds(name):
     task, needed = AGENTS[name]
@@ -59,18 +64,10 @@ def test_shipped_agent_succeeds_on_the_first_benchmark_seeds(name):
 
 def test_noise_trained_recovery_agent_recovers_under_ten_times_casaus_sensor_noise():
     """Trained under 5x Casau's noise, it kept 100 % at 10x in the benchmark (recovery_ppo: 50 %)."""
-    noise = {"velocity": 1.0, "pitch": 10 * np.radians(0.1), "pitch_rate": 10 * np.radians(0.05)}
-    env = gym.make("TailSitter/Recovery-v0", sensor_noise=noise)
-    policy = make_policy("recovery_ppo_noise_trained", env)
-    for seed in SEEDS:
-        obs, _ = env.reset(seed=seed)
-        policy.reset()
-        while True:
-            action, _ = policy.predict(obs)
-            obs, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        assert info["is_success"] and not terminated, seed
+    (ten_times,) = sweep_conditions("noise", values=[10.0])  # the benchmark's 10x sweep point
+    for seed, (success, _) in zip(SEEDS, episodes("recovery_ppo_noise_trained", "recovery",
+                                                  sensor_noise=ten_times.sensor_noise)):
+        assert success, seed
 
 
 def test_path_following_agent_stays_within_the_success_distance_all_the_way_round():
