@@ -10,9 +10,9 @@ name           policy                                                           
 ``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol, 2 ms)
 a path         a saved SB3 agent (its directory or ``model.zip``) through
                :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
-an agent name  a shipped agent (``hover_ppo``, ``transition_ppo``, ``recovery_ppo``,  the env it was
-               ``path_following_ppo``: package data, found from any working           trained on
-               directory)
+an agent name  a shipped agent (``hover_ppo``, ``recovery_ppo``... : package data,  the env it was
+               found from any working directory; the names are                      trained on
+               :func:`~tailsitter.controllers.sb3_policy.shipped_agents`)
 =============  ===================================================================  =====================
 
 What a baseline fits is its class's :attr:`~tailsitter.controllers.base.Policy.requirements` (typed

@@ -268,7 +268,9 @@ def with_action_ranges(config: TrainConfig, thrust: list[float] | None, torque: 
     from tailsitter.scripts.rl_configs import check_action_bounds
     from tailsitter.scripts.train_envs import agent_action_space
 
-    space = gymnasium.make(config.env_id, **config.env_kwargs).action_space
+    env = gymnasium.make(config.env_id, **config.env_kwargs)
+    space = env.action_space
+    env.close()
     (t0, q0), (t1, q1) = config.action_bounds or (tuple(space.low.tolist()), tuple(space.high.tolist()))
     t0, t1 = thrust or (t0, t1)
     q0, q1 = torque or (q0, q1)
