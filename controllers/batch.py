@@ -34,9 +34,9 @@ class PolicyBatch:
     @classmethod
     def make(cls, name: str, venv, **kwargs: Any) -> PolicyBatch:
         """The policy ``name`` (a baseline, ``random`` or an agent: see :func:`make_policy`) for every
-        sub-env of ``venv``, made for ``venv.unwrapped.single``, the env one sub-env is. A seeded
+        sub-env of ``venv``, made for ``venv.unwrapped.sub_env()``, the env one sub-env is. A seeded
         random floor draws sub-env i's actions as a single env's floor seeded ``seed + i`` would."""
-        single = venv.unwrapped.single
+        single = venv.unwrapped.sub_env()
         if name == "random":
             seed = kwargs.pop("seed", None)
             return cls([RandomPolicy(copy.deepcopy(single.action_space), seed=None if seed is None else seed + i)

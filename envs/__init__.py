@@ -1,54 +1,21 @@
-"""Simulator, aerodynamics, wind and tasks of tailsitter; Gymnasium registration."""
+"""Simulator, aerodynamics, wind and tasks of tailsitter; the Gymnasium ids.
+
+Every id, alias and default airframe is read from the registered tasks
+(:mod:`tailsitter.envs.tasks.registry`); importing this package registers the shipped ones, and
+a task a user registers later is in every table from then on: :data:`ENV_IDS` (the ids),
+:data:`ENV_TASKS` (id -> task name), :data:`ENV_ALIASES` (command-line alias -> id).
+"""
 
 from __future__ import annotations
 
-ENV_IDS = (
-    "TailSitter/Hover-v0",
-    "TailSitter/Transition-v0",
-    "TailSitter/Recovery-v0",
-    "TailSitter/PathFollowing-v0",
-)
-
-ENV_TASKS = {
-    "TailSitter/Hover-v0": "hover",
-    "TailSitter/Transition-v0": "transition",
-    "TailSitter/Recovery-v0": "recovery",
-    "TailSitter/PathFollowing-v0": "path_following",
-}
-"""The task (``env.unwrapped.task.name``) of each id."""
-
-ENV_ALIASES = {
-    **{task: env_id for env_id, task in ENV_TASKS.items()},
-    "pathfollowing": "TailSitter/PathFollowing-v0",
-}
-"""Short names the command-line tools accept for each id (the one table every CLI uses)."""
-
-
-def resolve_env_id(name: str) -> str:
-    """``"hover"`` (any case) -> ``"TailSitter/Hover-v0"``; a full id passes through.
-
-    Raises ``ValueError`` listing the ids and aliases for anything else.
-    """
-    if isinstance(name, str):
-        if name in ENV_TASKS:
-            return name
-        key = name.strip().lower().replace("-", "_")
-        if key in ENV_ALIASES:
-            return ENV_ALIASES[key]
-    raise ValueError(f"unknown env {name!r}; expected an id ({', '.join(ENV_IDS)}) "
-                     f"or an alias ({', '.join(ENV_ALIASES)})")
+from tailsitter.envs.tasks import register_task, registered_tasks, resolve_env_id, task_class
+from tailsitter.envs.tasks.registry import DEFAULT_AIRFRAMES, ENV_ALIASES, ENV_IDS, ENV_TASKS, TASK_IDS
 
 
 def register_envs() -> None:
-    """Register every tailsitter id with Gymnasium (idempotent)."""
-    import gymnasium
+    """Register every shipped id with Gymnasium (done by importing :mod:`tailsitter.envs.tasks`; idempotent)."""
+    import tailsitter.envs.tasks  # noqa: F401
 
-    for env_id in ENV_IDS:
-        if env_id in gymnasium.registry:
-            continue
-        gymnasium.register(
-            id=env_id,
-            entry_point="tailsitter.envs.env:make_env",
-            vector_entry_point="tailsitter.envs.vector_env:make_vector_env",
-            kwargs={"task": ENV_TASKS[env_id]},
-        )
+
+__all__ = ["DEFAULT_AIRFRAMES", "ENV_ALIASES", "ENV_IDS", "ENV_TASKS", "TASK_IDS", "register_envs", "register_task",
+           "registered_tasks", "resolve_env_id", "task_class"]

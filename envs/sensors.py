@@ -7,7 +7,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from tailsitter.envs.frames import State, wrap_angle
+from tailsitter.envs.frames import State
 
 MAX_SENSOR_NOISE = 1e6
 """Largest accepted standard deviation (SI): beyond it a measurement carries no information and
@@ -44,14 +44,16 @@ class SensorNoise:
     def is_zero(self) -> bool:
         return self.position == self.velocity == self.pitch == self.pitch_rate == 0.0
 
-    def apply(self, state, normals) -> State:
-        """``state`` (x, z, θ, vx, vz, q) plus this noise scaled from 6 standard normals (θ wrapped)."""
+    def measure(self, xp, state, normals) -> State:
+        """``state`` (x, z, θ, vx, vz, q) plus this noise scaled from 6 standard normals (θ
+        wrapped); written once for one aircraft (``xp`` floats) and many (arrays, ``normals`` six
+        columns), :mod:`tailsitter.envs.xp`."""
         x, z, th, vx, vz, q = state
         n0, n1, n2, n3, n4, n5 = normals
         return State(
             x + self.position * n0,
             z + self.position * n1,
-            wrap_angle(th + self.pitch * n2),
+            xp.wrap_angle(th + self.pitch * n2),
             vx + self.velocity * n3,
             vz + self.velocity * n4,
             q + self.pitch_rate * n5,

@@ -3,8 +3,10 @@
 ``gymnasium.make_vec("TailSitter/Hover-v0", num_envs=N)`` (the ids' ``vector_entry_point``)
 returns N aircraft in a :class:`tailsitter.envs.physics.fleet.Fleet`: one ``mujoco.batch.Batch.step`` per
 control step moves them all, and observations, rewards, references and terminations are computed
-in numpy over all N (:class:`tailsitter.envs.tasks.TaskBatch`). Python loops over aircraft only
-where an aircraft resets (its seeded draws) and for user-defined wind models.
+in numpy over all N by the same code as the single env's, on arrays
+(:class:`tailsitter.envs.flight_rules.FlightRules` and the task's methods with
+:data:`tailsitter.envs.xp.ARRAYS`). Python loops over aircraft only where an aircraft resets (its
+seeded draws) and for user-defined wind models.
 
 Semantics (Gymnasium 1.x): batched spaces; ``autoreset_mode`` next-step (default), same-step or
 disabled (then ``reset(options={"reset_mask": mask})``); ``reset(seed=s)`` seeds sub-env i with
@@ -13,9 +15,10 @@ disabled (then ``reset(options={"reset_mask": mask})``); ``reset(seed=s)`` seeds
 inf in a row raise ``ValueError`` naming the rows. Sub-env i seeded ``s + i`` flies as
 ``gymnasium.make(id)`` seeded ``s + i`` under the same actions, wind and sensor noise included:
 the dynamics bit for bit in the air (to about 1e-15 in a step in ground contact, a crash),
-observations and rewards to rounding (numpy's and Python's ``cos`` may differ in the last bit). Arguments: those of :class:`tailsitter.envs.env.TailSitterEnv`, plus
-``num_envs``, ``autoreset_mode``, ``randomization`` (:class:`tailsitter.envs.randomization.Randomization`
-or a dict), ``render_env`` and ``nthread`` (threads of the batch; default: the usable CPUs).
+observations and rewards to rounding (numpy's and Python's ``cos`` may differ in the last bit).
+Arguments: those of :class:`tailsitter.envs.env.TailSitterEnv` (``randomization`` included), plus
+``num_envs``, ``autoreset_mode``, ``render_env`` and ``nthread`` (threads of the batch; default:
+the usable CPUs).
 """
 
 from __future__ import annotations
@@ -28,17 +31,23 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from tailsitter.envs.env import TailSitterEnv
-from tailsitter.envs.frames import wrap_angle_array
+from tailsitter.envs.env_config import EnvConfig, make_env_config
+from tailsitter.envs.flight_rules import FlightRules
+from tailsitter.envs.frames import State, wrap_angle_array
 from tailsitter.envs.physics.fleet import Fleet
 from tailsitter.envs.physics.native_aero import Slots
-from tailsitter.envs.physics.sim import STATE_KEYS
-from tailsitter.envs.randomization import Randomization, make_randomization, randomization_rng
-from tailsitter.envs.vector_info import copy_info, mark_diverged, merge_rows, restrict_masks, with_masks
+from tailsitter.envs.physics.sim import Simulator
+from tailsitter.envs.randomization import Randomization, randomization_rng
+from tailsitter.envs.tasks.base import STATE_KEYS
+from tailsitter.envs.vector_info import copy_info, merge_rows, restrict_masks, with_masks
 from tailsitter.envs.wind.batch import FleetWind
+from tailsitter.envs.xp import ARRAYS
 
 _NOISE_BLOCK = 256
 """Sensor-noise draws kept per sub-env (6 normals per observation, as the single env draws them)."""
+
+_OUTPUT_COLUMNS = [0, 1, 5, 6, 7, 8, 9, 10]
+"""Of the fleet's outputs (wind, wrench, the wing's alpha, airspeed, lift, drag): what ``info`` reads."""
 
 
 def make_vector_env(num_envs: int = 1, **kwargs) -> TailSitterVectorEnv:
@@ -58,14 +67,18 @@ def _restored(saved: tuple) -> np.random.Generator | None:
     return rng
 
 
+def _columns(states: np.ndarray) -> State:
+    """``(N, 6)`` states as a :class:`State` of ``(N,)`` columns (views)."""
+    return State(*states.T)
+
+
 class TailSitterVectorEnv(VectorEnv):
     """``num_envs`` tail-sitters flying one task together (see the module docstring)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(self, num_envs: int, autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 randomization: Randomization | dict | None = None, render_env: int = 0, nthread: int | None = None,
-                 **env_kwargs: Any):
+                 render_env: int = 0, nthread: int | None = None, **env_kwargs: Any):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         try:
@@ -74,36 +87,32 @@ class TailSitterVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
                              f"got {autoreset_mode!r}") from None
         n = self.num_envs = int(num_envs)
-        # one single env: the same argument checks, defaults, spaces, task and wind; it also renders
-        self.single = single = TailSitterEnv(**env_kwargs)
         if isinstance(render_env, bool) or not isinstance(render_env, (int, np.integer)) or not 0 <= render_env < n:
             raise ValueError(f"render_env must be an index in [0, {n}), got {render_env!r}")
+        # the same argument checks, defaults, spaces, task and wind as a single env's
+        config = self.config = make_env_config(render_modes=tuple(self.metadata["render_modes"]), **env_kwargs)
         self.render_env = int(render_env)
-        self.render_mode = single.render_mode
+        self.render_mode = config.render_mode
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode,
-                         "render_fps": single.metadata["render_fps"]}
-        self.randomization = make_randomization(randomization)
+                         "render_fps": round(1.0 / config.control_dt)}
+        self.task = config.task
+        self.airframe = config.airframe
+        self.rules = FlightRules(config)
+        self.randomization = config.randomization
         self._randomized = self.randomization.active
         self._nominal = Randomization.nominal()
-        if self.randomization.start:  # the randomised starts clear of the ground too
-            z, lo, hi = single.task.start_bounds()
-            widths = self.randomization.start
-            single._ground.check_start_bounds(f"{single.task.name} with randomization.start {widths}",
-                                              z - widths.get("z", 0.0), lo - widths.get("theta", 0.0),
-                                              hi + widths.get("theta", 0.0))
-        sim = single.sim
-        self.fleet = Fleet(single.airframe, n, sim.physics_dt, sim.frame_skip, sim.integrator, nthread)
-        self.wind = FleetWind(single.wind, n)
-        self.tasks = single.task.batch(n)
-        self.dt = sim.control_dt
-        self.observation_layout = single.observation_layout
-        self.single_observation_space = single.observation_space
-        self.single_action_space = single.action_space
-        self.observation_space = batch_space(single.observation_space, n)
-        self.action_space = batch_space(single.action_space, n)
-        a = single.airframe
-        self._low = np.array([a.thrust_min, -a.torque_max])
-        self._high = np.array([a.thrust_max, a.torque_max])
+        self.fleet = Fleet(config.airframe, n, config.physics_dt, config.frame_skip, config.integrator, nthread)
+        self.wind = FleetWind(config.wind, n)
+        self.dt = config.control_dt
+        self.observation_layout = config.observation_layout
+        self.single_observation_space = config.observation_space
+        self.single_action_space = config.action_space
+        self.observation_space = batch_space(config.observation_space, n)
+        self.action_space = batch_space(config.action_space, n)
+        self._low = np.array(config.action_low)
+        self._high = np.array(config.action_high)
+        self._held = config.turbulence == "hold"
+        self._render_sim: Simulator | None = None
         # per sub-env: generators (as the single env's), episode parameters, noise draws
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._random_rngs: list[np.random.Generator | None] = [None] * n
@@ -111,14 +120,28 @@ class TailSitterVectorEnv(VectorEnv):
         self._noise = np.zeros((n, _NOISE_BLOCK, 6))
         self._noise_i = np.zeros(n, dtype=np.intp)
         self._start = np.zeros((n, 6))
+        self._episode: dict[str, np.ndarray] = {}
         self._drawn = {k: np.full(n, v) for k, v in Randomization.nominal().items()}
         self._window = np.zeros((n, 2, 2))  # sampled wind at t = 0 and t = dt of the episode
         self._next_wind = np.zeros((n, 2))
         self._steps = np.zeros(n, dtype=np.int64)
-        self._hover_normalised = np.full(n, single._hover_normalised)
+        self._hover_normalised = np.full(n, self.rules.hover_normalised(ARRAYS, config.airframe.mass))
         self._done = np.zeros(n, dtype=bool)
         self._obs = np.zeros((n, self.observation_layout.size))
         self._started = False
+
+    def sub_env(self):
+        """A new single env made exactly as each sub-env is (the same config): sub-env i seeded
+        s + i flies as it does seeded s + i. For what needs one aircraft's env (a policy's
+        ``from_env``, the viewers)."""
+        from tailsitter.envs.env import TailSitterEnv
+
+        return TailSitterEnv.from_config(self.config)
+
+    @property
+    def episode(self) -> dict[str, np.ndarray]:
+        """The task's memory of each sub-env's episode, ``(N,)`` arrays by name (a copy)."""
+        return {k: v.copy() for k, v in self._episode.items()}
 
     # --- Gymnasium API -------------------------------------------------------------------------
 
@@ -133,9 +156,7 @@ class TailSitterVectorEnv(VectorEnv):
             if not isinstance(mask, np.ndarray) or mask.shape != (n,) or mask.dtype != np.bool_:
                 raise ValueError(f"options['reset_mask'] must be a numpy bool array of shape ({n},), got {mask!r}")
             ids = np.flatnonzero(mask)
-        given = self.single._initial_state(options or None)  # everything checked before anything changes
-        if given is not None:
-            self.single._check_start(given)
+        given = self.config.initial_state(options or None)  # everything checked before anything changes
         info = self._reset_envs(ids, [seeds[i] for i in ids], given)
         self._done[ids] = False
         self._started = True
@@ -145,14 +166,13 @@ class TailSitterVectorEnv(VectorEnv):
         if not self._started:
             raise RuntimeError("call reset() before step()")
         thrust_cmd, torque_cmd = self._check_actions(actions)
-        single, n = self.single, self.num_envs
+        n, rules, task = self.num_envs, self.rules, self.task
         if self.autoreset_mode == AutoresetMode.DISABLED and self._done.any():
             raise RuntimeError(f"sub-envs {np.flatnonzero(self._done).tolist()} have ended; reset them with "
                                "reset(options={'reset_mask': mask}) first (autoreset_mode is disabled)")
         resetting = np.flatnonzero(self._done) if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros(0, int)
         reset_info = self._reset_envs(resetting, [None] * len(resetting), None) if len(resetting) else None
-        thrust = np.clip(thrust_cmd, self._low[0], self._high[0])
-        torque = np.clip(torque_cmd, self._low[1], self._high[1])
+        thrust, torque, clipped = rules.clip(ARRAYS, thrust_cmd, torque_cmd)
         thrust[resetting] = torque[resetting] = 0.0
         bad = self.fleet.step(thrust, torque)
         active = np.ones(n, dtype=bool)
@@ -167,31 +187,34 @@ class TailSitterVectorEnv(VectorEnv):
         states[:, 2] = wrap_angle_array(states[:, 2])
         bad |= ~np.isfinite(states).all(axis=1)
         states[bad] = self._start[bad]  # finite numbers for the task; these envs end as diverged
-        self.tasks.advance(states)
+        s = _columns(states)
+        ep = self._episode = self._rows(task.update_episode(ARRAYS, s, self._episode))
         if len(resetting):
-            self.tasks.reset(resetting, states[resetting])
-        t = self.fleet.local_times()
-        crashed = self.fleet.contact_speeds() > single._touchdown_speed
-        out = ~single.envelope.contains(states[:, 0], states[:, 1], states[:, 3], states[:, 4], states[:, 5])
-        terminated = crashed | out
-        truncated = ~terminated & (self._steps >= single._max_steps)
-        terms = self.tasks.reward_terms(t, states, single.effort(thrust, torque, self._hover_normalised))
-        terms["crash"] = np.where(terminated, -single.crash_penalty, 0.0)
-        everyone = not len(resetting)
-        ids = None if everyone else np.flatnonzero(active)
-        if everyone:
-            obs = self._observations(t, states, None)
-        else:  # the rows of resetting envs are their reset observations
-            obs = self._obs.copy()
-            obs[ids] = self._observations(t, states, ids)
+            self._start_episodes(resetting, states[resetting])
+            ep = self._episode
+        t = self.fleet.local_times().copy()
+        outcome = rules.judge(ARRAYS, t, s, ep, self.fleet.contact_speeds(),
+                              rules.effort(ARRAYS, thrust, torque, self._hover_normalised))
+        obs = self._observations(t, s, ep, np.flatnonzero(active))
+        if len(resetting):  # the rows of resetting envs are their reset observations
+            obs[resetting] = self._obs[resetting]
         bad |= ~np.isfinite(obs).all(axis=1)
-        rewards = sum(terms.values())
-        info = self._info(t, states, thrust_cmd, torque_cmd, thrust, torque, terms, crashed, out)
+        terms = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in outcome.terms.items()}
+        values = rules.info(ARRAYS, t, s, ep, (thrust_cmd, torque_cmd), (thrust, torque), clipped, self._outputs(),
+                            outcome._replace(terms=terms))
         if bad.any():
-            mark_diverged(bad, obs, self._obs, rewards, terminated, truncated, info, self.single.crash_penalty)
+            rules.mark_diverged(ARRAYS, values, bad)
+            obs[bad] = self._obs[bad]
+        info = self._batched(values)
+        if bad.any():  # their only reward term is the crash penalty
+            for key in terms:
+                info["reward_terms"]["_" + key] &= ~bad | (key == "crash")
+        terminated = info["crashed"] | info["out_of_envelope"] | info["finished"] | bad
+        rewards = sum(terms.values())
+        truncated = ~terminated & (self._steps >= self.config.max_steps)
         keep = active & ~bad
         self._obs[keep] = obs[keep]
-        self._sample_wind(ids, states)
+        self._sample_wind(None if not len(resetting) else np.flatnonzero(active), states)
         if len(resetting):  # next-step autoreset: these return their reset observation and info
             rewards[resetting] = 0.0
             terminated[resetting] = truncated[resetting] = False
@@ -210,18 +233,28 @@ class TailSitterVectorEnv(VectorEnv):
         return obs, rewards, terminated, truncated, info
 
     def render(self):
-        """An RGB frame of sub-env ``render_env`` (``render_mode="rgb_array"``; chase camera)."""
+        """An RGB frame of sub-env ``render_env`` (``render_mode="rgb_array"``; the env's camera)."""
         if self.render_mode != "rgb_array":
             return None
-        i, sim = self.render_env, self.single.sim
+        config = self.config
+        if self._render_sim is None:
+            from tailsitter.envs.viewers.render import OffscreenRenderer
+
+            self._render_sim = Simulator(config.airframe, config.wind, config.physics_dt, config.control_dt,
+                                         config.integrator, config.turbulence)
+            self._renderer = OffscreenRenderer(self._render_sim.model, config.width, config.height,
+                                               camera=config.camera)
+        i, sim = self.render_env, self._render_sim
         state = self.fleet.states()[i]
         sim.data.qpos[:], sim.data.qvel[:] = state[:3], state[3:]
         sim.plugin_state[: Slots.BINDING_START] = self.fleet.plugin_state([i])[0, : Slots.BINDING_START]
         mujoco.mj_kinematics(sim.model, sim.data)
-        return self.single.render()
+        return self._renderer.render(sim.data)
 
     def close_extras(self, **kwargs):
-        self.single.close()
+        if self._render_sim is not None:
+            self._renderer.close()
+            self._render_sim = None
 
     # --- checks ----------------------------------------------------------------------------------
 
@@ -253,27 +286,40 @@ class TailSitterVectorEnv(VectorEnv):
 
     # --- episodes ----------------------------------------------------------------------------------
 
+    def _rows(self, values: dict) -> dict[str, np.ndarray]:
+        """A task's episode memory as ``(N,)`` arrays (constants broadcast)."""
+        n = self.num_envs
+        return {k: v if isinstance(v, np.ndarray) and v.shape == (n,) else np.broadcast_to(v, (n,)).copy()
+                for k, v in values.items()}
+
+    def _start_episodes(self, ids: np.ndarray, starts: np.ndarray) -> None:
+        """The task's memory of sub-envs ``ids`` starting at ``starts`` ``(k, 6)`` (θ wrapped)."""
+        fresh = self.task.start_episode(ARRAYS, _columns(starts))
+        for key, value in fresh.items():
+            if key not in self._episode:
+                self._episode[key] = np.zeros(self.num_envs, dtype=np.asarray(value).dtype)
+            self._episode[key][ids] = value
+
     def _reset_envs(self, ids: np.ndarray, seeds: list, given: dict | None) -> dict:
         """New episodes for sub-envs ``ids``, drawn as each single env draws its own; their info."""
         ids = np.asarray(ids, dtype=np.intp)
-        single = self.single
         episodes = self._draw_episodes(ids, seeds, given)  # all drawn and checked before any write
+        noise = self.config.sensor_noise
         for i, state, drawn, wind_seed, noise_seed in episodes:
             self._start[i] = [state[key] for key in STATE_KEYS]
             for key, value in drawn.items():
                 self._drawn[key][i] = value
             self.wind.reset(i, np.random.default_rng(int(wind_seed)))
             self._noise_rngs[i] = np.random.default_rng(int(noise_seed))
-            if single.sensor_noise is not None:
+            if noise is not None:
                 self._noise[i] = self._noise_rngs[i].standard_normal((_NOISE_BLOCK, 6))
                 self._noise_i[i] = 0
         if self._randomized and len(ids):
-            af = single.airframe
+            af = self.airframe
             mass = af.mass * self._drawn["mass"][ids]
             self.fleet.set_mass(ids, mass, af.inertia_yy * self._drawn["inertia"][ids])
             # the effort term's reference: each aircraft's own hover thrust, as a single env of that airframe has
-            hover = np.minimum(mass * af.gravity, af.thrust_max)
-            self._hover_normalised[ids] = (hover - single._thrust_mid) / single._thrust_half
+            self._hover_normalised[ids] = self.rules.hover_normalised(ARRAYS, mass)
         if self.wind.has_sampled and len(ids):  # the turbulence of the first control step
             times = np.zeros(self.num_envs)
             self._window[ids, 0] = self.wind.sampled(times, self._start[:, :2], ids)[ids]
@@ -284,15 +330,15 @@ class TailSitterVectorEnv(VectorEnv):
         self._steps[ids] = 0
         start = self._start.copy()
         start[:, 2] = wrap_angle_array(start[:, 2])
-        self.tasks.reset(ids, start[ids])
-        self._obs[ids] = self._observations(np.zeros(self.num_envs), start, ids)
-        return self._reset_info(ids, start[ids])
+        self._start_episodes(ids, start[ids])
+        if len(ids):
+            self._obs[ids] = self._observations(np.zeros(self.num_envs), _columns(start), self._episode, ids)[ids]
+        return self._reset_info(ids, start)
 
     def _draw_episodes(self, ids: np.ndarray, seeds: list, given: dict | None) -> list[tuple]:
         """Each sub-env's start, randomisation and wind and noise seeds, drawn from its generators as
         a single env draws them, and checked; if one start is refused, every generator is restored
         (the sub-envs are left as they were) and the error raised."""
-        single = self.single
         saved = {i: (_saved_state(self._rngs[i]), _saved_state(self._random_rngs[i])) for i in ids.tolist()}
         episodes = []
         try:
@@ -302,11 +348,11 @@ class TailSitterVectorEnv(VectorEnv):
                     self._random_rngs[i] = randomization_rng(seed)
                 rng = self._rngs[i]
                 wind_seed, noise_seed = rng.integers(0, 2**63 - 1, size=2)
-                state = dict(given) if given is not None else single.task.sample_initial_state(rng)
+                state = dict(given) if given is not None else self.task.sample_initial_state(rng)
                 drawn = self.randomization.draw(self._random_rngs[i]) if self._randomized else self._nominal
                 for key in STATE_KEYS:
                     state[key] = float(state[key]) + drawn[f"start_{key}"]
-                single._check_start(state)
+                self.config.check_start(state)
                 episodes.append((i, state, drawn, wind_seed, noise_seed))
         except Exception:
             for i, (rng, random_rng) in saved.items():
@@ -323,10 +369,9 @@ class TailSitterVectorEnv(VectorEnv):
             block[:, Slots.WIND.start + 1] += self._drawn["wind_z"][ids]
             block[:, Slots.AERO_SCALE] = self._drawn["aero_scale"][ids]
             if self.wind.has_sampled:
-                held = self.single.sim.turbulence == "hold"
                 block[:, Slots.TURBULENCE_T] = (0.0, self.dt)
                 block[:, Slots.TURBULENCE_0] = self._window[ids, 0]
-                block[:, Slots.TURBULENCE_1] = self._window[ids, 0 if held else 1]
+                block[:, Slots.TURBULENCE_1] = self._window[ids, 0 if self._held else 1]
 
         self.fleet.reset_aircraft(ids, self._start[ids], write)
 
@@ -341,71 +386,56 @@ class TailSitterVectorEnv(VectorEnv):
         rows = slice(None) if ids is None else ids
         sample = sample[rows]
         start = self._next_wind[rows]
-        held = self.single.sim.turbulence == "hold"
-        self.fleet.set_turbulence(ids, t[rows], end[rows], start, start if held else sample)
+        self.fleet.set_turbulence(ids, t[rows], end[rows], start, start if self._held else sample)
         self._next_wind[rows] = sample
 
     # --- observations and info ---------------------------------------------------------------------
 
-    def _observations(self, t: np.ndarray, states: np.ndarray, ids: np.ndarray | None) -> np.ndarray:
-        """Observations ``(len(ids), size)`` of sub-envs ``ids`` (``None``: all), from their true
-        ``states`` and times ``t`` (full ``(N, ...)`` arrays), each with its next sensor-noise draw."""
-        noise = self.single.sensor_noise
-        if ids is None:
-            if noise is not None:
-                return self._observations(t, states, np.arange(self.num_envs))
-            block = self.tasks.observation(t, states)
-            th = states[:, 2]
-            return np.concatenate([states[:, :2], np.cos(th)[:, None], np.sin(th)[:, None], states[:, 3:], block],
-                                  axis=1)
-        measured = states
-        if noise is not None:
+    def _observations(self, t: np.ndarray, s: State, ep: dict, ids: np.ndarray) -> np.ndarray:
+        """Observations ``(N, size)`` from the true states ``s`` and times ``t``; the rows ``ids``
+        take their next sensor-noise draw (the others are not meaningful with sensor noise)."""
+        normals = None
+        if self.config.sensor_noise is not None:
             for i in ids[self._noise_i[ids] == _NOISE_BLOCK]:  # a new block, every 256 steps of an env
                 self._noise[i] = self._noise_rngs[i].standard_normal((_NOISE_BLOCK, 6))
                 self._noise_i[i] = 0
-            draws = self._noise[ids, self._noise_i[ids]]
+            normals = np.zeros((self.num_envs, 6))
+            normals[ids] = self._noise[ids, self._noise_i[ids]]
             self._noise_i[ids] += 1
-            sigma = np.array([noise.position, noise.position, noise.pitch, noise.velocity, noise.velocity,
-                              noise.pitch_rate])
-            measured = states.copy()
-            measured[ids] = states[ids] + draws * sigma
-            measured[ids, 2] = wrap_angle_array(measured[ids, 2])
-        block = self.tasks.observation(t, measured, measured=noise is not None)[ids]
-        m = measured[ids]
-        th = m[:, 2]
-        return np.column_stack([m[:, :2], np.cos(th), np.sin(th), m[:, 3:], block])
+            normals = normals.T
+        measured = self.rules.measure(ARRAYS, s, normals)
+        return np.column_stack(np.broadcast_arrays(*self.rules.observation(ARRAYS, t, measured, ep)))
 
-    def _info(self, t, states, thrust_cmd, torque_cmd, thrust, torque, terms, crashed, out) -> dict:
-        outputs = self.fleet.outputs()  # (N, 11): wind, wrench, the wing's alpha, airspeed, lift, drag
-        wind = outputs[:, 0:2].copy()
-        alpha, airspeed = outputs[:, 5].copy(), outputs[:, 6].copy()
-        lift, drag = np.hypot(outputs[:, 7], outputs[:, 8]), np.hypot(outputs[:, 9], outputs[:, 10])
-        if not self.single._has_surfaces:  # no surfaces: the CoM's α and airspeed
-            vx, vz = states[:, 3] - wind[:, 0], states[:, 4] - wind[:, 1]
-            airspeed = np.hypot(vx, vz)
-            alpha = np.where(airspeed > 0, wrap_angle_array(states[:, 2] - np.arctan2(vz, vx)), 0.0)
-            lift = drag = np.zeros(self.num_envs)
+    def _outputs(self) -> list[np.ndarray]:
+        """The plugin's outputs per aircraft (:data:`tailsitter.envs.flight_rules.OUTPUT_FIELDS`)."""
+        outputs = self.fleet.outputs()
+        return [outputs[:, c].copy() for c in _OUTPUT_COLUMNS]
+
+    def _batched(self, values: dict) -> dict:
+        """``info`` values as ``(N, ...)`` arrays with Gymnasium's ``_key`` masks (all set)."""
         n = self.num_envs
-        values = {
-            "time": t.copy(), "thrust_cmd": thrust_cmd, "torque_cmd": torque_cmd, "thrust": thrust, "torque": torque,
-            "action_clipped": (thrust != thrust_cmd) | (torque != torque_cmd), "wind": wind,
-            "reward_terms": with_masks({k: np.asarray(v, dtype=float) for k, v in terms.items()}, np.ones(n, bool)),
-            "tracking_error": self.tasks.tracking_error(t, states), "crashed": crashed, "out_of_envelope": out,
-            "diverged": np.zeros(n, dtype=bool), "is_success": self.tasks.is_success(t, states),
-            "alpha": alpha, "airspeed": airspeed, "lift": lift, "drag": drag,
-        }
-        return with_masks(values, np.ones(n, dtype=bool))
+        everyone = np.ones(n, dtype=bool)
+        out = {}
+        for key, value in values.items():
+            if key == "reward_terms":
+                out[key] = with_masks(value, everyone)
+            elif key == "wind":
+                out[key] = np.asarray(value, dtype=float)
+            else:
+                out[key] = np.broadcast_to(value, (n,)).copy()
+        return with_masks(out, everyone)
 
     def _reset_info(self, ids: np.ndarray, start: np.ndarray) -> dict:
         """The info of sub-envs ``ids`` just reset, as rows of full-size arrays with masks."""
         n = self.num_envs
-        zeros = np.zeros(n)
-        t = np.zeros(n)
+        zeros, flags = np.zeros(n), np.zeros(n, dtype=bool)
         states = self.fleet.states()
         states[:, 2] = wrap_angle_array(states[:, 2])
-        states[ids] = start
-        info = self._info(t, states, zeros, zeros.copy(), zeros.copy(), zeros.copy(), {}, np.zeros(n, bool),
-                          np.zeros(n, bool))
+        states[ids] = start[ids]
+        s = _columns(states)
+        values = self.rules.info(ARRAYS, zeros, s, self._episode, (zeros, zeros), (zeros, zeros), flags,
+                                 self._outputs(), self.rules.at_reset(flags))
+        info = self._batched(values)
         mask = np.zeros(n, dtype=bool)
         mask[ids] = True
         info = with_masks({k: v for k, v in info.items() if not k.startswith("_")}, mask)

@@ -59,23 +59,23 @@ def bare_rate(model: mujoco.MjModel, airframe, substeps: int) -> float:
 
 def env_rate(venv, steps: int) -> tuple[float, int]:
     """Aircraft-substeps per wall second of ``venv.step`` (the law's time excluded), and episodes ended."""
-    single = venv.unwrapped.single
+    unwrapped = venv.unwrapped
     obs, _ = venv.reset(seed=0)
     elapsed, ended = 0.0, 0
     for _ in range(steps):
-        action = hover_law(obs, single.airframe, single.observation_layout)
+        action = hover_law(obs, unwrapped.airframe, unwrapped.observation_layout)
         start = time.perf_counter()
         obs, _, terminated, truncated, _ = venv.step(action)
         elapsed += time.perf_counter() - start
         ended += int((terminated | truncated).sum())
-    return venv.num_envs * steps * single.sim.frame_skip / elapsed, ended
+    return venv.num_envs * steps * unwrapped.config.frame_skip / elapsed, ended
 
 
 def measure(env_id: str, sizes, trials: int, budget: int) -> list[dict]:
     rows = []
     for n in tqdm(sizes, desc=env_id, leave=False):
         venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
-        single = venv.unwrapped.single
+        single = venv.unwrapped.sub_env()
         steps = max(30, budget // (n * single.sim.frame_skip))
         ratios, ended = [], 0
         for _ in range(trials):

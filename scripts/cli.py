@@ -133,9 +133,9 @@ def parse_args_with_out_dir(parser: argparse.ArgumentParser, argv: list[str] | N
 
 
 def _unit_table(labels) -> dict[str, str]:
-    """The unit of each kind of quantity a summary prints, from :mod:`tailsitter.envs.viewers.units`."""
+    """The unit of each kind of quantity a summary prints, from :mod:`tailsitter.envs.units`."""
     table = {"length": labels.length, "speed": labels.speed, "time": labels.time, "force": labels.force,
-             "torque": labels.torque}
+             "torque": labels.torque, "angle": labels.angle, "acceleration": labels.acceleration}
     if labels.normalised:
         table.update(impulse=labels.force, torque_impulse=labels.torque)
     else:
@@ -144,21 +144,21 @@ def _unit_table(labels) -> dict[str, str]:
 
 
 def _unit_labels_by_system() -> dict[str, dict[str, str]]:
-    from tailsitter.envs.viewers.units import NORMALISED, SI
+    from tailsitter.envs.units import NORMALISED, SI
 
     return {"SI": _unit_table(SI), "normalised": _unit_table(NORMALISED)}
 
 
 UNIT_LABELS = _unit_labels_by_system()
 """Unit of each kind of quantity in each unit system (what goes inside ``[...]``): the viewers'
-labels (:mod:`tailsitter.envs.viewers.units`), so summaries, tables, plots and videos agree."""
+labels (:mod:`tailsitter.envs.units`), so summaries, tables, plots and videos agree."""
 
 
 def unit_system(airframe) -> str:
     """``"normalised"`` for Hauser's normalised PVTOL (the ``pvtol`` preset, g = 1: its lengths,
     speeds, forces and times are not metres, m/s, newtons and seconds), else ``"SI"``; the rule
-    of :func:`tailsitter.envs.viewers.units.unit_labels`."""
-    from tailsitter.envs.viewers.units import unit_labels
+    of :func:`tailsitter.envs.units.unit_labels`."""
+    from tailsitter.envs.units import unit_labels
 
     return "normalised" if unit_labels(airframe).normalised else "SI"
 

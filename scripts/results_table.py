@@ -19,9 +19,6 @@ from pathlib import Path
 
 from tailsitter.scripts import cli
 
-TRACKING = {"hover": ("position error", "m"), "transition": ("velocity error", "m/s"),
-            "recovery": ("speed", "m/s"), "path_following": ("distance to path", "norm.")}
-"""The task's ``info["tracking_error"]`` and its unit (the benchmark's report has the same)."""
 SWEEP_UNITS = {"wind": "gust {:g} m/s", "mass": "mass ×{:g}", "aero": "aero ×{:g}", "noise": "noise ×{:g}"}
 
 
@@ -59,6 +56,19 @@ def _percent(row: dict) -> str:
     return f"{row['success']:.0%} [{row['success_lo']:.0%}, {row['success_hi']:.0%}]"
 
 
+def _tracking(row: dict) -> tuple[str, str]:
+    """The label and unit of a row's tracking error: the task's own ``tracking``, in the row's
+    units (SI or normalised); a task not registered in this process gets a generic label."""
+    from tailsitter.envs.tasks import task_class
+
+    try:
+        facts = task_class(row["task"]).tracking
+    except ValueError:
+        return "tracking error", ""
+    systems = str(row.get("units") or "SI").split("+")
+    return facts.label, " or ".join(dict.fromkeys(cli.UNIT_LABELS[u].get(facts.quantity, "") for u in systems))
+
+
 def results_table(rows: list[dict]) -> str:
     """The Markdown table (see the module docstring)."""
     sweeps = list(dict.fromkeys(r["sweep"] for r in rows if r["sweep"] != "nominal"))
@@ -68,7 +78,7 @@ def results_table(rows: list[dict]) -> str:
     for row in rows:
         if row["sweep"] != "nominal":
             continue
-        what, unit = TRACKING.get(row["task"], ("tracking error", ""))
+        what, unit = _tracking(row)
         rms = "–" if row.get("tracking_rms") is None else f"{row['tracking_rms']:.3g} {unit} ({what})"
         cells = [row["task"], agent_label(row["policy"]), row["airframe"], f"{_percent(row)} of {row['episodes']:.0f}",
                  rms]

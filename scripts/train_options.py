@@ -76,10 +76,9 @@ def with_reward_weights(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
         return dict(kwargs)
     import dataclasses
 
-    from tailsitter.envs import ENV_TASKS
-    from tailsitter.envs.tasks import TASKS
+    from tailsitter.envs.tasks import task_class
 
-    default = next(f.default for f in dataclasses.fields(TASKS[ENV_TASKS[env_id]][1]) if f.name == "weights")
+    default = next(f.default for f in dataclasses.fields(task_class(env_id).config_class) if f.name == "weights")
     known = {f.name for f in dataclasses.fields(default)}
     if set(weights) - known:
         raise ValueError(f"weights: unknown reward terms {sorted(set(weights) - known)}; expected some of {sorted(known)}")

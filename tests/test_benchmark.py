@@ -150,7 +150,7 @@ def test_mismatch_sweeps_change_the_aircraft_not_the_policy(sweep, value):
     venv = episodes.make_group_env(Group(0, "hover", spec, condition, 2, 0))
     _, info = venv.reset(seed=0)
     drawn = info["randomization"]
-    assert venv.unwrapped.single.airframe.mass == gym.make("TailSitter/Hover-v0").unwrapped.airframe.mass  # nominal
+    assert venv.unwrapped.airframe.mass == gym.make("TailSitter/Hover-v0").unwrapped.airframe.mass  # nominal
     if sweep == "mass":
         assert np.all(drawn["mass"] == value) and np.all(drawn["inertia"] == value) and np.all(drawn["aero_scale"] == 1)
     else:
@@ -207,7 +207,7 @@ FITS = {"hover": {"casau"}, "transition": {"pucci", "casau"}, "recovery": {"casa
 
 def test_every_baseline_flies_only_what_it_fits():
     from tailsitter.controllers.registry import policy_requirements
-    from tailsitter.envs.env import DEFAULT_AIRFRAME
+    from tailsitter.envs import DEFAULT_AIRFRAMES
 
     for task, expected in FITS.items():
         specs, skipped = policies.select_policies(task, policies.BASELINES, ("hover_ppo",))
@@ -217,7 +217,7 @@ def test_every_baseline_flies_only_what_it_fits():
                 assert policy_requirements(spec.name).fits(task, spec.airframe)
         assert len(skipped) == len(policies.BASELINES) - len(expected) + (task != "hover")
     casau = {s.label: s for s in policies.select_policies("transition", ("casau",), ())[0]}
-    assert casau["casau [casau airframe]"].airframe == "casau" != DEFAULT_AIRFRAME["transition"]
+    assert casau["casau [casau airframe]"].airframe == "casau" != DEFAULT_AIRFRAMES["transition"]
 
 
 def test_the_cli_prints_one_line_per_skipped_task_and_policy(tmp_path, monkeypatch, capsys):
@@ -274,7 +274,7 @@ def test_noise_sweep_scales_the_casau_sensor_noise():
     assert five.sensor_noise["pitch"] == pytest.approx(5 * math.radians(0.1))
     venv = episodes.make_group_env(Group(0, "hover", _spec("hover", "random"), five, 2, 0))
     obs, _ = venv.reset(seed=0)
-    assert np.all(np.isfinite(obs)) and venv.unwrapped.single.sensor_noise.velocity == pytest.approx(0.5)
+    assert np.all(np.isfinite(obs)) and venv.unwrapped.config.sensor_noise.velocity == pytest.approx(0.5)
 
 
 # --- statistics and plots at every episode count ---------------------------------------------------

@@ -20,7 +20,7 @@ def _fly_transition(duration: float, seed: int = 0, **overrides):
     env = gym.make("TailSitter/Transition-v0", airframe="casau", duration=duration)
     policy = CasauController.from_env(env, **overrides)
     obs, info = env.reset(seed=seed)
-    z0 = env.unwrapped.task.z_ref
+    z0 = env.unwrapped.episode["z_ref"]
     rows, done = [], False
     while not done:
         action, _ = policy.predict(obs)

@@ -260,5 +260,5 @@ def test_task_default_start_is_traversed_from_a_seeded_reset():
         if terminated or truncated:
             break
     assert not terminated and info["is_success"]
-    assert env.unwrapped.task.laps > 1.0
+    assert env.unwrapped.episode["laps"] > 1.0
     assert max(distances[len(distances) // 2:]) < 0.01

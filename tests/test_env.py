@@ -343,9 +343,10 @@ def test_impact_speed_is_measured_at_the_substep_of_contact():
 ])
 def test_path_following_progress_term_in_its_direction(direction, speeds, expected):
     from tailsitter.envs.tasks.path_following import PathFollowingConfig, progress_reward
+    from tailsitter.envs.xp import ARRAYS
 
     config = PathFollowingConfig(progress_weight=0.5, progress_direction=direction)
-    np.testing.assert_array_equal(progress_reward(config, np.array(speeds)), 0.5 * np.array(expected))
+    np.testing.assert_array_equal(progress_reward(ARRAYS, config, np.array(speeds)), 0.5 * np.array(expected))
     assert progress_reward(config, speeds[1]) == 0.5 * expected[1]  # scalar and batch alike
 
 

@@ -74,7 +74,7 @@ def test_a_vector_reset_refused_for_one_sub_env_changes_none():
     venvs = [gym.make_vec("TailSitter/Hover-v0", 3, **kwargs) for _ in range(2)]
     for venv in venvs:
         venv.reset(seed=0)
-    max_speed = venvs[0].single.envelope.max_speed
+    max_speed = venvs[0].unwrapped.config.envelope.max_speed
     with pytest.raises(ValueError, match="outside the flight envelope"):
         venvs[0].reset(options={"state": {"vx": max_speed - 0.5}})
     actions = np.tile([9.0, 0.0], (3, 1))

@@ -99,7 +99,7 @@ def test_terminal_observation_is_the_last_step_of_the_episode():
     plain = gym.make_vec(ID, **kwargs)
     adapter.seed(5)
     np.testing.assert_array_equal(adapter.reset(), plain.reset(seed=5)[0])
-    weight = plain.unwrapped.single.airframe.weight
+    weight = plain.unwrapped.airframe.weight
     rng = np.random.default_rng(1)
     pending: dict[int, np.ndarray] = {}
     apart: set[int] = set()
@@ -131,7 +131,7 @@ def test_same_step_and_next_step_envs_give_the_same_sb3_steps():
     adapters = [SB3VecEnv(gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point",
                                        autoreset_mode=mode, **SHORT)) for mode in ("NextStep", "SameStep")]
     assert [a.autoreset_mode.value for a in adapters] == ["NextStep", "SameStep"]
-    weight = adapters[0].vector_env.unwrapped.single.airframe.weight
+    weight = adapters[0].vector_env.unwrapped.airframe.weight
     outs = []
     for adapter in adapters:
         adapter.seed(11)

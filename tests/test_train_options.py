@@ -89,10 +89,10 @@ def test_train_only_conditions_apply_to_the_training_env_not_the_evaluation():
     train_env, eval_env = make_vec_env(config, 7, None), make_vec_env(config, 7, None, training=False)
     trained, evaluated = find_adapter(train_env).vector_env.unwrapped, find_adapter(eval_env).vector_env.unwrapped
     assert trained.randomization.active and not evaluated.randomization.active
-    assert trained.single.sensor_noise is not None and evaluated.single.sensor_noise is None
-    assert trained.single.task.config.weights.velocity == 0.3 and trained.single.task.config.weights.position == 0.1
-    assert evaluated.single.task.config.weights.velocity == 0.1
-    assert trained.single.task.config.duration == evaluated.single.task.config.duration == 4
+    assert trained.config.sensor_noise is not None and evaluated.config.sensor_noise is None
+    assert trained.task.config.weights.velocity == 0.3 and trained.task.config.weights.position == 0.1
+    assert evaluated.task.config.weights.velocity == 0.1
+    assert trained.task.config.duration == evaluated.task.config.duration == 4
     _, info = trained.reset(seed=1)
     masses = info["randomization"]["mass"]
     assert masses.shape == (4,) and len(set(masses.tolist())) == 4 and np.all((masses >= 0.8) & (masses <= 1.2))

@@ -191,7 +191,7 @@ def test_render_draws_the_chosen_sub_env():
     venv.reset(seed=0)
     frame = venv.render()
     assert frame.shape == (64, 96, 3) and frame.dtype == np.uint8 and frame.std() > 0
-    sim = venv.unwrapped.single.sim
+    sim = venv.unwrapped._render_sim
     np.testing.assert_array_equal(np.concatenate([sim.data.qpos, sim.data.qvel]), venv.unwrapped.fleet.states()[1])
     venv.close()
 

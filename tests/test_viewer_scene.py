@@ -1,5 +1,5 @@
-"""What the viewers draw, before any viewer: arrows (flight_scene), task references
-(reference_geometry) and unit labels (units)."""
+"""What the viewers draw, before any viewer: arrows (flight_scene), the tasks' references
+(each task's reference_geometry and reference_values, through the env) and unit labels (units)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 
 import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
 from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors, rgb8
-from tailsitter.envs.viewers.reference_geometry import PATH_POINTS, reference_geometry, reference_values
-from tailsitter.envs.viewers.units import NORMALISED, SI, unit_labels
+from tailsitter.envs.tasks.reference import PATH_POINTS
+from tailsitter.envs.units import NORMALISED, SI, unit_labels
 
 
 def made(env_id, **kwargs):
@@ -78,44 +78,52 @@ def test_one_palette_with_a_legend_entry_per_colour():
 
 
 def test_hover_reference_is_the_target():
-    task = made("TailSitter/Hover-v0").task
-    geometry = reference_geometry(task, (0.3, 19.0), 0.02)
-    assert geometry.points == (("target", tuple(float(v) for v in task.target)),) and geometry.polylines == ()
-    assert reference_values(task, 1.0) == {"theta": pytest.approx(math.pi / 2), "z": task.target[1]}
+    base = made("TailSitter/Hover-v0")
+    geometry = base.reference_geometry()
+    assert geometry.points == (("target", tuple(float(v) for v in base.task.target)),) and geometry.polylines == ()
+    assert base.reference_values() == {"theta": pytest.approx(math.pi / 2), "z": base.task.target[1]}
 
 
 def test_transition_reference_covers_the_reference_distance():
     base = made("TailSitter/Transition-v0")  # pucci: ramp 2 m/s² to 20 m/s in 10 s, then 10 s at 20 m/s
-    task = base.task
     x0, z0 = base.sim.state_tuple()[:2]
-    (name, line), = reference_geometry(task, (x0, z0), 0.02).polylines
+    z_ref = base.episode["z_ref"]
+    assert z_ref == z0
+    (name, line), = base.reference_geometry().polylines
     assert name == "altitude" and line.shape == (2, 2)
-    assert np.allclose(line[:, 1], task.z_ref) and line[0, 0] == x0
+    assert np.allclose(line[:, 1], z_ref) and line[0, 0] == x0
     assert line[1, 0] - x0 == pytest.approx(0.5 * 2.0 * 10.0**2 + 20.0 * 10.0, rel=2e-3)  # 300 m
-    assert reference_values(task, 4.0) == pytest.approx({"vx": 8.0, "vz": 0.0, "z": task.z_ref})
-    assert reference_values(task, 15.0)["vx"] == pytest.approx(20.0)
+    for _ in range(200):  # 4 s
+        base.step(np.array([base.airframe.weight, 0.0]))
+    assert base.reference_values() == pytest.approx({"vx": 8.0, "vz": 0.0, "z": z_ref})
+    assert base.task.reference_values(15.0, base.episode)["vx"] == pytest.approx(20.0)
 
 
 def test_path_reference_is_the_closed_path_in_the_world():
-    task = made("TailSitter/PathFollowing-v0", path="cassini").task
-    (name, line), = reference_geometry(task, (0.0, 0.0), 0.002).polylines
+    base = made("TailSitter/PathFollowing-v0", path="cassini")
+    task = base.task
+    (name, line), = base.reference_geometry().polylines
     assert name == "path" and line.shape == (PATH_POINTS, 2)
     assert np.allclose(line[0], line[-1])
     origin = np.asarray(task.origin)
     for p in line[::40]:
         assert task.path.project(*(p - origin)).signed_distance == pytest.approx(0.0, abs=1e-6)
-    assert reference_values(task, 0.0) == {}
+    assert base.reference_values() == {}
 
 
-def test_recovery_and_unknown_tasks():
-    task = made("TailSitter/Recovery-v0").task
-    assert reference_geometry(task, (0.0, 0.0), 0.02).points == ()
-    assert reference_values(task, 0.0) == {"theta": pytest.approx(math.pi / 2), "vx": 0.0, "vz": 0.0}
+def test_recovery_reference_and_the_defaults_of_a_task_without_one():
+    base = made("TailSitter/Recovery-v0")
+    assert base.reference_geometry().points == ()
+    assert base.reference_values() == {"theta": pytest.approx(math.pi / 2), "vx": 0.0, "vz": 0.0}
+    from tailsitter.envs.tasks import Task
 
-    class Custom:
-        name = "my_task"
+    task = Task.__new__(Task)  # the base class draws and plots nothing
+    assert task.reference_geometry(None, {}, 0.02).polylines == () and task.reference_values(0.0, {}) == {}
 
-    assert reference_geometry(Custom(), (0.0, 0.0), 0.02).polylines == () and reference_values(Custom(), 0.0) == {}
+
+def test_reference_values_before_the_first_reset_have_the_episode_names():
+    env = gym.make("TailSitter/Transition-v0").unwrapped
+    assert set(env.reference_values()) == {"vx", "vz", "z"}
 
 
 def test_units_of_each_airframe():

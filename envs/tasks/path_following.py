@@ -1,4 +1,4 @@
-"""Path following (Consolini et al.): follow a closed path, traversing it (config, task, batch)."""
+"""Path following (Consolini et al.): follow a closed path, traversing it (``TailSitter/PathFollowing-v0``)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH
-from tailsitter.envs.physics.airframes import Airframe
-from tailsitter.envs.tasks.base import RewardWeights, State, Task, TaskBatch
-
-# --- Path following --------------------------------------------------------------------------
+from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
+from tailsitter.envs.tasks.paths import make_path
+from tailsitter.envs.tasks.reference import PATH_POINTS, ReferenceGeometry
+from tailsitter.envs.tasks.registry import register_task
+from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_start_state
 
 
 @dataclass(frozen=True)
@@ -51,13 +52,13 @@ class PathFollowingConfig:
     it costs as much; -1: the reverse."""
 
 
-def progress_reward(config: PathFollowingConfig, path_speed):
-    """The progress term for ``path_speed`` ds/dt [m/s] (a float or an array): ``progress_weight``
-    times the speed along the path, capped at ``progress_speed_cap``, in the config's direction."""
+def progress_reward(xp, config: PathFollowingConfig, path_speed):
+    """The progress term for ``path_speed`` ds/dt [m/s]: ``progress_weight`` times the speed along
+    the path, capped at ``progress_speed_cap``, in the config's direction (``xp``: floats or arrays)."""
     cap = config.progress_speed_cap
     if config.progress_direction == 0:
-        return config.progress_weight * np.minimum(np.abs(path_speed), cap)
-    return config.progress_weight * np.clip(config.progress_direction * path_speed, -cap, cap)
+        return config.progress_weight * xp.minimum(xp.abs(path_speed), cap)
+    return config.progress_weight * xp.clip(config.progress_direction * path_speed, -cap, cap)
 
 
 class PathFollowingTask(Task):
@@ -66,10 +67,17 @@ class PathFollowingTask(Task):
     Task block: ``path_distance`` (signed distance to the closest point, positive to the left
     of travel) [m], ``path_distance_rate`` [m/s], ``path_progress`` (arc length / length, in
     [0, 1)), ``path_speed`` (ds/dt) [m/s], ``path_tangent_cos``, ``path_tangent_sin`` (unit
-    tangent at the closest point).
+    tangent at the closest point). Episode memory: the true state's projection (``s``,
+    ``distance``, ``curvature``, ``tx``, ``tz``, the projected position ``px``, ``pz``) and
+    ``laps``, the signed number of laps travelled since the start.
     """
 
     name = "path_following"
+    env_id = "TailSitter/PathFollowing-v0"
+    aliases = ("pathfollowing",)
+    config_class = PathFollowingConfig
+    default_airframe = "pvtol"
+    tracking = Tracking("distance to path", "length")
     reset_noise_keys = ("offset",)
     observation_names = (
         "path_distance",
@@ -80,9 +88,7 @@ class PathFollowingTask(Task):
         "path_tangent_sin",
     )
 
-    def __init__(self, airframe: Airframe, config: PathFollowingConfig | None = None):
-        from tailsitter.envs.tasks.paths import make_path
-
+    def __init__(self, airframe, config: PathFollowingConfig | None = None):
         config = config or PathFollowingConfig()
         start = config.start or ("manifold" if airframe.torque_force_coupling > 0 else "rest")
         if start not in ("manifold", "rest"):
@@ -95,18 +101,13 @@ class PathFollowingTask(Task):
             )
         super().__init__(airframe, replace(config, start=start))
         self.path = make_path(self.config.path)
-        self.origin = (0.0, self.config.altitude)
+        self.origin = (0.0, float(self.config.altitude))
         self._manifold = None
         if start == "manifold":
-            from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold
-
             mu_over_eps = (1.0 / airframe.inertia_yy) / (airframe.torque_force_coupling / airframe.mass)
             self._manifold = RollDynamicsManifold(self.path, mu_over_eps, airframe.gravity)
-        self._s_guess: float | None = None
-        self._laps = 0.0
-        self._last_s: float | None = None
-        self._projection = None
-        self._projected_state = None
+
+    # --- starts ------------------------------------------------------------------------------------
 
     def default_state(self):
         return self._start_state(self.config.start_offset)
@@ -115,19 +116,11 @@ class PathFollowingTask(Task):
         c = self.config
         s0 = self.path.theta0 if c.start_progress is None else c.start_progress * self.path.length
         if self._manifold is not None:
-            from tailsitter.envs.tasks.roll_manifold import manifold_start_state
-
             return manifold_start_state(self._manifold, s0, offset, c.start_energy_margin, self.origin)
         px, pz = self.path.point(s0)
         nx, nz = self.path.normal(s0)
-        return {
-            "x": self.origin[0] + px + offset * nx,
-            "z": self.origin[1] + pz + offset * nz,
-            "theta": HOVER_PITCH,
-            "vx": 0.0,
-            "vz": 0.0,
-            "q": 0.0,
-        }
+        return {"x": self.origin[0] + px + offset * nx, "z": self.origin[1] + pz + offset * nz,
+                "theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0, "q": 0.0}
 
     def sample_initial_state(self, rng):
         scale = self.config.reset_noise.get("offset", 0.0)
@@ -138,131 +131,63 @@ class PathFollowingTask(Task):
         offsets = self.config.start_offset + np.linspace(-scale, scale, 33)
         return min(self._start_state(float(o))["z"] for o in offsets), HOVER_PITCH, HOVER_PITCH
 
-    def reset(self, state):
-        self._s_guess = None
-        self._last_s = None
-        self._laps = 0.0
-        self._projection = None
-        self._project(state)
+    # --- the projection, the episode's memory ------------------------------------------------------
 
-    def _project(self, state: State):
-        p = self.path.project(state.x - self.origin[0], state.z - self.origin[1], self._s_guess)
-        self._s_guess = p.s
-        if self._last_s is not None:
-            ds = p.s - self._last_s
-            half = 0.5 * self.path.length
-            ds = (ds + half) % self.path.length - half
-            self._laps += ds / self.path.length
-        self._last_s = p.s
-        self._projection = p
-        self._projected_state = state
-        return p
+    def _project(self, xp, x, z, s_guess):
+        return self.path.closest(xp, x - self.origin[0], z - self.origin[1], s_guess)
 
-    def observation(self, t, state):
-        p = self._projection
-        if state is not self._projected_state:  # a measured (noisy) state: project its own position
-            p = self.path.project(state.x - self.origin[0], state.z - self.origin[1], p.s)
-        tx, tz = p.tangent
-        nx, nz = p.normal
-        vx, vz = state.vx, state.vz
-        # ds/dt of the closest point: v·t / (1 - κ d) (Frenet frame, d positive to the left).
-        denom = 1.0 - p.curvature * p.signed_distance
-        path_speed = (vx * tx + vz * tz) / denom if abs(denom) > 1e-9 else 0.0
-        return [p.signed_distance, vx * nx + vz * nz, p.s / self.path.length, path_speed, tx, tz]
+    @staticmethod
+    def _memory(p, x, z, laps) -> dict:
+        return {"s": p.s, "distance": p.signed_distance, "curvature": p.curvature, "tx": p.tangent[0],
+                "tz": p.tangent[1], "px": x, "pz": z, "laps": laps}
 
-    def advance(self, state: State) -> None:
-        """Update the projection after a step (called once per control step)."""
-        self._project(state)
+    def start_episode(self, xp, s):
+        return self._memory(self._project(xp, s.x, s.z, None), s.x, s.z, 0.0 * s.x)  # a global search
 
-    @property
-    def laps(self) -> float:
-        """Signed number of laps travelled since reset."""
-        return self._laps
-
-    def tracking_error(self, t, state):
-        return abs(self._projection.signed_distance)
-
-    def reward_terms(self, t, state, effort):
-        w = self.config.weights
-        obs = self.observation(t, state)
-        return {
-            "alive": w.alive,
-            "position": -w.position * abs(obs[0]),
-            "velocity": -w.velocity * abs(obs[1]),
-            "progress": float(progress_reward(self.config, obs[3])),
-            "effort": -w.effort * effort,
-        }
-
-    def is_success(self, t, state):
-        return abs(self._laps) >= 1.0 and self.tracking_error(t, state) < self.config.success_distance
-
-
-class PathFollowingBatch(TaskBatch):
-    """:class:`PathFollowingTask` for ``n`` aircraft: each keeps its projection on the path and its laps."""
-
-    def __init__(self, task: PathFollowingTask, n: int):
-        super().__init__(task, n)
-        self.path = task.path
-        self.origin = task.origin
-        self.s = np.zeros(self.n)
-        self.laps = np.zeros(self.n)
-        self.distance = np.zeros(self.n)
-        self.curvature = np.zeros(self.n)
-        self.tangent = np.zeros((self.n, 2))
-        self.normal = np.zeros((self.n, 2))
-
-    def reset(self, ids, states):
-        for i, state in zip(np.asarray(ids).tolist(), states):  # a global search, as the scalar reset
-            p = self.path.project(state[0] - self.origin[0], state[1] - self.origin[1], None)
-            self.s[i], self.laps[i], self.distance[i], self.curvature[i] = p.s, 0.0, p.signed_distance, p.curvature
-            self.tangent[i], self.normal[i] = p.tangent, p.normal
-
-    def _project(self, states, s_guess):
-        return self.path.project_many(states[:, 0] - self.origin[0], states[:, 1] - self.origin[1], s_guess)
-
-    def advance(self, states):
-        p = self._project(states, self.s)
+    def update_episode(self, xp, s, ep):
+        p = self._project(xp, s.x, s.z, ep["s"])
         length = self.path.length
         half = 0.5 * length
-        ds = np.mod(p["s"] - self.s + half, length) - half
-        self.laps += ds / length
-        self.s, self.distance, self.curvature = p["s"], p["signed_distance"], p["curvature"]
-        self.tangent, self.normal = p["tangent"], p["normal"]
+        ds = xp.mod(p.s - ep["s"] + half, length) - half
+        return self._memory(p, s.x, s.z, ep["laps"] + ds / length)
 
-    def _frenet(self, states, measured: bool):
-        """(distance, tangent, normal, curvature, s): the true states' projection, or that of
-        ``measured`` (noisy) states, warm-started at it."""
-        if not measured:
-            return self.distance, self.tangent, self.normal, self.curvature, self.s
-        p = self._project(states, self.s)
-        return p["signed_distance"], p["tangent"], p["normal"], p["curvature"], p["s"]
+    def _frenet(self, xp, s, distance, curvature, tx, tz, arc):
+        """The task block from a projection: distance, its rate, progress, ds/dt, tangent."""
+        # ds/dt of the closest point: v·t / (1 - κ d) (Frenet frame, d positive to the left)
+        denom = 1.0 - curvature * distance
+        regular = xp.abs(denom) > 1e-9
+        path_speed = xp.where(regular, (s.vx * tx + s.vz * tz) / xp.where(regular, denom, 1.0), 0.0)
+        return distance, s.vx * (-tz) + s.vz * tx, arc / self.path.length, path_speed, tx, tz
 
-    def observation(self, t, states, measured: bool = False):
-        d, tangent, normal, curvature, s = self._frenet(states, measured)
-        vx, vz = states[:, 3], states[:, 4]
-        denom = 1.0 - curvature * d
-        along = vx * tangent[:, 0] + vz * tangent[:, 1]
-        safe = np.abs(denom) > 1e-9
-        path_speed = np.where(safe, along / np.where(safe, denom, 1.0), 0.0)
-        return np.column_stack([d, vx * normal[:, 0] + vz * normal[:, 1], s / self.path.length, path_speed,
-                                tangent[:, 0], tangent[:, 1]])
+    # --- every step --------------------------------------------------------------------------------
 
-    def tracking_error(self, t, states):
-        return np.abs(self.distance)
+    def observation(self, xp, t, s, ep):
+        if xp.all((s.x == ep["px"]) & (s.z == ep["pz"])):  # the true position: its projection is known
+            return self._frenet(xp, s, ep["distance"], ep["curvature"], ep["tx"], ep["tz"], ep["s"])
+        p = self._project(xp, s.x, s.z, ep["s"])  # a measured (noisy) position: its own projection
+        return self._frenet(xp, s, p.signed_distance, p.curvature, p.tangent[0], p.tangent[1], p.s)
 
-    def reward_terms(self, t, states, effort):
+    def tracking_error(self, xp, t, s, ep):
+        return xp.abs(ep["distance"])
+
+    def reward_terms(self, xp, t, s, ep, effort):
         w = self.config.weights
-        obs = self.observation(t, states)
+        distance, rate, _, path_speed, _, _ = self._frenet(xp, s, ep["distance"], ep["curvature"], ep["tx"],
+                                                          ep["tz"], ep["s"])
         return {
-            "alive": np.full(self.n, w.alive),
-            "position": -w.position * np.abs(obs[:, 0]),
-            "velocity": -w.velocity * np.abs(obs[:, 1]),
-            "progress": progress_reward(self.config, obs[:, 3]),
+            "alive": w.alive,
+            "position": -w.position * xp.abs(distance),
+            "velocity": -w.velocity * xp.abs(rate),
+            "progress": progress_reward(xp, self.config, path_speed),
             "effort": -w.effort * effort,
         }
 
-    def is_success(self, t, states):
-        return (np.abs(self.laps) >= 1.0) & (self.tracking_error(t, states) < self.config.success_distance)
+    def is_success(self, xp, t, s, ep):
+        return (xp.abs(ep["laps"]) >= 1.0) & (xp.abs(ep["distance"]) < self.config.success_distance)
+
+    def reference_geometry(self, start, ep, control_dt):
+        s = np.linspace(0.0, self.path.length, PATH_POINTS)
+        return ReferenceGeometry(polylines=(("path", self.path.point(s) + np.asarray(self.origin)),))
 
 
-PathFollowingTask.batch_class = PathFollowingBatch
+register_task(PathFollowingTask)

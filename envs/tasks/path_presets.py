@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from tailsitter.envs.tasks.paths import Path
+from tailsitter.envs.xp import ARRAYS, FLOATS
 
 
 def _sqrt_derivs(q, q1, q2, q3, xp):
@@ -40,17 +41,11 @@ class Circle(Path):
         self.symmetry_axis_x = cx
         super().__init__()
 
-    def _t_at(self, s: float) -> float:
-        return s % self.period  # t is arc length
+    def _t_at(self, xp, s):
+        return xp.mod(s, self.period)  # t is arc length
 
-    def _s_at(self, t: float) -> float:
-        return t % self.period
-
-    def _t_at_array(self, s: np.ndarray) -> np.ndarray:
-        return np.mod(s, self.period)
-
-    def _s_at_array(self, t: np.ndarray) -> np.ndarray:
-        return np.mod(t, self.period)
+    def _s_at(self, xp, t):
+        return xp.mod(t, self.period)
 
     def _derivs(self, t, xp):
         r = self.radius
@@ -83,8 +78,11 @@ class PeriodicCubicSpline(Path):
             raise ValueError("PeriodicCubicSpline points must go round counter-clockwise")
         self.points = pts
         cs = CubicSpline(np.arange(n + 1, dtype=float), np.vstack([pts, pts[:1]]), bc_type="periodic")
-        self._coef = np.asarray(cs.c)  # (4, n, 2): coefficient of (t - k)^(3 - i)
-        self._coef_list = self._coef.transpose(1, 2, 0).tolist()  # [k][dim][i] for the scalar path
+        coef = np.asarray(cs.c)  # (4, n, 2): coefficient of (t - k)^(3 - i), i = 0..3, per dimension
+        columns = [coef[i, :, dim] for dim in range(2) for i in range(4)]  # a0, b0, c0, d0, a1, ...
+        self._n = n
+        # per piece k: Python lists for floats, arrays for arrays (tailsitter.envs.xp)
+        self._coef_tables = {FLOATS.name: [c.tolist() for c in columns], ARRAYS.name: columns}
         self.period = float(n)
         axis_x = 0.5 * (pts[:, 0].min() + pts[:, 0].max())
         on_axis = np.flatnonzero(np.abs(pts[:, 0] - axis_x) < 1e-12)
@@ -93,27 +91,15 @@ class PeriodicCubicSpline(Path):
         super().__init__()
 
     def _derivs(self, t, xp):
-        n = self._coef.shape[1]
-        if xp is math:
-            tm = t % n
-            k = min(int(tm), n - 1)
-            u = tm - k
-            (a0, b0, c0, d0), (a1, b1, c1, d1) = self._coef_list[k]
-            x = ((a0 * u + b0) * u + c0) * u + d0
-            z = ((a1 * u + b1) * u + c1) * u + d1
-            return (x, z, (3 * a0 * u + 2 * b0) * u + c0, (3 * a1 * u + 2 * b1) * u + c1,
-                    6 * a0 * u + 2 * b0, 6 * a1 * u + 2 * b1, 6 * a0, 6 * a1)
-        t = np.asarray(t, dtype=float)
-        tm = np.mod(t, n)
-        k = np.minimum(tm.astype(int), n - 1)
+        n = self._n
+        tm = xp.mod(t, n)
+        k = xp.index(tm, n)
         u = tm - k
-        a, b, c, d = (self._coef[i][k] for i in range(4))  # each (..., 2)
-        u2 = u[..., None]
-        p = ((a * u2 + b) * u2 + c) * u2 + d
-        p1 = (3 * a * u2 + 2 * b) * u2 + c
-        p2 = 6 * a * u2 + 2 * b
-        p3 = 6 * a + 0 * u2
-        return (p[..., 0], p[..., 1], p1[..., 0], p1[..., 1], p2[..., 0], p2[..., 1], p3[..., 0], p3[..., 1])
+        a0, b0, c0, d0, a1, b1, c1, d1 = [c[k] for c in self._coef_tables[xp.name]]
+        x = ((a0 * u + b0) * u + c0) * u + d0
+        z = ((a1 * u + b1) * u + c1) * u + d1
+        return (x, z, (3 * a0 * u + 2 * b0) * u + c0, (3 * a1 * u + 2 * b1) * u + c1,
+                6 * a0 * u + 2 * b0, 6 * a1 * u + 2 * b1, 6 * a0 + 0 * u, 6 * a1 + 0 * u)
 
 
 class CassiniOval(Path):

@@ -11,7 +11,8 @@ modulo the length ``L``) and accept a float or an array:
 - ``curvature(s)`` -> signed curvature κ = φ' [1/m] (positive when turning left);
 - ``curvature_derivative(s)`` -> dκ/ds = φ'' [1/m²] (needed by f'' in Consolini (18));
 - ``tangent_angle(s)`` -> φ(s) = atan2(t_z, t_x) in [-π, π) (Consolini's φ, defined mod 2π);
-- ``project(x, z, s_guess=None)`` -> :class:`Projection`, the closest point of the path.
+- ``project(x, z, s_guess=None)`` -> :class:`Projection`, the closest point of the path;
+  ``closest(xp, x, z, s_guess)`` the same, written once for floats and arrays (:mod:`tailsitter.envs.xp`).
 
 How arc length is computed
 --------------------------
@@ -53,6 +54,7 @@ from typing import NamedTuple
 import numpy as np
 
 from tailsitter.envs.frames import wrap_angle_array
+from tailsitter.envs.xp import ARRAYS, FLOATS
 
 _N_TABLE = 2048
 _N_SEARCH = 512
@@ -80,45 +82,37 @@ class Projection(NamedTuple):
 
 
 class _PeriodicHermite:
-    """Periodic cubic Hermite interpolant on uniform knots: y(u) = slope·u + r(u), r periodic."""
+    """Periodic cubic Hermite interpolant on uniform knots: y(u) = slope·u + r(u), r periodic.
+
+    :meth:`evaluate` is written once for floats and arrays (``xp``, :mod:`tailsitter.envs.xp`):
+    its tables are Python lists for floats (numpy scalars are slow in plain arithmetic) and
+    arrays for arrays.
+    """
 
     def __init__(self, period: float, values: np.ndarray, derivatives: np.ndarray, slope: float) -> None:
         self.period = float(period)
         self.n = len(values)
         self.h = self.period / self.n
         knots = np.arange(self.n) * self.h
-        self.r = np.append(values - slope * knots, values[0])  # residual, periodic
-        self.dr = np.append(derivatives - slope, derivatives[0] - slope)
+        r = np.append(values - slope * knots, values[0])  # residual, periodic
+        hdr = self.h * np.append(derivatives - slope, derivatives[0] - slope)
         self.slope = float(slope)
-        # Python floats for the scalar path (numpy scalars are slow in plain arithmetic)
-        self._r = self.r.tolist()
-        self._hdr = (self.h * self.dr).tolist()
+        self._tables = {FLOATS.name: (r.tolist(), hdr.tolist()), ARRAYS.name: (r, hdr)}
 
-    def __call__(self, u):
-        u = np.asarray(u, dtype=float)
-        um = np.mod(u, self.period)
-        k = np.minimum((um / self.h).astype(int), self.n - 1)
-        tau = um / self.h - k
-        h00 = (1 + 2 * tau) * (1 - tau) ** 2
-        h10 = tau * (1 - tau) ** 2
-        h01 = tau**2 * (3 - 2 * tau)
-        h11 = tau**2 * (tau - 1)
-        r = h00 * self.r[k] + h10 * self.h * self.dr[k] + h01 * self.r[k + 1] + h11 * self.h * self.dr[k + 1]
-        return self.slope * um + r
-
-    def scalar(self, u: float) -> float:
-        """Fast path for one float (no numpy overhead); u taken modulo the period."""
-        um = u % self.period
+    def evaluate(self, xp, u):
+        """y(u), u taken modulo the period (a float, or an array)."""
+        r, hdr = self._tables[xp.name]
+        um = xp.mod(u, self.period)
         x = um / self.h
-        k = int(x)
-        if k >= self.n:
-            k = self.n - 1
+        k = xp.index(x, self.n)
         tau = x - k
         t1 = 1.0 - tau
-        r, hdr = self._r, self._hdr
-        value = ((1 + 2 * tau) * t1 * t1 * r[k] + tau * t1 * t1 * hdr[k]
-                 + tau * tau * (3 - 2 * tau) * r[k + 1] + tau * tau * (tau - 1) * hdr[k + 1])
+        value = ((1 + 2 * tau) * t1 * t1 * xp.take(r, k) + tau * t1 * t1 * xp.take(hdr, k)
+                 + tau * tau * (3 - 2 * tau) * xp.take(r, k + 1) + tau * tau * (tau - 1) * xp.take(hdr, k + 1))
         return self.slope * um + value
+
+    def __call__(self, u):
+        return self.evaluate(ARRAYS, np.asarray(u, dtype=float))
 
 
 class Path(ABC):
@@ -162,8 +156,9 @@ class Path(ABC):
                 break
         self._t_of_s = _PeriodicHermite(L, np.mod(t_u, T), 1.0 / self._speed(t_u), T / L)
         # Global-search grid.
-        self._search_t = np.arange(_N_SEARCH) * (T / _N_SEARCH)
-        x, z = self._derivs(self._search_t, np)[:2]
+        search_t = np.arange(_N_SEARCH) * (T / _N_SEARCH)
+        self._search_t = {FLOATS.name: search_t.tolist(), ARRAYS.name: search_t}
+        x, z = self._derivs(search_t, ARRAYS)[:2]
         self._search_xz = np.stack([x, z], axis=1)
         self.theta0 = float(self._s_of_t(self._t_symmetry)) % L
 
@@ -173,40 +168,34 @@ class Path(ABC):
     def _derivs(self, t, xp):
         """σ̂ and its derivatives at raw parameter t: (x, z, x', z', x'', z'', x''', z''').
 
-        ``xp`` is ``math`` (t a float) or ``numpy`` (t an array).
+        ``xp`` is :data:`~tailsitter.envs.xp.FLOATS` (t a float) or
+        :data:`~tailsitter.envs.xp.ARRAYS` (t an array); written once for both.
         """
 
     def _speed(self, t: np.ndarray) -> np.ndarray:
-        d = self._derivs(np.asarray(t, dtype=float), np)
+        d = self._derivs(np.asarray(t, dtype=float), ARRAYS)
         return np.hypot(d[2], d[3])
 
-    def _t_at(self, s: float) -> float:
-        """Raw parameter t of one arc length s (float fast path of :meth:`t_of_s`)."""
-        return self._t_of_s.scalar(s)
+    def _t_at(self, xp, s):
+        """Raw parameter t of arc length s (a float or an array)."""
+        return self._t_of_s.evaluate(xp, s)
 
-    def _s_at(self, t: float) -> float:
-        """Arc length of one raw parameter t, not reduced modulo L (float fast path of :meth:`s_of_t`)."""
-        return self._s_of_t.scalar(t)
-
-    def _t_at_array(self, s: np.ndarray) -> np.ndarray:
-        return np.asarray(self._t_of_s(s), dtype=float)
-
-    def _s_at_array(self, t: np.ndarray) -> np.ndarray:
-        return np.asarray(self._s_of_t(t), dtype=float)
+    def _s_at(self, xp, t):
+        """Arc length of raw parameter t, not reduced modulo L."""
+        return self._s_of_t.evaluate(xp, t)
 
     def t_of_s(self, s):
         """Raw parameter t of arc length s (array or float)."""
-        return self._t_of_s(s)
+        return self._t_at(ARRAYS, np.asarray(s, dtype=float))
 
     def s_of_t(self, t):
         """Arc length s in [0, L) of raw parameter t (Consolini's g(t), (25))."""
-        return np.mod(self._s_of_t(t), self.length)
+        return np.mod(self._s_at(ARRAYS, np.asarray(t, dtype=float)), self.length)
 
     # --- geometry as functions of arc length ---------------------------------------------------
 
     def _at(self, s):
-        t = self._t_of_s(s)
-        return self._derivs(t, np)
+        return self._derivs(self.t_of_s(s), ARRAYS)
 
     def point(self, s) -> np.ndarray:
         """σ(s): world (x, z) [m], shape (2,) or (n, 2)."""
@@ -242,8 +231,8 @@ class Path(ABC):
 
     def geometry_at(self, s: float) -> tuple[float, float, float, float, float, float, float]:
         """Everything at one arc length s (float, fast): (x, z, t_x, t_z, φ, κ, dκ/ds)."""
-        t = self._t_at(float(s))
-        d = self._derivs(t, math)
+        t = self._t_at(FLOATS, float(s))
+        d = self._derivs(t, FLOATS)
         v = math.hypot(d[2], d[3])
         tx, tz = d[2] / v, d[3] / v
         return d[0], d[1], tx, tz, math.atan2(tz, tx), _curvature(d), _curvature_derivative(d)
@@ -266,91 +255,58 @@ class Path(ABC):
 
     # --- projection ------------------------------------------------------------------------------
 
-    def project(self, x: float, z: float, s_guess: float | None = None) -> Projection:
-        """Closest point of the path to (x, z) [m]; see the module docstring (Section 5.1)."""
-        x, z = float(x), float(z)
-        if not (math.isfinite(x) and math.isfinite(z)):
-            raise ValueError(f"project needs finite (x, z), got ({x}, {z})")
+    def closest(self, xp, x, z, s_guess=None) -> Projection:
+        """Closest point of the path to (x, z) [m], written once for floats and arrays (``xp``;
+        each field of the :class:`Projection` is then a float or an array, ``point``, ``tangent``
+        and ``normal`` pairs of them). Without ``s_guess``, a global search over the sampled
+        curve starts Newton's method; with it, Newton starts at t(s_guess). See the module
+        docstring (Section 5.1). The inputs are not checked (:meth:`project` checks them)."""
         T = self.period
         if s_guess is None:
-            d2 = (self._search_xz[:, 0] - x) ** 2 + (self._search_xz[:, 1] - z) ** 2
-            t = float(self._search_t[int(np.argmin(d2))])
+            d2 = ((self._search_xz[:, 0] - np.asarray(x)[..., None]) ** 2
+                  + (self._search_xz[:, 1] - np.asarray(z)[..., None]) ** 2)
+            t = xp.take(self._search_t[xp.name], np.argmin(d2, axis=-1))
+            max_step = T / _N_SEARCH
         else:
-            s_guess = float(s_guess)
-            if not math.isfinite(s_guess):
-                raise ValueError(f"s_guess must be finite or None, got {s_guess}")
-            t = self._t_at(s_guess)
-        max_step = T / 32 if s_guess is not None else T / _N_SEARCH
+            t = self._t_at(xp, s_guess)
+            max_step = T / 32
         derivs = self._derivs
         tol = 1e-13 * T
         for _ in range(30):
-            d = derivs(t, math)
+            d = derivs(t, xp)
             ex, ez = x - d[0], z - d[1]
             grad = ex * d[2] + ez * d[3]  # (p - σ̂)·σ̂' ; zero at the closest point
             speed2 = d[2] * d[2] + d[3] * d[3]
-            hess = speed2 - (ex * d[4] + ez * d[5])  # -d/dt of grad
-            step = grad / hess if hess > 1e-3 * speed2 else grad / speed2
-            step = -max_step if step < -max_step else (max_step if step > max_step else step)
-            if abs(step) < tol:  # converged: d is at t to within the tolerance
+            hess = speed2 - (ex * d[4] + ez * d[5])  # -d/dt of grad; Gauss-Newton where not positive
+            step = xp.clip(grad / xp.where(hess > 1e-3 * speed2, hess, speed2), -max_step, max_step)
+            done = xp.abs(step) < tol
+            if xp.all(done):  # converged: d is at t to within the tolerance
                 break
-            t += step
+            t = t + xp.where(done, 0.0, step)
         else:
-            d = derivs(t, math)
-        t %= T
-        v = math.hypot(d[2], d[3])
+            d = derivs(t, xp)
+        t = xp.mod(t, T)
+        v = xp.hypot(d[2], d[3])
         tx, tz = d[2] / v, d[3] / v
-        dist = (x - d[0]) * (-tz) + (z - d[1]) * tx
-        s = self._s_at(t) % self.length
         return Projection(
-            s=s,
+            s=xp.mod(self._s_at(xp, t), self.length),
             point=(d[0], d[1]),
             tangent=(tx, tz),
             normal=(-tz, tx),
             curvature=_curvature(d),
-            signed_distance=dist,
+            signed_distance=(x - d[0]) * (-tz) + (z - d[1]) * tx,
         )
 
-    def project_many(self, x: np.ndarray, z: np.ndarray, s_guess: np.ndarray) -> dict[str, np.ndarray]:
-        """:meth:`project` of ``n`` points at once, each warm-started at its ``s_guess`` [m] (numpy).
-
-        The same Newton iteration on t, vectorised: returns arrays ``(n,)`` ``s``,
-        ``signed_distance``, ``curvature`` and ``(n, 2)`` ``point``, ``tangent``, ``normal``.
-        """
-        x = np.asarray(x, dtype=float)
-        z = np.asarray(z, dtype=float)
-        T = self.period
-        t = self._t_at_array(np.asarray(s_guess, dtype=float))
-        max_step, tol = T / 32, 1e-13 * T
-        d_out = np.empty((8, len(t)))
-        active = np.arange(len(t))
-        for _ in range(30):
-            if not len(active):
-                break
-            d = np.array(self._derivs(t[active], np))
-            ex, ez = x[active] - d[0], z[active] - d[1]
-            grad = ex * d[2] + ez * d[3]
-            speed2 = d[2] * d[2] + d[3] * d[3]
-            hess = speed2 - (ex * d[4] + ez * d[5])
-            step = np.where(hess > 1e-3 * speed2, grad / hess, grad / speed2)
-            step = np.clip(step, -max_step, max_step)
-            done = np.abs(step) < tol
-            d_out[:, active[done]] = d[:, done]
-            t[active[~done]] += step[~done]
-            active = active[~done]
-        if len(active):
-            d_out[:, active] = np.array(self._derivs(t[active], np))
-        d = d_out
-        t = np.mod(t, T)
-        v = np.hypot(d[2], d[3])
-        tx, tz = d[2] / v, d[3] / v
-        return {
-            "s": np.mod(self._s_at_array(t), self.length),
-            "point": np.column_stack([d[0], d[1]]),
-            "tangent": np.column_stack([tx, tz]),
-            "normal": np.column_stack([-tz, tx]),
-            "curvature": (d[2] * d[5] - d[3] * d[4]) / (d[2] * d[2] + d[3] * d[3]) ** 1.5,
-            "signed_distance": (x - d[0]) * (-tz) + (z - d[1]) * tx,
-        }
+    def project(self, x: float, z: float, s_guess: float | None = None) -> Projection:
+        """:meth:`closest` for one point (floats), its inputs checked (``ValueError`` on NaN or inf)."""
+        x, z = float(x), float(z)
+        if not (math.isfinite(x) and math.isfinite(z)):
+            raise ValueError(f"project needs finite (x, z), got ({x}, {z})")
+        if s_guess is not None:
+            s_guess = float(s_guess)
+            if not math.isfinite(s_guess):
+                raise ValueError(f"s_guess must be finite or None, got {s_guess}")
+        return self.closest(FLOATS, x, z, s_guess)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, length={self.length:.6g})"

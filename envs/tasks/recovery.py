@@ -1,18 +1,13 @@
-"""Recovery: back to hover from any attitude and velocity (config, scalar task, batch of N)."""
+"""Recovery: back to hover from any attitude and velocity (``TailSitter/Recovery-v0``)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from tailsitter.envs.frames import HOVER_PITCH, wrap_angle
-from tailsitter.envs.frames import wrap_angle_array as wrap_array
-from tailsitter.envs.physics.airframes import Airframe
-from tailsitter.envs.tasks.base import RewardWeights, Task, TaskBatch
-
-# --- Recovery --------------------------------------------------------------------------------
+from tailsitter.envs.frames import HOVER_PITCH
+from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
+from tailsitter.envs.tasks.registry import register_task
 
 
 @dataclass(frozen=True)
@@ -41,10 +36,11 @@ class RecoveryTask(Task):
     """
 
     name = "recovery"
+    env_id = "TailSitter/Recovery-v0"
+    config_class = RecoveryConfig
+    default_airframe = "casau"
     observation_names = ("theta_error", "vx_error", "vz_error")
-
-    def __init__(self, airframe: Airframe, config: RecoveryConfig | None = None):
-        super().__init__(airframe, config or RecoveryConfig())
+    tracking = Tracking("speed", "speed")
 
     def default_state(self):
         return {"x": 0.0, "z": self.config.altitude, "theta": -3 * math.pi / 4, "vx": 0.0, "vz": 0.0, "q": 0.0}
@@ -61,55 +57,29 @@ class RecoveryTask(Task):
     def start_bounds(self):
         return self.config.altitude, -math.pi, math.pi
 
-    def observation(self, t, state):
-        return [wrap_angle(state.theta - HOVER_PITCH), state.vx, state.vz]
+    def observation(self, xp, t, s, ep):
+        return xp.wrap_angle(s.theta - HOVER_PITCH), s.vx, s.vz
 
-    def tracking_error(self, t, state):
-        return math.hypot(state.vx, state.vz)
+    def tracking_error(self, xp, t, s, ep):
+        return xp.hypot(s.vx, s.vz)
 
-    def reward_terms(self, t, state, effort):
+    def reward_terms(self, xp, t, s, ep, effort):
         w = self.config.weights
         return {
             "alive": w.alive,
-            "velocity": -w.velocity * self.tracking_error(t, state),
-            "attitude": -w.attitude * abs(wrap_angle(state.theta - HOVER_PITCH)),
+            "velocity": -w.velocity * self.tracking_error(xp, t, s, ep),
+            "attitude": -w.attitude * xp.abs(xp.wrap_angle(s.theta - HOVER_PITCH)),
             "effort": -w.effort * effort,
         }
 
-    def is_success(self, t, state):
+    def is_success(self, xp, t, s, ep):
         c = self.config
-        return (
-            abs(wrap_angle(state.theta - HOVER_PITCH)) < c.success_pitch
-            and math.hypot(state.vx, state.vz) < c.success_speed
-            and abs(state.q) < c.success_rate
-        )
+        return ((xp.abs(xp.wrap_angle(s.theta - HOVER_PITCH)) < c.success_pitch)
+                & (xp.hypot(s.vx, s.vz) < c.success_speed)
+                & (xp.abs(s.q) < c.success_rate))
+
+    def reference_values(self, t, ep):
+        return {"theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0}
 
 
-class RecoveryBatch(TaskBatch):
-    """:class:`RecoveryTask` for ``n`` aircraft."""
-
-    def observation(self, t, states, measured=False):
-        return np.column_stack([wrap_array(states[:, 2] - HOVER_PITCH), states[:, 3], states[:, 4]])
-
-    def tracking_error(self, t, states):
-        return np.hypot(states[:, 3], states[:, 4])
-
-    def reward_terms(self, t, states, effort):
-        w = self.config.weights
-        return {
-            "alive": np.full(self.n, w.alive),
-            "velocity": -w.velocity * self.tracking_error(t, states),
-            "attitude": -w.attitude * np.abs(wrap_array(states[:, 2] - HOVER_PITCH)),
-            "effort": -w.effort * effort,
-        }
-
-    def is_success(self, t, states):
-        c = self.config
-        return (
-            (np.abs(wrap_array(states[:, 2] - HOVER_PITCH)) < c.success_pitch)
-            & (np.hypot(states[:, 3], states[:, 4]) < c.success_speed)
-            & (np.abs(states[:, 5]) < c.success_rate)
-        )
-
-
-RecoveryTask.batch_class = RecoveryBatch
+register_task(RecoveryTask)

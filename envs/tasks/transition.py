@@ -1,4 +1,4 @@
-"""Transition: from hover to wing-borne flight at a target speed, holding altitude (config, task, batch)."""
+"""Transition: from hover to wing-borne flight at a target speed, holding altitude (``TailSitter/Transition-v0``)."""
 
 from __future__ import annotations
 
@@ -7,14 +7,11 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from tailsitter.envs.frames import HOVER_PITCH, wrap_angle
-from tailsitter.envs.frames import wrap_angle_array as wrap_array
-from tailsitter.envs.physics.airframes import Airframe
-from tailsitter.envs.tasks.base import RewardWeights, Task, TaskBatch
-
-# --- Transition ------------------------------------------------------------------------------
-
-
+from tailsitter.envs.frames import HOVER_PITCH
+from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
+from tailsitter.envs.tasks.reference import ReferenceGeometry
+from tailsitter.envs.tasks.registry import register_task
+from tailsitter.envs.xp import ARRAYS, FLOATS
 
 
 @dataclass(frozen=True)
@@ -22,9 +19,9 @@ class TransitionConfig:
     """Hover to level flight: vx_ref = min(a t, V), vz_ref = 0, z_ref = initial altitude.
 
     ``None`` fields take the airframe's :class:`~tailsitter.envs.physics.airframes.TransitionProfile`
-    (Pucci Section V for ``pucci``). Success: after
-    the ramp, speed error below ``success_speed_error`` [m/s], altitude error below
-    ``success_altitude_error`` [m] and pitch within ``wingborne_pitch`` [rad] of level.
+    (Pucci Section V for ``pucci``). Success: after the ramp, speed error below
+    ``success_speed_error`` [m/s], altitude error below ``success_altitude_error`` [m] and pitch
+    within ``wingborne_pitch`` [rad] of level.
     """
 
     target_speed: float | None = None
@@ -42,13 +39,17 @@ class TransitionTask(Task):
     """``TailSitter/Transition-v0``: from hover to wing-borne flight at a target speed, holding altitude.
 
     Task block: ``vx_error, vz_error, z_error, ax_ref, az_ref`` = v - v_ref [m/s],
-    z - z_ref [m], reference acceleration [m/s²].
+    z - z_ref [m], reference acceleration [m/s²]. Episode memory: ``z_ref``, the start altitude.
     """
 
     name = "transition"
+    env_id = "TailSitter/Transition-v0"
+    config_class = TransitionConfig
+    default_airframe = "pucci"
     observation_names = ("vx_error", "vz_error", "z_error", "ax_ref", "az_ref")
+    tracking = Tracking("velocity error", "speed")
 
-    def __init__(self, airframe: Airframe, config: TransitionConfig | None = None):
+    def __init__(self, airframe, config: TransitionConfig | None = None):
         config = config or TransitionConfig()
         if not airframe.surfaces:
             raise ValueError(
@@ -66,94 +67,55 @@ class TransitionTask(Task):
                 raise ValueError(f"TransitionConfig.{key} must be positive, got {values[key]}")
         config = TransitionConfig(**{**{f.name: getattr(config, f.name) for f in fields(config)}, **values})
         super().__init__(airframe, config)
-        self.z_ref = config.altitude
         self.ramp_end = config.target_speed / config.ramp_acceleration
 
     def default_state(self):
         return {"x": 0.0, "z": self.config.altitude, "theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0, "q": 0.0}
 
-    def reset(self, state):
-        self.z_ref = state.z
+    def start_episode(self, xp, s):
+        return {"z_ref": s.z}
 
-    def reference(self, t: float) -> tuple[float, float, float, float]:
-        """(vx_ref, vz_ref, ax_ref, az_ref) at time t [s]."""
+    def reference(self, xp, t):
+        """``(vx_ref, vz_ref, ax_ref, az_ref)`` at time ``t`` [s]: the ramp, then the target speed."""
         c = self.config
-        if t < self.ramp_end:
-            return c.ramp_acceleration * t, 0.0, c.ramp_acceleration, 0.0
-        return c.target_speed, 0.0, 0.0, 0.0
+        ramp = t < self.ramp_end
+        return xp.where(ramp, c.ramp_acceleration * t, c.target_speed), 0.0, xp.where(ramp, c.ramp_acceleration, 0.0), 0.0
 
-    def observation(self, t, state):
-        vx_ref, vz_ref, ax_ref, az_ref = self.reference(t)
-        return [state.vx - vx_ref, state.vz - vz_ref, state.z - self.z_ref, ax_ref, az_ref]
+    def observation(self, xp, t, s, ep):
+        vx_ref, vz_ref, ax_ref, az_ref = self.reference(xp, t)
+        return s.vx - vx_ref, s.vz - vz_ref, s.z - ep["z_ref"], ax_ref, az_ref
 
-    def tracking_error(self, t, state):
-        vx_ref, vz_ref, _, _ = self.reference(t)
-        return math.hypot(state.vx - vx_ref, state.vz - vz_ref)
+    def tracking_error(self, xp, t, s, ep):
+        vx_ref, vz_ref, _, _ = self.reference(xp, t)
+        return xp.hypot(s.vx - vx_ref, s.vz - vz_ref)
 
-    def reward_terms(self, t, state, effort):
+    def reward_terms(self, xp, t, s, ep, effort):
         w = self.config.weights
         return {
             "alive": w.alive,
-            "velocity": -w.velocity * self.tracking_error(t, state),
-            "position": -w.position * abs(state.z - self.z_ref),
+            "velocity": -w.velocity * self.tracking_error(xp, t, s, ep),
+            "position": -w.position * xp.abs(s.z - ep["z_ref"]),
             "effort": -w.effort * effort,
         }
 
-    def is_success(self, t, state):
+    def is_success(self, xp, t, s, ep):
         c = self.config
-        return (
-            t >= self.ramp_end
-            and self.tracking_error(t, state) < c.success_speed_error
-            and abs(state.z - self.z_ref) < c.success_altitude_error
-            and abs(wrap_angle(state.theta)) < c.wingborne_pitch
-        )
+        return ((t >= self.ramp_end)
+                & (self.tracking_error(xp, t, s, ep) < c.success_speed_error)
+                & (xp.abs(s.z - ep["z_ref"]) < c.success_altitude_error)
+                & (xp.abs(xp.wrap_angle(s.theta)) < c.wingborne_pitch))
+
+    def reference_geometry(self, start, ep, control_dt):
+        # z_ref over the distance the reference velocity covers in the episode
+        ts = np.arange(0.0, self.duration + 1e-9, control_dt)
+        vx_ref = self.reference(ARRAYS, ts)[0]
+        x_end = start.x + float(np.sum(vx_ref) * control_dt)
+        z_ref = float(ep["z_ref"])
+        return ReferenceGeometry(polylines=(("altitude", np.array([[start.x, z_ref], [x_end, z_ref]])),))
+
+    def reference_values(self, t, ep):
+        vx, vz, _, _ = self.reference(FLOATS, t)
+        return {"vx": float(vx), "vz": float(vz), "z": float(ep["z_ref"])}
 
 
-class TransitionBatch(TaskBatch):
-    """:class:`TransitionTask` for ``n`` aircraft, each holding the altitude it started at."""
-
-    def __init__(self, task: TransitionTask, n: int):
-        super().__init__(task, n)
-        self.ramp_end = task.ramp_end
-        self.z_ref = np.full(self.n, float(task.config.altitude))
-
-    def reset(self, ids, states):
-        self.z_ref[ids] = states[:, 1]
-
-    def reference(self, t):
-        """(vx_ref, vz_ref, ax_ref, az_ref), each ``(n,)``, at times ``t`` [s]."""
-        c = self.config
-        ramp = t < self.ramp_end
-        zero = np.zeros_like(t)
-        return (np.where(ramp, c.ramp_acceleration * t, c.target_speed), zero,
-                np.where(ramp, c.ramp_acceleration, 0.0), zero)
-
-    def observation(self, t, states, measured=False):
-        vx_ref, vz_ref, ax_ref, az_ref = self.reference(t)
-        return np.column_stack([states[:, 3] - vx_ref, states[:, 4] - vz_ref, states[:, 1] - self.z_ref, ax_ref,
-                                az_ref])
-
-    def tracking_error(self, t, states):
-        vx_ref, vz_ref, _, _ = self.reference(t)
-        return np.hypot(states[:, 3] - vx_ref, states[:, 4] - vz_ref)
-
-    def reward_terms(self, t, states, effort):
-        w = self.config.weights
-        return {
-            "alive": np.full(self.n, w.alive),
-            "velocity": -w.velocity * self.tracking_error(t, states),
-            "position": -w.position * np.abs(states[:, 1] - self.z_ref),
-            "effort": -w.effort * effort,
-        }
-
-    def is_success(self, t, states):
-        c = self.config
-        return (
-            (t >= self.ramp_end)
-            & (self.tracking_error(t, states) < c.success_speed_error)
-            & (np.abs(states[:, 1] - self.z_ref) < c.success_altitude_error)
-            & (np.abs(wrap_array(states[:, 2])) < c.wingborne_pitch)
-        )
-
-
-TransitionTask.batch_class = TransitionBatch
+register_task(TransitionTask)

@@ -20,7 +20,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from tailsitter.envs.viewers.rerun_entities import EVENTS, FRAMING, MODE, PLOT_GROUPS, PLOTS, WORLD
-from tailsitter.envs.viewers.units import UnitLabels
+from tailsitter.envs.units import UnitLabels
 
 RERUN_ORBIT_FACTOR = 1.5
 """Rerun's orbit radius of a tracked entity over its bounding-sphere radius (re_view_spatial)."""

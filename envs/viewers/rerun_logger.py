@@ -1,7 +1,7 @@
 """FlightLogger: one tailsitter env's resets and steps written to one Rerun recording.
 
 What it draws comes from the shared viewer modules, so it knows no task: the arrows of
-:func:`.flight_scene.flight_vectors`, the reference of :mod:`.reference_geometry`, the unit
+:func:`.flight_scene.flight_vectors`, the reference of :meth:`~tailsitter.envs.env.TailSitterEnv.reference_geometry`, the unit
 labels of :mod:`.units`; the entity paths are those of :mod:`.rerun_entities` and the layout is
 :func:`.rerun_blueprint.make_blueprint`, sent at the first reset (it frames the aircraft where
 it starts). Buffered frames (:mod:`.rerun_buffers`) are sent every ``flush_every`` steps, at
@@ -21,7 +21,6 @@ from pathlib import Path
 from typing import Any
 
 from tailsitter.envs.viewers.flight_scene import ArrowScales, arrow_kinds, flight_vectors, line_radius, rgb8
-from tailsitter.envs.viewers.reference_geometry import reference_geometry, reference_values
 from tailsitter.envs.viewers.render import ChaseCamera, aircraft_radius
 from tailsitter.envs.viewers.rerun_blueprint import Framing, make_blueprint
 from tailsitter.envs.viewers.rerun_buffers import TRAIL_WIDTH, FrameColumns
@@ -39,7 +38,7 @@ from tailsitter.envs.viewers.rerun_entities import (
     WORLD,
 )
 from tailsitter.envs.viewers.rerun_geometry import aircraft_geometry, mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
-from tailsitter.envs.viewers.units import unit_labels
+from tailsitter.envs.units import unit_labels
 from tailsitter.envs.viewers.viewer_rollout import default_modes, mode_reader
 
 DEFAULT_GRPC_PORT = 9876
@@ -47,7 +46,7 @@ POINT_WIDTH = 6.0
 """Reference point radius over :func:`.flight_scene.line_radius` (arrows and reference lines: 1)."""
 _STATE_PLOTS = {"theta": ("angles_deg", "pitch_ref_deg"), "vx": ("speed", "vx_ref"), "vz": ("speed", "vz_ref"),
                 "z": ("altitude", "z_ref")}
-"""Plot group and series name of each reference value (:func:`.reference_geometry.reference_values`)."""
+"""Plot group and series name of each reference value (:meth:`~tailsitter.envs.env.TailSitterEnv.reference_values`)."""
 
 
 def _close_at_exit(ref: weakref.ref) -> None:
@@ -111,7 +110,6 @@ class FlightLogger:
                               f"this one is {rr.__version__}")
         self.base = env.unwrapped
         self.sim = self.base.sim
-        self.task = self.base.task
         airframe = self.base.airframe
         self.weight = airframe.weight
         self.units = unit_labels(airframe)
@@ -121,7 +119,7 @@ class FlightLogger:
         self.framing = Framing.for_aircraft(self.aircraft_radius, chase or ChaseCamera())
         self.line_radius = line_radius(self.aircraft_radius)
         self.surface_names = tuple(s.name for s in airframe.surfaces)
-        self.arrow_kinds = arrow_kinds(airframe, reference_values(self.task, 0.0))
+        self.arrow_kinds = arrow_kinds(airframe, self.base.reference_values())
         self.modes: list[str] = list(modes) if modes else list(default_modes(policy) or ())
         self.flush_every = int(flush_every)
         self.trail_every = int(trail_every)
@@ -147,7 +145,7 @@ class FlightLogger:
         # `import rerun`, so it runs before Rerun's own exit hook (atexit is last-in first-out)
         self._exit_hook = functools.partial(_close_at_exit, weakref.ref(self))
         atexit.register(self._exit_hook)
-        name = recording_name or f"{self.task.name} ({airframe.name})"
+        name = recording_name or f"{self.base.task.name} ({airframe.name})"
         self.rec.send_recording_name(name + (", normalised units" if self.units.normalised else ""))
 
         self.episode = -1
@@ -193,7 +191,7 @@ class FlightLogger:
             "wind": ["wx", "wz"],
             "tracking_error": ["tracking_error"],
         }
-        for key in reference_values(self.task, 0.0):
+        for key in self.base.reference_values():
             group, series = _STATE_PLOTS[key]
             names[group].append(series)
         return {g: tuple(v) for g, v in names.items() if v}
@@ -294,13 +292,13 @@ class FlightLogger:
         self._buffer.start_trail(f"{TRAIL}/episode{self.episode:03d}")
         trail_style = rr.LineStrips3D.from_fields(colors=[rgb8("trail")], radii=[self._buffer.trail_radius])
         self.rec.log(f"{self._buffer.trail_root}/head", trail_style, static=True)
-        self._capture_frame(reference_values(self.task, self.sim.time))
+        self._capture_frame(self.base.reference_values())
         self._buffer.add_trail_row(t, self.frame)
         u = self.units
         self.rec.log(EVENTS, rr.TextLog(
             f"episode {self.episode} starts (seed {seed}) at x = {x:.2f} {u.length}, z = {z:.2f} {u.length}, "
             f"pitch = {math.degrees(th):.1f} deg; {u.describe()}", level="INFO"))
-        self._log_reference((x, z))
+        self._log_reference()
         if self.mode_fn is not None:
             mode = self.mode_fn()
             if mode is not None:
@@ -312,11 +310,11 @@ class FlightLogger:
                                    units=self.units, with_mode=self.mode_fn is not None, plot_groups=groups)
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
 
-    def _log_reference(self, start: tuple[float, float]) -> None:
+    def _log_reference(self) -> None:
         import rerun as rr
 
         color = [rgb8("reference")]
-        geometry = reference_geometry(self.task, start, self.sim.control_dt)
+        geometry = self.base.reference_geometry()
         for name, (px, pz) in geometry.points:
             self.rec.log(f"{REFERENCE}/{name}", rr.Points3D([[px, 0.0, pz]], radii=[POINT_WIDTH * self.line_radius],
                                                                   colors=color))
@@ -332,7 +330,7 @@ class FlightLogger:
         self.episode_steps += 1
         self.episode_return += float(reward)
         self._last_time = self.time_offset + self.sim.time
-        reference = reference_values(self.task, self.sim.time)
+        reference = self.base.reference_values()
         state = self._capture_frame(reference)
         self._capture_scalars(state, info, float(reward), reference)
         if terminated or truncated or self.episode_steps % self.trail_every == 0:

@@ -6,7 +6,7 @@ control steps, and the file's frame rate is ``1 / (frame_skip · control_dt)``, 
 exactly real time; ``frame_skip`` defaults to the smallest that keeps the rate at or below
 ``max_fps``. The chase camera (:mod:`.render`) keeps the aircraft centred over any distance.
 Each frame shows the trail, the arrows of :func:`.flight_scene.flight_vectors` (the same as the
-Rerun recording's), the task's reference (:mod:`.reference_geometry`), a status line (time,
+Rerun recording's), the task's reference (:meth:`~tailsitter.envs.env.TailSitterEnv.reference_geometry`), a status line (time,
 speed, pitch, α, thrust/weight, mode) and a legend of the colours with the arrow scales, in the
 airframe's units (:mod:`.units`: normalised for ``pvtol``).
 
@@ -25,9 +25,9 @@ import gymnasium as gym
 
 from tailsitter.envs.viewers.episode_sink import EpisodeSinkWrapper
 from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors
-from tailsitter.envs.viewers.reference_geometry import ReferenceGeometry, reference_geometry, reference_values
+from tailsitter.envs.tasks.reference import ReferenceGeometry
 from tailsitter.envs.viewers.render import ChaseCamera, OffscreenRenderer, Overlay
-from tailsitter.envs.viewers.units import unit_labels
+from tailsitter.envs.units import unit_labels
 from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes, mode_reader
 
 
@@ -69,7 +69,6 @@ class FlightVideo:
         self.mode_fn = mode_reader(policy, mode_fn)
         self.base = env.unwrapped
         self.sim = self.base.sim
-        self.task = self.base.task
         dt = self.sim.control_dt
         self.frame_skip = int(frame_skip) if frame_skip is not None else real_time_frame_skip(dt, max_fps)
         if self.frame_skip < 1:
@@ -101,7 +100,7 @@ class FlightVideo:
         self._steps = 0
         x, z = self.sim.state_tuple()[:2]
         self._trail = [(x, z)]
-        self._reference = reference_geometry(self.task, (x, z), self.sim.control_dt)
+        self._reference = self.base.reference_geometry()
         self._capture()
 
     def on_step(self, reward: float = 0.0, terminated: bool = False, truncated: bool = False,
@@ -116,7 +115,7 @@ class FlightVideo:
     def legend_entries(self) -> tuple[list[tuple[str, tuple]], tuple[str, ...]]:
         """The legend's (label, colour) rows for what this airframe and task draw, and its
         footer: the arrow scales in the airframe's units."""
-        kinds = arrow_kinds(self.base.airframe, reference_values(self.task, self.sim.time))
+        kinds = arrow_kinds(self.base.airframe, self.base.reference_values())
         if "reference" not in kinds and (self._reference.points or self._reference.polylines):
             kinds.append("reference")
         kinds.append("trail")
@@ -133,7 +132,7 @@ class FlightVideo:
         sim = self.sim
         _x, _z, th, vx, vz, _ = sim.state_tuple()
         overlay = Overlay()
-        vectors = flight_vectors(sim, self.scales, reference_values(self.task, sim.time))
+        vectors = flight_vectors(sim, self.scales, self.base.reference_values())
         for name, arrows in vectors.items():
             overlay.arrows.extend((o, v, COLORS[name]) for o, v in arrows)
         stride = max(1, math.ceil(len(self._trail) / self.trail_points))

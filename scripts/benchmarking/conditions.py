@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from tailsitter.envs.sensors import SENSOR_NOISE_PRESETS
-from tailsitter.envs.tasks import TASKS
+from tailsitter.envs.tasks import task_class
 
 SWEEPS = ("wind", "mass", "aero", "noise")
 SWEEP_VALUES = {
@@ -84,7 +84,7 @@ def condition_env_kwargs(task: str, condition: Condition,
     if condition.gust is not None:
         wind = kwargs.get("wind", "default")
         if isinstance(wind, str) and wind == "default":
-            wind = TASKS[task][0].default_wind
+            wind = task_class(task).default_wind
         kwargs["wind"] = condition.gust if wind is None else {"type": "sum", "components": [wind, condition.gust]}
     if condition.sensor_noise is not None:
         kwargs["sensor_noise"] = dict(condition.sensor_noise)

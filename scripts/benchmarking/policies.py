@@ -16,14 +16,12 @@ from tailsitter.controllers.registry import (
     policy_env_kwargs,
     policy_requirements,
 )
-from tailsitter.envs import ENV_TASKS
-from tailsitter.envs.env import DEFAULT_AIRFRAME
+from tailsitter.envs import DEFAULT_AIRFRAMES, TASK_IDS
 
 BASELINES = tuple(name for name in POLICY_NAMES if name != "random")
 """The analytic baselines of the policy registry (``controllers/registry.py``)."""
 RANDOM = "random"
 """The random floor: uniform actions in the env's bounds, seeded per episode."""
-TASK_IDS = {task: env_id for env_id, task in ENV_TASKS.items()}
 
 
 @dataclass(frozen=True)
@@ -79,7 +77,7 @@ def select_policies(task: str, baselines=BASELINES, agents=()) -> tuple[list[Pol
     task's default), else on the task's; an agent flies the task it was trained on; the random
     floor flies every task.
     """
-    default = DEFAULT_AIRFRAME[task]
+    default = DEFAULT_AIRFRAMES[task]
     specs, skipped = [], []
     for name in baselines:
         req = policy_requirements(name)
@@ -128,7 +126,7 @@ def policy_batch(task: str, spec: PolicySpec, venv, seed: int) -> PolicyBatch:
     """
     n = venv.num_envs
     if spec.name == RANDOM:
-        space = venv.unwrapped.single.action_space
+        space = venv.unwrapped.single_action_space
         return PolicyBatch([RandomPolicy(copy.deepcopy(space), seed=seed + i) for i in range(n)])
     proto = prototype(task, spec.name, spec.env_kwargs)
     if hasattr(proto, "predict_batch"):  # an SB3 agent: stateless, one network call for the batch

@@ -26,9 +26,14 @@ TABLE_COLUMNS = (
     ("torque_integral", "∫|τ|dt", "torque_impulse", "{:.3g}"),
     ("compute_ms", "compute", "=ms", "{:.3f}"),  # wall clock: milliseconds on any airframe
 )
-TRACKING = {"hover": ("position error", "length"), "transition": ("velocity error", "speed"),
-            "recovery": ("speed", "speed"), "path_following": ("distance to path", "length")}
-"""What ``info["tracking_error"]`` measures per task, and its unit kind."""
+
+
+def tracking(task: str) -> tuple[str, str]:
+    """What ``info["tracking_error"]`` measures on ``task`` and its quantity (the task's own ``tracking``)."""
+    from tailsitter.envs.tasks import task_class
+
+    facts = task_class(task).tracking
+    return facts.label, facts.quantity
 
 
 def task_units(rows: list[dict], task: str) -> str:
@@ -50,7 +55,7 @@ def unit_label(kind: str | None, units: str) -> str:
 def column_labels(task: str, units: str) -> dict[str, str]:
     """Metric -> header with its unit, for one task in one unit system."""
     labels = {key: header + unit_label(kind, units) for key, header, kind, _ in TABLE_COLUMNS}
-    what, kind = TRACKING[task]
+    what, kind = tracking(task)
     labels["tracking_rms"] = f"tracking RMS, {what}{unit_label(kind, units)}"
     labels["tracking_max"] = f"tracking max, {what}{unit_label(kind, units)}"
     return labels
@@ -80,7 +85,8 @@ def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int)
         "interval over the episodes where the metric is defined (n given when fewer than all; – when none), "
         "clipped at 0 for metrics that cannot be negative. "
         "Tracking error is the task's `info['tracking_error']`: "
-        + ", ".join(f"{k}: {v[0]}" for k, v in TRACKING.items()) + ". Compute time is wall clock on a shared "
+        + ", ".join(f"{task}: {tracking(task)[0]}" for task in dict.fromkeys(r["task"] for r in rows))
+        + ". Compute time is wall clock on a shared "
         "machine, per action (a batched predict's time divided by the aircraft it served). "
         "Units: SI; the `pvtol` airframe is Hauser's normalised PVTOL (m = 1, I = 1, g = 1, "
         "dimensionless time), its quantities are in normalised units (norm.).",

@@ -24,6 +24,13 @@ class UnitLabels:
     force: str
     torque: str
     normalised: bool
+    angle: str = "rad"
+
+    def of(self, quantity: str) -> str:
+        """The unit of a quantity by name (one of :data:`QUANTITIES`)."""
+        if quantity not in QUANTITIES:
+            raise ValueError(f"unknown quantity {quantity!r}; expected one of {QUANTITIES}")
+        return getattr(self, quantity)
 
     def describe(self) -> str:
         """One line saying which units these are."""
@@ -31,6 +38,9 @@ class UnitLabels:
             return f"normalised units ({self.length}): Hauser's PVTOL, m = 1, I = 1, g = 1, dimensionless time"
         return "SI units (m, s, N)"
 
+
+QUANTITIES = ("length", "time", "speed", "acceleration", "force", "torque", "angle")
+"""The kinds of quantity a unit label exists for (a task's tracking error is one of them)."""
 
 SI = UnitLabels(length="m", time="s", speed="m/s", acceleration="m/s²", force="N", torque="N·m", normalised=False)
 NORMALISED = UnitLabels(length="norm.", time="norm.", speed="norm.", acceleration="norm.", force="norm.",
