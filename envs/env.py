@@ -232,7 +232,7 @@ class TailSitterEnv(gym.Env):
         if not finite:
             s = self._start  # finite numbers for the task; the episode ends as diverged
         t = sim.data.time
-        ep = self._episode = task.update_episode(FLOATS, s, self._episode)
+        ep = self._episode = task.update_episode(FLOATS, t, s, self._episode)
         outcome = rules.judge(FLOATS, t, s, ep, sim.contact_speed, rules.effort(FLOATS, thrust, torque,
                                                                                   self._hover_normalised))
         values = rules.observation(FLOATS, t, self._measure(s), ep)

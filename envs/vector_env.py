@@ -188,11 +188,11 @@ class TailSitterVectorEnv(VectorEnv):
         bad |= ~np.isfinite(states).all(axis=1)
         states[bad] = self._start[bad]  # finite numbers for the task; these envs end as diverged
         s = _columns(states)
-        ep = self._episode = self._rows(task.update_episode(ARRAYS, s, self._episode))
+        t = self.fleet.local_times().copy()
+        ep = self._episode = self._rows(task.update_episode(ARRAYS, t, s, self._episode))
         if len(resetting):
             self._start_episodes(resetting, states[resetting])
             ep = self._episode
-        t = self.fleet.local_times().copy()
         outcome = rules.judge(ARRAYS, t, s, ep, self.fleet.contact_speeds(),
                               rules.effort(ARRAYS, thrust, torque, self._hover_normalised))
         obs = self._observations(t, s, ep, np.flatnonzero(active))

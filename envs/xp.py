@@ -18,7 +18,7 @@ clip(v, lo, hi)        ``min(max(v, lo), hi)``           ``numpy.clip``
 where(c, a, b)         ``a if c else b``                 ``numpy.where``
 logical_not(c)         ``not c``                         ``~c``
 wrap_angle(a)          into [-π, π)                      into [-π, π)
-isfinite(v)            ``math.isfinite``                 ``numpy.isfinite``
+isfinite(v) isnan(v)   ``math``                          ``numpy``
 all(c) any(c)          ``bool(c)``                       ``bool(c.all())`` ``bool(c.any())``
 mod(a, b)              ``a % b``                         ``numpy.mod``
 index(x, n)            ``min(int(x), n - 1)``            the same, elementwise (an index array)
@@ -55,7 +55,7 @@ FLOATS = SimpleNamespace(
     name="floats",
     sqrt=math.sqrt, cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot, exp=math.exp,
     log=math.log, floor=math.floor, abs=abs, minimum=min, maximum=max, clip=_clip, where=_where,
-    logical_not=lambda c: not c, wrap_angle=wrap_angle, isfinite=math.isfinite, all=bool, any=bool,
+    logical_not=lambda c: not c, wrap_angle=wrap_angle, isfinite=math.isfinite, isnan=math.isnan, all=bool, any=bool,
     mod=lambda a, b: a % b, index=lambda x, n: min(int(x), n - 1), take=operator.getitem,
     pair=lambda a, b: (a, b), where_pair=lambda c, v, pair: (v, v) if c else pair,
     pi=math.pi, nan=math.nan, inf=math.inf,
@@ -66,7 +66,7 @@ ARRAYS = SimpleNamespace(
     name="arrays",
     sqrt=np.sqrt, cos=np.cos, sin=np.sin, atan2=np.arctan2, hypot=np.hypot, exp=np.exp, log=np.log,
     floor=np.floor, abs=np.abs, minimum=np.minimum, maximum=np.maximum, clip=np.clip, where=np.where,
-    logical_not=np.logical_not, wrap_angle=wrap_angle_array, isfinite=np.isfinite,
+    logical_not=np.logical_not, wrap_angle=wrap_angle_array, isfinite=np.isfinite, isnan=np.isnan,
     all=lambda c: bool(np.all(c)), any=lambda c: bool(np.any(c)), mod=np.mod,
     index=lambda x, n: np.minimum(np.asarray(x).astype(np.intp), n - 1), take=operator.getitem,
     pair=lambda a, b: np.column_stack([a, b]), where_pair=lambda c, v, pair: np.where(np.asarray(c)[:, None], v, pair),

@@ -32,6 +32,7 @@ from tailsitter.envs.tasks.hover import HoverConfig, HoverTask  # noqa: E402  is
 from tailsitter.envs.tasks.transition import TransitionConfig, TransitionTask  # noqa: E402  isort: skip
 from tailsitter.envs.tasks.recovery import RecoveryConfig, RecoveryTask  # noqa: E402  isort: skip
 from tailsitter.envs.tasks.path_following import PathFollowingConfig, PathFollowingTask  # noqa: E402  isort: skip
+from tailsitter.envs.tasks.landing import LandingConfig, LandingTask  # noqa: E402  isort: skip
 
 
 def make_task(name: str | type[Task], airframe: Airframe, **kwargs) -> Task:
@@ -47,6 +48,8 @@ def make_task(name: str | type[Task], airframe: Airframe, **kwargs) -> Task:
 __all__ = [
     "HoverConfig",
     "HoverTask",
+    "LandingConfig",
+    "LandingTask",
     "PathFollowingConfig",
     "PathFollowingTask",
     "RecoveryConfig",

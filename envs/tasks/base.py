@@ -123,7 +123,8 @@ class Task:
     - ``observation_names``: the task block of the observation, after the state block;
     - ``tracking``: a :class:`Tracking`, what ``info["tracking_error"]`` measures;
     - ``default_wind`` (optional): the wind spec when the env is made with ``wind="default"``;
-    - ``aliases`` (optional): more command-line names.
+    - ``aliases`` (optional): more command-line names;
+    - ``metrics`` (optional): episode-memory entries the benchmark reports per episode.
 
     Per episode (plain Python, one aircraft at a time): :meth:`default_state`,
     :meth:`sample_initial_state`, :meth:`start_bounds`. Per step (written once, ``xp`` first):
@@ -141,6 +142,9 @@ class Task:
     default_wind: ClassVar[Any] = None
     """Wind spec used when the env is made with ``wind="default"`` (see :func:`tailsitter.envs.wind.make_wind`)."""
     aliases: ClassVar[tuple[str, ...]] = ()
+    metrics: ClassVar[dict[str, tuple[str, str]]] = {}
+    """Entries of the episode memory the benchmark reports at each episode's end, as
+    ``{key: (label, quantity)}`` (quantity as in :class:`Tracking`; NaN: not defined)."""
     reset_noise_keys: ClassVar[tuple[str, ...]] = STATE_KEYS
     """Keys the config's ``reset_noise`` may have (uniform half-widths, SI)."""
 
@@ -183,8 +187,9 @@ class Task:
         """The episode's memory from its true start state. The default implementation is empty."""
         return {}
 
-    def update_episode(self, xp, s: State, ep: dict[str, Any]) -> dict[str, Any]:
-        """The memory after a control step, from the true state. The default implementation keeps it."""
+    def update_episode(self, xp, t, s: State, ep: dict[str, Any]) -> dict[str, Any]:
+        """The memory after a control step, from the true state at time ``t`` [s]. The default
+        implementation keeps it."""
         return ep
 
     # --- every control step (xp) ---------------------------------------------------------------

@@ -144,7 +144,7 @@ class PathFollowingTask(Task):
     def start_episode(self, xp, s):
         return self._memory(self._project(xp, s.x, s.z, None), s.x, s.z, 0.0 * s.x)  # a global search
 
-    def update_episode(self, xp, s, ep):
+    def update_episode(self, xp, t, s, ep):
         p = self._project(xp, s.x, s.z, ep["s"])
         length = self.path.length
         half = 0.5 * length

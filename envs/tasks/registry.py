@@ -86,6 +86,12 @@ def _check_facts(task_class: type[Task]) -> None:
     missing = [m for m in _REQUIRED if getattr(task_class, m) is getattr(Task, m)]
     if missing:
         raise TypeError(f"task {label} does not define {missing} (see tailsitter.envs.tasks.base.Task)")
+    metrics = task_class.metrics
+    if not isinstance(metrics, dict) or not all(
+            isinstance(k, str) and isinstance(v, tuple) and len(v) == 2 and isinstance(v[0], str) for k, v in metrics.items()):
+        raise ValueError(f"task {label}: metrics must be a dict {{episode key: (label, quantity)}}, got {metrics!r}")
+    for key, (_, quantity) in metrics.items():
+        Tracking(key, quantity)  # the quantity is known
     aliases = task_class.aliases
     if not isinstance(aliases, tuple) or not all(isinstance(a, str) and _NAME.match(a) for a in aliases):
         raise ValueError(f"task {label}: aliases must be a tuple of lower-case identifiers, got {aliases!r}")
@@ -119,9 +125,12 @@ def _check_evaluation(task_class: type[Task]) -> None:
             raise TypeError(f"task {label}: start_episode() must return a dict, got {ep!r}")
         for key, value in ep.items():
             _check_result(label, f"start_episode()[{key!r}]", value, xp.name, n)
-        ep = task.update_episode(xp, s, ep)
+        ep = task.update_episode(xp, t + 0.02, s, ep)
         if not isinstance(ep, dict):
             raise TypeError(f"task {label}: update_episode() must return a dict, got {ep!r}")
+        missing = sorted(set(task.metrics) - set(ep))
+        if missing:
+            raise ValueError(f"task {label}: metrics {missing} are not in the episode memory {sorted(ep)}")
         block = tuple(task.observation(xp, t, s, ep))
         if len(block) != len(task.observation_names):
             raise ValueError(f"task {label}: observation() returned {len(block)} values for the "
