@@ -113,6 +113,13 @@ class Automaton:
         self._settled_since = None
         return mode
 
+    def command(self, mode: str, time: float) -> str:
+        """Jump to ``mode`` now, along an edge of the automaton (a supervisor's command, e.g. a
+        landing law's level -> recovery); ``ValueError`` if there is no such edge."""
+        if (self.mode, mode) not in EDGES:
+            raise ValueError(f"the automaton has no edge ({self.mode}, {mode}); its edges are {sorted(EDGES)}")
+        return self._switch(mode, time)
+
     def step(self, xi: np.ndarray, time: float, to_level: bool, initial: str | None = None,
              tracking_error: float | None = None) -> str | None:
         """Update the mode for the state ξ at controller time ``time`` [s]; returns the new mode on a

@@ -73,11 +73,12 @@ class LandingConfig:
             vertical, ``effort``, ``alive`` per step.
     """
 
-    altitude: float = 30.0
+    altitude: float = 20.0
     speed: float | None = None
     pad_distance: float = 60.0
     duration: float = 60.0
-    reset_noise: dict = field(default_factory=lambda: {"z": 1.0, "theta": 0.02, "vx": 0.3, "vz": 0.2, "q": 0.02})
+    reset_noise: dict = field(default_factory=lambda: {"x": 10.0, "z": 2.0, "theta": 0.02, "vx": 0.5, "vz": 0.3,
+                                                       "q": 0.02})
     touchdown_speed: float = 0.5
     touchdown_pitch: float = math.radians(10.0)
     pad_radius: float = 1.0
