@@ -150,7 +150,7 @@ class CasauController(Policy):
 
     #: Casau's trims, guards and gains are designed for the casau airframe; 20 ms, the env's default.
     requirements: ClassVar[EnvRequirements] = EnvRequirements(
-        tasks=("hover", "transition", "recovery"), airframes=("casau",), control_dt=0.02
+        tasks=("hover", "transition", "recovery", "landing"), airframes=("casau",), control_dt=0.02
     )
 
     def __init__(self, config: CasauConfig, layout: ObservationLayout):
@@ -183,11 +183,18 @@ class CasauController(Policy):
         """Build from a tailsitter env (reads its airframe, control period [s] and observation layout).
 
         The automaton drives to hover on the Hover and Recovery tasks and to level flight
-        otherwise, unless ``target`` is given (Casau's run 1 recovers and goes on to level).
-        ``overrides`` are :class:`CasauConfig` fields.
+        otherwise, unless ``target`` is given (Casau's run 1 recovers and goes on to level). On
+        the Landing task this is :class:`~tailsitter.controllers.casau_landing.CasauLandingController`
+        (the automaton with a landing law; ``law=`` a
+        :class:`~tailsitter.controllers.casau_landing.LandingLaw`). ``overrides`` are
+        :class:`CasauConfig` fields.
         """
         base = getattr(env, "unwrapped", env)
         task = getattr(getattr(base, "task", None), "name", None)
+        if task == "landing" and cls is CasauController:
+            from tailsitter.controllers.casau_landing import CasauLandingController
+
+            return CasauLandingController.from_env(env, **overrides)
         overrides.setdefault("target", HOVER if task in ("hover", "recovery") else LEVEL)
         config = CasauConfig(airframe=get_airframe(base.airframe), dt=float(base.dt), **overrides)
         return cls(config, base.observation_layout)

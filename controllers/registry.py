@@ -6,7 +6,8 @@ name           policy                                                           
 ``random``     uniform samples of the env's action space (seeded: ``seed=``)        any env
 ``pucci``      :class:`~tailsitter.controllers.pucci.PucciController`               Transition (pucci, 4 ms)
 ``casau``      :class:`~tailsitter.controllers.casau.CasauController` (hybrid)      Hover/Transition/
-                                                                                    Recovery (casau)
+               (on Landing: its :class:`~tailsitter.controllers.casau_landing.      Recovery/Landing
+               CasauLandingController`)                                             (casau)
 ``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol, 2 ms)
 a path         a saved SB3 agent (its directory or ``model.zip``) through
                :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`

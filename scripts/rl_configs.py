@@ -222,6 +222,17 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
         train_env_kwargs={"progress_weight": 2.0, "progress_direction": 1, "progress_speed_cap": 0.5,
                           "weights": {"position": 4.0}},
     ),
+    # Landing (casau, from level flight at 20 m to a pad 50-70 m ahead; up to 60 s = 3000 steps).
+    # x, z dropped: the task block has the distance to the pad and the height above it. gamma
+    # 0.995: the touchdown's outcome is seconds after the choices that decide it.
+    ("TailSitter/Landing-v0", "ppo"): TrainConfig(
+        "TailSitter/Landing-v0", "ppo", total_timesteps=8_000_000, n_envs=64, drop_observations=_POSITION,
+        hyperparams={**_PPO_NATIVE, "gamma": 0.995},
+    ),
+    ("TailSitter/Landing-v0", "sac"): TrainConfig(
+        "TailSitter/Landing-v0", "sac", total_timesteps=100_000, norm_reward=False,
+        drop_observations=_POSITION, hyperparams=_SAC, eval_freq=20_000, eval_episodes=5,
+    ),
     ("TailSitter/PathFollowing-v0", "sac"): TrainConfig(
         "TailSitter/PathFollowing-v0", "sac", total_timesteps=100_000, norm_reward=False,
         hyperparams=_SAC, eval_freq=20_000, eval_episodes=3,
