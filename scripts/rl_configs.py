@@ -240,19 +240,30 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
 }
 
 
+GENERIC_PPO = TrainConfig("", "ppo", total_timesteps=1_000_000, n_envs=64, hyperparams=_PPO_NATIVE)
+"""The config of a task that has none here (a user's registered task): PPO on 64 aircraft of the
+native vector env with the shipped agents' hyper-parameters, 1 M steps (``--timesteps``)."""
+GENERIC_SAC = TrainConfig("", "sac", total_timesteps=100_000, norm_reward=False, hyperparams=_SAC,
+                          eval_freq=10_000)
+"""SAC (and TD3) on a task without a config here."""
+
+
 def resolve_env_id(name: str) -> str:
-    """``"hover"`` -> ``"TailSitter/Hover-v0"``; full ids pass through (:func:`tailsitter.envs.resolve_env_id`)."""
-    env_id = _resolve_env_id(name)
-    if env_id not in {c.env_id for c in CONFIGS.values()}:
-        raise ValueError(f"no training configuration for {env_id!r}")
-    return env_id
+    """``"hover"`` -> ``"TailSitter/Hover-v0"``; a registered id passes through
+    (:func:`tailsitter.envs.resolve_env_id`; ``"module:Id-v0"`` imports ``module`` first)."""
+    return _resolve_env_id(name)
 
 
 def get_config(env: str, algo: str) -> TrainConfig:
-    """The config of ``algo`` on ``env`` (id or alias); TD3 takes SAC's budget with TD3 parameters."""
+    """The config of ``algo`` on ``env`` (id or alias); TD3 takes SAC's budget with TD3 parameters.
+    A registered task without a config here (a user's) gets :data:`GENERIC_PPO` / :data:`GENERIC_SAC`."""
     env_id = resolve_env_id(env)
     if algo not in ALGORITHMS:
         raise ValueError(f"unknown algorithm {algo!r}; expected one of {ALGORITHMS}")
+    base = "sac" if algo == "td3" else algo
+    config = CONFIGS.get((env_id, base))
+    if config is None:
+        config = (GENERIC_PPO if base == "ppo" else GENERIC_SAC).with_changes(env_id=env_id)
     if algo == "td3":
-        return CONFIGS[(env_id, "sac")].with_changes(algo="td3", hyperparams=_TD3)
-    return CONFIGS[(env_id, algo)]
+        return config.with_changes(algo="td3", hyperparams=_TD3)
+    return config

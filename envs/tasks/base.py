@@ -72,18 +72,24 @@ class Tracking:
             raise ValueError(f"Tracking.quantity must be one of {QUANTITIES}, got {self.quantity!r}")
 
 
+def _numeric(annotation) -> tuple[bool, bool]:
+    """``(is a number, may be None)`` from a dataclass field's annotation (a type or its string)."""
+    text = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", str(annotation))
+    parts = [p.strip() for p in text.replace("Optional[", "").rstrip("]").split("|")]
+    return bool(parts) and parts[0] in ("float", "int"), "None" in parts
+
+
 def check_config(config, noise_keys: tuple[str, ...]) -> None:
-    """Types and values of a task config: numbers are finite reals, ``weights`` a :class:`RewardWeights`,
-    ``duration`` positive, ``reset_noise`` half-widths >= 0 by known keys (``TypeError`` /
-    ``ValueError`` naming the field)."""
+    """Types and values of a task config: fields annotated ``float``/``int`` (``| None``) are finite
+    reals (or None), ``weights`` a :class:`RewardWeights`, ``duration`` positive, ``reset_noise``
+    half-widths >= 0 by known keys (``TypeError`` / ``ValueError`` naming the field)."""
     name = type(config).__name__
     for f in fields(config):
         value = getattr(config, f.name)
-        if isinstance(f.default, (int, float)) and not isinstance(f.default, bool):
-            finite(f"{name}.{f.name}", value)
-        elif f.default is None and value is not None and f.name not in ("target", "start"):
-            finite(f"{name}.{f.name}", value)
-        if isinstance(value, float | int) and not isinstance(value, bool) and not math.isfinite(value):
+        number, optional = _numeric(f.type)
+        if number and not (optional and value is None):
+            finite(f"{name}.{f.name}", value)  # TypeError / ValueError naming the field
+        elif isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"{name}.{f.name} must be finite, got {value}")
     weights = getattr(config, "weights", RewardWeights())
     if not isinstance(weights, RewardWeights):

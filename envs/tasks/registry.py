@@ -24,6 +24,7 @@ Bad facts raise at registration (``TypeError``/``ValueError`` naming the fact), 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import re
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
@@ -231,10 +232,16 @@ def env_aliases() -> dict[str, str]:
 
 
 def resolve_env_id(name: str) -> str:
-    """``"hover"`` (any case) -> ``"TailSitter/Hover-v0"``; a registered id passes through.
+    """``"hover"`` (any case) -> ``"TailSitter/Hover-v0"``; a registered id passes through;
+    ``"module:MyLab/MyTask-v0"`` imports ``module`` first (Gymnasium's own form for an id whose
+    package must be imported: the module registers the task).
 
-    Raises ``ValueError`` listing the ids and aliases for anything else.
+    Raises ``ValueError`` listing the ids and aliases for anything else, ``ImportError`` for a
+    module that cannot be imported.
     """
+    if isinstance(name, str) and ":" in name:
+        module, _, name = name.partition(":")
+        importlib.import_module(module.strip())
     try:
         return task_class(name).env_id
     except ValueError:

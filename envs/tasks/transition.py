@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH
-from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
+from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking, check_config
 from tailsitter.envs.tasks.reference import ReferenceGeometry
 from tailsitter.envs.tasks.registry import register_task
 from tailsitter.envs.xp import ARRAYS, FLOATS
@@ -51,6 +51,7 @@ class TransitionTask(Task):
 
     def __init__(self, airframe, config: TransitionConfig | None = None):
         config = config or TransitionConfig()
+        check_config(config, self.reset_noise_keys)  # types first: the profile's values are compared below
         if not airframe.surfaces:
             raise ValueError(
                 f"the transition task needs an airframe with lifting surfaces; {airframe.name!r} has none"
