@@ -41,7 +41,8 @@ from tailsitter.envs.frames import pitch_to_pvtol_roll, wrap_angle
 from tailsitter.envs.layout import STATE_NAMES, ObservationLayout
 from tailsitter.envs.physics.airframes import Airframe, get_airframe
 from tailsitter.envs.tasks import PathFollowingTask
-from tailsitter.envs.tasks.paths import Path, make_path
+from tailsitter.envs.tasks.path_presets import make_path
+from tailsitter.envs.tasks.paths import Path
 from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_start_state  # noqa: F401 (re-exported)
 
 PATH_FOLLOWING_TASK_NAMES = PathFollowingTask.observation_names

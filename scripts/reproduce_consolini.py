@@ -204,7 +204,7 @@ def plot_time(name: str, run: dict, ivp: dict | None, out: Path) -> Path:
 def plot_curvature(out: Path) -> Path:
     plt = figures.pyplot()
 
-    from tailsitter.envs.tasks.paths import make_path
+    from tailsitter.envs.tasks.path_presets import make_path
 
     fig, ax = plt.subplots(figsize=(8, 4))
     for i, name in enumerate(("circle", "spline", "cassini")):
@@ -246,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     args = cli.parse_args_with_out_dir(parser, argv)
 
     from tailsitter.controllers.consolini import RollDynamicsManifold
-    from tailsitter.envs.tasks.paths import make_path
+    from tailsitter.envs.tasks.path_presets import make_path
 
     sp, ca = make_path("spline"), make_path("cassini")
     print("Consolini Section 5           paper        ours")

@@ -28,7 +28,7 @@ from tailsitter.controllers.consolini import (
 )
 from tailsitter.envs.frames import pitch_to_pvtol_roll
 from tailsitter.envs.physics.airframes import get_airframe
-from tailsitter.envs.tasks.paths import PATH_NAMES, make_path
+from tailsitter.envs.tasks.path_presets import PATH_NAMES, make_path
 from tailsitter.scripts.reproduce_consolini import fly_env
 
 START_OFFSET = -0.05

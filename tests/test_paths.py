@@ -1,4 +1,4 @@
-"""Tests of tailsitter.envs.tasks.paths (Consolini et al. Section 5 paths)."""
+"""Tests of tailsitter.envs.tasks.paths and path_presets (Consolini et al. Section 5 paths)."""
 
 from __future__ import annotations
 
@@ -7,15 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from tailsitter.envs.tasks.paths import (
-    PATH_NAMES,
-    CassiniOval,
-    Circle,
-    Path,
-    PeriodicCubicSpline,
-    Projection,
-    make_path,
-)
+from tailsitter.envs.tasks.path_presets import PATH_NAMES, CassiniOval, Circle, PeriodicCubicSpline, make_path
+from tailsitter.envs.tasks.paths import Path, Projection
 
 
 def _wrap_s(ds, L):

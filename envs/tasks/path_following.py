@@ -8,7 +8,7 @@ import numpy as np
 
 from tailsitter.envs.frames import HOVER_PITCH
 from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
-from tailsitter.envs.tasks.paths import make_path
+from tailsitter.envs.tasks.path_presets import make_path
 from tailsitter.envs.tasks.reference import PATH_POINTS, ReferenceGeometry
 from tailsitter.envs.tasks.registry import register_task
 from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_start_state

@@ -1,7 +1,7 @@
 """Closed planar paths in the world (x, z) plane, parametrised by arc length.
 
 Used by the ``PathFollowing`` task and by Consolini et al.'s path-following controller
-(``consolini-pvtol-path-following.txt``). Every path is a regular Jordan curve traversed
+(``consolini-pvtol-path-following.txt``); the preset paths are in :mod:`.path_presets`. Every path is a regular Jordan curve traversed
 counter-clockwise; all public functions take the **arc length** ``s`` [m] (any real number, taken
 modulo the length ``L``) and accept a float or an array:
 
@@ -327,13 +327,4 @@ def _curvature_derivative(d):
     return dk_dt / v
 
 
-# the presets (circle, Consolini's spline and Cassini oval) live in path_presets.py
-from tailsitter.envs.tasks.path_presets import (  # noqa: E402  (they subclass Path, defined above)
-    PATH_NAMES,
-    CassiniOval,
-    Circle,
-    PeriodicCubicSpline,
-    make_path,
-)
-
-__all__ = ["PATH_NAMES", "CassiniOval", "Circle", "Path", "PeriodicCubicSpline", "Projection", "make_path"]
+__all__ = ["Path", "Projection"]

@@ -18,7 +18,8 @@ import math
 import numpy as np
 
 from tailsitter.envs.frames import pvtol_roll_to_pitch, wrap_angle
-from tailsitter.envs.tasks.paths import Path, make_path
+from tailsitter.envs.tasks.path_presets import make_path
+from tailsitter.envs.tasks.paths import Path
 
 
 class RollDynamicsManifold:
