@@ -68,9 +68,12 @@ class LandingConfig:
         hover_pitch [rad], hover_speed [m/s]: what counts as hover (``time_to_hover``).
         landing_bonus: the ``landing`` reward term, paid once: + on a landing, -½ on a touchdown
             outside the limits or a bounce.
-        weights: ``position`` per m of distance to the touchdown point, ``velocity`` per m/s of
-            descent faster than ``touchdown_speed`` + ½ s⁻¹ × height, ``attitude`` per rad from
-            vertical, ``effort``, ``alive`` per step.
+        time_penalty: the ``time`` term, per step in the air (landing sooner pays).
+        weights: ``position`` per m of distance to the touchdown point and ``attitude`` per rad
+            from vertical, both as potentials (the ``approach`` term is the potential's gain over
+            the step, so the sum over an episode is fixed by its start and end: flying longer or
+            ending earlier earns nothing by itself); ``velocity`` per m/s of descent faster than
+            ``touchdown_speed`` + ½ s⁻¹ × height, ``effort``, ``alive`` per step.
     """
 
     altitude: float = 20.0
@@ -86,7 +89,8 @@ class LandingConfig:
     hover_pitch: float = math.radians(10.0)
     hover_speed: float = 1.0
     landing_bonus: float = 100.0
-    weights: RewardWeights = RewardWeights(alive=0.0, position=0.02, velocity=0.5, attitude=0.1)
+    time_penalty: float = 0.01
+    weights: RewardWeights = RewardWeights(alive=0.0, position=1.0, velocity=0.5, attitude=1.0)
 
 
 @lru_cache(maxsize=16)
@@ -122,8 +126,9 @@ class LandingTask(Task):
                      "hover_pitch", "hover_speed"):
             if not getattr(c, name) > 0:
                 raise ValueError(f"LandingConfig.{name} must be positive, got {getattr(c, name)!r}")
-        if not c.landing_bonus >= 0:
-            raise ValueError(f"LandingConfig.landing_bonus must be >= 0, got {c.landing_bonus!r}")
+        for name in ("landing_bonus", "time_penalty"):
+            if not getattr(c, name) >= 0:
+                raise ValueError(f"LandingConfig.{name} must be >= 0, got {getattr(c, name)!r}")
         speed = c.speed
         if speed is None:
             if airframe.transition is None:
@@ -140,12 +145,19 @@ class LandingTask(Task):
 
     # --- the episode's memory ----------------------------------------------------------------------
 
+    def _potential(self, xp, s):
+        """Φ: minus the weighted distance to the touchdown point [m] and pitch from vertical [rad]."""
+        w = self.config.weights
+        return -(w.position * self.tracking_error(xp, 0.0, s, None)
+                 + w.attitude * xp.abs(xp.wrap_angle(s.theta - HOVER_PITCH)))
+
     def start_episode(self, xp, s):
         zero = 0.0 * s.z
         nan = zero + math.nan
+        potential = self._potential(xp, s)
         return {"touched": zero > 1.0, "bounced": zero > 1.0, "t_touch": nan, "touchdown_speed": nan,
                 "touchdown_pitch": nan, "pad_distance": nan, "time_to_hover": nan, "z_start": s.z, "z_max": s.z,
-                "balloon": zero, "vz_before": s.vz}
+                "balloon": zero, "vz_before": s.vz, "potential": potential, "potential_before": potential}
 
     def update_episode(self, xp, t, s, ep):
         c = self.config
@@ -167,6 +179,8 @@ class LandingTask(Task):
             "z_max": z_max,
             "balloon": z_max - ep["z_start"],
             "vz_before": s.vz,
+            "potential": self._potential(xp, s),
+            "potential_before": ep["potential"],
         }
 
     def _within_limits(self, ep):
@@ -200,9 +214,9 @@ class LandingTask(Task):
         landed = self.is_success(xp, t, s, ep)
         return {
             "alive": w.alive,
-            "position": -w.position * self.tracking_error(xp, t, s, ep),
+            "time": xp.where(ep["touched"], 0.0, -c.time_penalty),
+            "approach": ep["potential"] - ep["potential_before"],
             "velocity": -w.velocity * xp.maximum(-s.vz - safe_descent, 0.0),
-            "attitude": -w.attitude * xp.abs(xp.wrap_angle(s.theta - HOVER_PITCH)),
             "effort": -w.effort * effort,
             "landing": xp.where(finished, xp.where(landed, c.landing_bonus, -0.5 * c.landing_bonus), 0.0),
         }
