@@ -24,12 +24,13 @@ _NEXT_THREE = np.arange(3)
 
 
 class DrydenBank:
-    """Dryden turbulence for N aircraft with the parameters of one :class:`DrydenTurbulence`."""
+    """Dryden turbulence for N aircraft with the parameters of one :class:`DrydenTurbulence`: its
+    :class:`~tailsitter.envs.wind.dryden.DrydenFilter` on arrays, one row per aircraft."""
 
     def __init__(self, template: DrydenTurbulence, n: int):
-        self.t = template  # discretisation constants
+        self.filter = template.filter
         self.n = n
-        self._block = template._BLOCK
+        self._block = self.filter.block
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._noise = np.zeros((n, self._block))
         self._i = np.zeros(n, dtype=np.intp)
@@ -39,11 +40,10 @@ class DrydenBank:
         self._z2 = np.zeros(n)
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
-        """Aircraft ``i``'s episode: one integer drawn from ``rng`` seeds its filter, as in
-        :meth:`DrydenTurbulence.reset`."""
-        own = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
-        self._xi[i], self._z1[i], self._z2[i] = own.standard_normal(3)
-        self._noise[i] = own.standard_normal(self._block)
+        """Aircraft ``i``'s episode, drawn from ``rng`` as :meth:`DrydenTurbulence.reset` draws it."""
+        own, start, block = self.filter.episode(rng)
+        self._xi[i], self._z1[i], self._z2[i] = start
+        self._noise[i] = block
         self._rngs[i] = own
         self._i[i] = 0
         self._step[i] = 0
@@ -51,16 +51,15 @@ class DrydenBank:
     def velocity(self, times: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
         """``(N, 2)`` wind at each aircraft's time (its filter advanced to step floor(t / dt)); with
         ``ids``, only those aircraft move and only their rows are meaningful."""
-        t = self.t
         if ids is None:
-            target = (times * t._inv_dt + 1e-6).astype(np.int64)
+            target = self.filter.steps_at(times).astype(np.int64)
             if np.array_equal(target, self._step + 1):  # the common case: every filter one step on
                 self._advance(slice(None), np.arange(self.n))
                 return self._output()
             rows = np.arange(self.n)
         else:
             rows = np.asarray(ids, dtype=np.intp)
-            target = (times[rows] * t._inv_dt + 1e-6).astype(np.int64)
+            target = self.filter.steps_at(times[rows]).astype(np.int64)
         while True:
             move = target > self._step[rows]
             if not move.any():
@@ -71,7 +70,6 @@ class DrydenBank:
 
     def _advance(self, index, ids: np.ndarray) -> None:
         """One filter step of aircraft ``ids`` (``index``: the same rows, possibly as a slice)."""
-        t = self.t
         k = self._i[index]
         if (k == self._block).any():  # a new block of normals, every 1024 steps of each aircraft
             for i in ids[k == self._block]:
@@ -80,18 +78,14 @@ class DrydenBank:
             k = self._i[index]
         n1, n2, n3 = self._noise[ids[:, None], k[:, None] + _NEXT_THREE].T
         self._i[index] = k + 3
-        xi, z1, z2 = self._xi[index], self._z1[index], self._z2[index]  # views when index is a slice:
-        new_xi = t._phi_u * xi + t._gain_u * n1                             # every new value is computed
-        new_z1 = t._f11 * z1 + t._f12 * z2 + t._l11 * n2                    # before any is written
-        new_z2 = t._f21 * z1 + t._f22 * z2 + t._l21 * n2 + t._l22 * n3
-        self._xi[index], self._z1[index], self._z2[index] = new_xi, new_z1, new_z2
+        # every new value is computed before any is written (views when index is a slice)
+        self._xi[index], self._z1[index], self._z2[index] = self.filter.step(
+            self._xi[index], self._z1[index], self._z2[index], n1, n2, n3)
         self._step[index] += 1
 
     def _output(self) -> np.ndarray:
-        t = self.t
         out = np.empty((self.n, 2))
-        out[:, 0] = t._out_u * self._xi
-        out[:, 1] = t._out_w1 * self._z1 + t._out_w2 * self._z2
+        out[:, 0], out[:, 1] = self.filter.output(self._xi, self._z1, self._z2)
         return out
 
 

@@ -136,6 +136,63 @@ def dryden_vertical_discretisation(h: float) -> tuple[_Matrix2, tuple[float, flo
     return phi, (l11, l21, l22)
 
 
+@dataclass(frozen=True)
+class DrydenFilter:
+    """The exact discretisation of the two forming filters at one step ``dt``, written once for one
+    aircraft (floats) and many (arrays: the vector env's bank, :mod:`tailsitter.envs.wind.batch`).
+
+    With unit normals ``n1, n2, n3`` per step: ``ξ' = φ_u ξ + g_u n1`` (u = σ_u ξ) and
+    ``ζ' = Φ ζ + L (n2, n3)`` (w = σ_w (ζ1 + √3 ζ2)/2), Φ and L from
+    :func:`dryden_vertical_discretisation`. Each episode draws one seed from the env's generator,
+    then its own stream: 3 normals for the stationary start, then blocks of :attr:`block` normals,
+    3 per step.
+    """
+
+    phi_u: float
+    gain_u: float
+    f11: float
+    f12: float
+    f21: float
+    f22: float
+    l11: float
+    l21: float
+    l22: float
+    out_u: float
+    out_w1: float
+    out_w2: float
+    inv_dt: float
+    block: int = 3 * 1024
+
+    @classmethod
+    def of(cls, p: DrydenParameters) -> DrydenFilter:
+        h_u = p.airspeed * p.dt / p.length_u
+        ((f11, f12), (f21, f22)), (l11, l21, l22) = dryden_vertical_discretisation(p.airspeed * p.dt / p.length_w)
+        return cls(math.exp(-h_u), math.sqrt(-math.expm1(-2.0 * h_u)), f11, f12, f21, f22, l11, l21, l22,
+                   p.sigma_u, 0.5 * p.sigma_w, 0.5 * math.sqrt(3.0) * p.sigma_w, 1.0 / p.dt)
+
+    def step(self, xi, z1, z2, n1, n2, n3):
+        """One step of the filter states (floats or arrays): ``(ξ, ζ1, ζ2)`` at the next step."""
+        return (self.phi_u * xi + self.gain_u * n1,
+                self.f11 * z1 + self.f12 * z2 + self.l11 * n2,
+                self.f21 * z1 + self.f22 * z2 + self.l21 * n2 + self.l22 * n3)
+
+    def output(self, xi, z1, z2):
+        """The gust ``(u, w)`` [m/s] of the filter states."""
+        return self.out_u * xi, self.out_w1 * z1 + self.out_w2 * z2
+
+    def steps_at(self, t):
+        """The step whose value holds at time ``t`` [s]: floor(t/dt), with a 1e-6-step tolerance for
+        rounding in ``t`` (a float or a numpy array)."""
+        return (t * self.inv_dt + 1e-6) // 1
+
+    def episode(self, rng: np.random.Generator) -> tuple[np.random.Generator, np.ndarray, np.ndarray]:
+        """An episode's own generator (one draw from ``rng`` seeds it), its stationary start
+        ``(ξ, ζ1, ζ2)`` and its first block of normals."""
+        own = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
+        start = own.standard_normal(3)
+        return own, start, own.standard_normal(self.block)
+
+
 class DrydenTurbulence(WindModel):
     """Dryden turbulence, MIL-F-8785C §3.7.2 / MIL-HDBK-1797 forming filters, in the time domain.
 
@@ -168,22 +225,9 @@ class DrydenTurbulence(WindModel):
     the sequence depends only on the seed, not on how often ``velocity`` is called.
     """
 
-    _BLOCK = 3 * 1024  # normals drawn from the generator at a time (3 per step)
-
     def __init__(self, sigma_u: float, sigma_w: float, length_u: float, length_w: float, airspeed: float, dt: float):
         self.params = DrydenParameters(sigma_u, sigma_w, length_u, length_w, airspeed, dt)
-        p = self.params
-        self._dt = p.dt
-        self._inv_dt = 1.0 / p.dt
-        h_u = p.airspeed * p.dt / p.length_u
-        self._phi_u = math.exp(-h_u)
-        self._gain_u = math.sqrt(-math.expm1(-2.0 * h_u))
-        phi_w, chol_w = dryden_vertical_discretisation(p.airspeed * p.dt / p.length_w)
-        (self._f11, self._f12), (self._f21, self._f22) = phi_w
-        self._l11, self._l21, self._l22 = chol_w
-        self._out_u = p.sigma_u
-        self._out_w1 = 0.5 * p.sigma_w
-        self._out_w2 = 0.5 * math.sqrt(3.0) * p.sigma_w
+        self.filter = DrydenFilter.of(self.params)
         self._rng: np.random.Generator | None = None
         self._t_last = math.inf  # velocity() before reset() fails through the "time went back" check
         self._n = 0
@@ -216,22 +260,19 @@ class DrydenTurbulence(WindModel):
         """Seed the turbulence from one draw of ``rng`` and start from the stationary distribution."""
         if not isinstance(rng, np.random.Generator):
             raise ValueError(f"DrydenTurbulence.reset expects a numpy.random.Generator, got {type(rng).__name__}")
-        self._rng = np.random.default_rng(int(rng.integers(0, 2**63 - 1)))
-        self._xi, self._z1, self._z2 = self._rng.standard_normal(3).tolist()
-        self._noise = self._rng.standard_normal(self._BLOCK).tolist()
+        self._rng, start, block = self.filter.episode(rng)
+        self._xi, self._z1, self._z2 = start.tolist()
+        self._noise = block.tolist()
         self._i = 0
         self._n = 0
         self._t_last = -math.inf
-        self._set_output()
-
-    def _set_output(self) -> None:
-        self._out = (self._out_u * self._xi, self._out_w1 * self._z1 + self._out_w2 * self._z2)
+        self._out = self.filter.output(self._xi, self._z1, self._z2)
 
     def velocity(self, t: float, x: float, z: float) -> tuple[float, float]:
         if t < self._t_last:
             self._time_went_back(t)
         self._t_last = t
-        n = int(t * self._inv_dt + 1e-6)
+        n = int(self.filter.steps_at(t))
         if n > self._n:
             self._advance(n)
         return self._out
@@ -246,22 +287,16 @@ class DrydenTurbulence(WindModel):
 
     def _advance(self, n: int) -> None:
         """Advance the filter state from step ``self._n`` to step ``n``."""
-        phi_u, gain_u = self._phi_u, self._gain_u
-        f11, f12, f21, f22 = self._f11, self._f12, self._f21, self._f22
-        l11, l21, l22 = self._l11, self._l21, self._l22
+        step, block = self.filter.step, self.filter.block
         xi, z1, z2 = self._xi, self._z1, self._z2
         noise, i = self._noise, self._i
         for _ in range(n - self._n):
-            if i == self._BLOCK:
-                noise = self._noise = self._rng.standard_normal(self._BLOCK).tolist()
+            if i == block:
+                noise = self._noise = self._rng.standard_normal(block).tolist()
                 i = 0
-            n1 = noise[i]
-            n2 = noise[i + 1]
-            n3 = noise[i + 2]
+            xi, z1, z2 = step(xi, z1, z2, noise[i], noise[i + 1], noise[i + 2])
             i += 3
-            xi = phi_u * xi + gain_u * n1
-            z1, z2 = f11 * z1 + f12 * z2 + l11 * n2, f21 * z1 + f22 * z2 + l21 * n2 + l22 * n3
         self._xi, self._z1, self._z2 = xi, z1, z2
         self._i = i
         self._n = n
-        self._set_output()
+        self._out = self.filter.output(xi, z1, z2)
