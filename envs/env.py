@@ -100,6 +100,9 @@ class TailSitterEnv(gym.Env):
         crash_penalty: reward term added once when the episode terminates by a failure (>= 0).
         randomization: per-aircraft draws at each reset (:mod:`.randomization`), exactly as
             sub-env i of the vector env seeded s + i draws them when this env is seeded s + i.
+        action_space: ``"physical"`` (default: [thrust N, torque N·m], the airframe's bounds) or
+            ``"normalized"`` (a [-1, 1]² box, 0 = hover thrust and no torque; ``info`` keeps the
+            physical command and applied values).
         **task_options: fields of the task's config dataclass (e.g. ``target_speed``, ``path``).
     """
 
@@ -222,8 +225,8 @@ class TailSitterEnv(gym.Env):
         if self._terminated:
             raise RuntimeError("the episode has terminated (crash, flight envelope, divergence or the task's end); "
                                "call reset() before stepping again")
-        command = self._validate_action(action)
         rules, sim, task = self.rules, self.sim, self.task
+        command = rules.command(FLOATS, *self._validate_action(action))
         thrust, torque, clipped = rules.clip(FLOATS, *command)
         ok = sim.step(thrust, torque)
         self._steps += 1

@@ -35,6 +35,10 @@ from tailsitter.envs.wind import WindModel, make_wind
 RENDER_MODES = ("rgb_array",)
 """The render modes every id supports (off-screen RGB frames)."""
 
+ACTION_SPACES = ("physical", "normalized")
+"""``physical``: [thrust N, torque N·m] within the airframe's bounds; ``normalized``: a [-1, 1]²
+box mapped affinely onto them, centred on hover (see :func:`normalized_action_map`)."""
+
 MAX_START_PITCH = 1e4
 """Largest |θ| [rad] a start may give (beyond it a float cannot resolve the attitude; wrap it)."""
 
@@ -55,6 +59,8 @@ class EnvConfig:
         max_steps: control steps per episode (the task's duration over the control period).
         observation_layout; observation_space, action_space: one aircraft's spaces.
         action_low, action_high: the airframe's bounds ([thrust N, torque N·m]).
+        action_mode: ``"physical"`` or ``"normalized"``; action_offset, action_scale: the
+            command is ``offset + scale * action`` [N, N·m] (0 and 1 for physical actions).
     """
 
     task: Task
@@ -80,6 +86,9 @@ class EnvConfig:
     action_low: tuple[float, float]
     action_high: tuple[float, float]
     ground: GroundClearance
+    action_mode: str = "physical"
+    action_offset: tuple[float, float] = (0.0, 0.0)
+    action_scale: tuple[float, float] = (1.0, 1.0)
 
     # --- starts ---------------------------------------------------------------------------------
 
@@ -150,6 +159,16 @@ def _action_space(low: np.ndarray, high: np.ndarray) -> gym.spaces.Box:
     return gym.spaces.Box(low32, high32, dtype=np.float32)
 
 
+def normalized_action_map(airframe: Airframe) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``(offset, scale)`` of the normalized action space: thrust = T_hover + a0 · H with T_hover the
+    hover thrust (m g, at most T_max) and H = max(T_hover - T_min, T_max - T_hover), so that a0 = 0
+    hovers and [-1, 1] covers the whole thrust range (the part beyond a bound is clipped:
+    ``info["action_clipped"]``); torque = a1 · τ_max."""
+    hover = min(airframe.weight, airframe.thrust_max)
+    half = max(hover - airframe.thrust_min, airframe.thrust_max - hover)
+    return (hover, 0.0), (half, float(airframe.torque_max))
+
+
 def make_env_config(
     task: str | type[Task] = "hover",
     airframe: str | Airframe | None = None,
@@ -167,6 +186,7 @@ def make_env_config(
     envelope: FlightEnvelope | None = None,
     crash_penalty: float = 100.0,
     randomization: Randomization | dict | None = None,
+    action_space: str = "physical",
     render_modes: tuple[str, ...] = RENDER_MODES,
     **task_options: Any,
 ) -> EnvConfig:
@@ -205,9 +225,14 @@ def make_env_config(
         ground.check_start_bounds(f"{task_object.name} with randomization.start {widths}",
                                   z - widths.get("z", 0.0), lo - widths.get("theta", 0.0),
                                   hi + widths.get("theta", 0.0))
+    if not isinstance(action_space, str) or action_space not in ACTION_SPACES:
+        raise ValueError(f"action_space must be one of {ACTION_SPACES}, got {action_space!r}")
     layout = ObservationLayout.with_task(task_object.observation_names)
     low = np.array([airframe.thrust_min, -airframe.torque_max])
     high = np.array([airframe.thrust_max, airframe.torque_max])
+    offset, scale = ((0.0, 0.0), (1.0, 1.0)) if action_space == "physical" else normalized_action_map(airframe)
+    space = (_action_space(low, high) if action_space == "physical"
+             else gym.spaces.Box(np.float32(-1.0), np.float32(1.0), shape=(2,), dtype=np.float32))
     return EnvConfig(
         task=task_object, airframe=airframe, wind=wind_model, sensor_noise=noise, control_dt=control_dt,
         physics_dt=physics_dt, frame_skip=frame_skip, integrator=integrator, turbulence=turbulence,
@@ -215,6 +240,7 @@ def make_env_config(
         render_mode=render_mode, width=width, height=height, camera=camera,
         max_steps=int(math.ceil(task_object.duration / control_dt - 1e-9)), observation_layout=layout,
         observation_space=gym.spaces.Box(-np.inf, np.inf, shape=(layout.size,), dtype=np.float64),
-        action_space=_action_space(low, high), action_low=(float(low[0]), float(low[1])),
-        action_high=(float(high[0]), float(high[1])), ground=ground,
+        action_space=space, action_low=(float(low[0]), float(low[1])),
+        action_high=(float(high[0]), float(high[1])), ground=ground, action_mode=action_space,
+        action_offset=offset, action_scale=scale,
     )

@@ -4,6 +4,7 @@ What every env step does around the physics, as functions of ``xp`` (:mod:`tails
 the single env calls them with floats, the vector env with arrays of N aircraft, and both get
 the same numbers.
 
+- :meth:`FlightRules.command`: the action as a command [N, N·m] (normalized actions mapped);
 - :meth:`FlightRules.clip`: the command clipped to the airframe's bounds;
 - :meth:`FlightRules.effort`: the effort term's |a - a_hover|² of the normalised action;
 - :meth:`FlightRules.measure`: the measured state (sensor noise);
@@ -53,6 +54,15 @@ class FlightRules:
         self._thrust_mid = 0.5 * (a.thrust_min + a.thrust_max)
         self._thrust_half = 0.5 * (a.thrust_max - a.thrust_min)
         self._gravity = a.gravity
+        self.normalized = config.action_mode == "normalized"
+        self._offset, self._scale = config.action_offset, config.action_scale
+
+    def command(self, xp, a0, a1):
+        """``(thrust [N], torque [N·m])`` commanded by an action: itself in the physical action
+        space, ``offset + scale · a`` in the normalized one (:func:`~tailsitter.envs.env_config.normalized_action_map`)."""
+        if not self.normalized:
+            return a0, a1
+        return self._offset[0] + self._scale[0] * a0, self._offset[1] + self._scale[1] * a1
 
     def clip(self, xp, thrust_cmd, torque_cmd):
         """``(thrust [N], torque [N·m], clipped)``: the command within the airframe's bounds."""
@@ -94,7 +104,7 @@ class FlightRules:
         failed = crashed | out
         finished = self.task.is_finished(xp, t, s, ep) & xp.logical_not(failed)
         terms = self.task.reward_terms(xp, t, s, ep, effort)
-        terms["crash"] = xp.where(failed, -self.crash_penalty, 0.0)
+        terms["crash"] = 0.0 - self.crash_penalty * failed
         return Outcome(crashed, out, finished, failed | finished, terms)
 
     @staticmethod

@@ -165,8 +165,8 @@ class TailSitterVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        thrust_cmd, torque_cmd = self._check_actions(actions)
         n, rules, task = self.num_envs, self.rules, self.task
+        thrust_cmd, torque_cmd = rules.command(ARRAYS, *self._check_actions(actions))
         if self.autoreset_mode == AutoresetMode.DISABLED and self._done.any():
             raise RuntimeError(f"sub-envs {np.flatnonzero(self._done).tolist()} have ended; reset them with "
                                "reset(options={'reset_mask': mask}) first (autoreset_mode is disabled)")

@@ -13,7 +13,7 @@ function               FLOATS (Python floats, bools)     ARRAYS (numpy, elementw
 sqrt cos sin atan2     ``math``                          ``numpy``
 hypot exp log floor    ``math``                          ``numpy``
 abs                    ``abs``                           ``numpy.abs``
-minimum maximum        ``min`` ``max`` of two            ``numpy.minimum`` ``maximum``
+minimum maximum        the smaller, larger of two        ``numpy.minimum`` ``maximum``
 clip(v, lo, hi)        ``min(max(v, lo), hi)``           ``numpy.clip``
 where(c, a, b)         ``a if c else b``                 ``numpy.where``
 logical_not(c)         ``not c``                         ``~c``
@@ -48,14 +48,22 @@ def _where(condition, a, b):
 
 
 def _clip(value, low, high):
-    return min(max(value, low), high)
+    return low if value < low else (high if value > high else value)
+
+
+def _minimum(a, b):
+    return b if b < a else a  # a plain comparison: builtin min() of two floats costs 3x more
+
+
+def _maximum(a, b):
+    return b if b > a else a
 
 
 FLOATS = SimpleNamespace(
     name="floats",
     sqrt=math.sqrt, cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot, exp=math.exp,
-    log=math.log, floor=math.floor, abs=abs, minimum=min, maximum=max, clip=_clip, where=_where,
-    logical_not=lambda c: not c, wrap_angle=wrap_angle, isfinite=math.isfinite, isnan=math.isnan, all=bool, any=bool,
+    log=math.log, floor=math.floor, abs=abs, minimum=_minimum, maximum=_maximum, clip=_clip, where=_where,
+    logical_not=operator.not_, wrap_angle=wrap_angle, isfinite=math.isfinite, isnan=math.isnan, all=bool, any=bool,
     mod=lambda a, b: a % b, index=lambda x, n: min(int(x), n - 1), take=operator.getitem,
     pair=lambda a, b: (a, b), where_pair=lambda c, v, pair: (v, v) if c else pair,
     pi=math.pi, nan=math.nan, inf=math.inf,

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import fsolve
 
 from tailsitter.envs.physics.airframes import Airframe
 from tailsitter.envs.physics.wrench import state_derivative
@@ -28,6 +27,31 @@ class LevelTrim:
     theta: float
     thrust: float
     torque: float
+
+
+def _newton(residual, u: np.ndarray, iterations: int = 50) -> np.ndarray | None:
+    """A root of ``residual`` (3 equations, 3 unknowns) by Newton's method with a central-difference
+    Jacobian and step halving; None when it does not converge to 1e-12."""
+    r = residual(u)
+    for _ in range(iterations):
+        if np.max(np.abs(r)) < 1e-12:
+            return u
+        h = 1e-7
+        jacobian = np.column_stack([(residual(u + h * e) - residual(u - h * e)) / (2 * h) for e in np.eye(3)])
+        try:
+            step = np.linalg.solve(jacobian, -r)
+        except np.linalg.LinAlgError:
+            return None
+        for _ in range(30):  # halve the step until the residual decreases
+            trial = u + step
+            r_trial = residual(trial)
+            if np.all(np.isfinite(r_trial)) and np.linalg.norm(r_trial) < np.linalg.norm(r):
+                break
+            step = 0.5 * step
+        else:
+            return None
+        u, r = trial, r_trial
+    return u if np.max(np.abs(r)) < 1e-12 else None
 
 
 @lru_cache(maxsize=32)
@@ -52,8 +76,8 @@ def level_trim(airframe: Airframe, speed: float) -> LevelTrim:
 
     best = None
     for theta0 in np.radians([5.0, 10.0, 20.0, 40.0]):  # the low-α branch first
-        u, _, ok, _ = fsolve(residual, np.array([theta0, 0.3, 0.0]), full_output=True, xtol=1e-13)
-        if ok == 1 and np.max(np.abs(residual(u))) < 1e-9:
+        u = _newton(residual, np.array([theta0, 0.3, 0.0]))
+        if u is not None:
             best = u * scale
             break
     if best is None:

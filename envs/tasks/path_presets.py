@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from tailsitter.envs.tasks.paths import Path
+from tailsitter.envs.tasks.paths import Path, Projection
 from tailsitter.envs.xp import ARRAYS, FLOATS
 
 
@@ -43,6 +43,16 @@ class Circle(Path):
 
     def _t_at(self, xp, s):
         return xp.mod(s, self.period)  # t is arc length
+
+    def closest(self, xp, x, z, s_guess=None) -> Projection:
+        """The closest point in closed form (radial; ``s_guess`` is not needed): the same point as
+        the general Newton iteration, to rounding. At the centre every point is closest: s = 0."""
+        r, (cx, cz) = self.radius, self.center
+        ex, ez = x - cx, z - cz
+        phi = xp.mod(xp.atan2(ez, ex), 2 * math.pi)
+        c, s = xp.cos(phi), xp.sin(phi)
+        return Projection(s=xp.mod(r * phi, self.period), point=(cx + r * c, cz + r * s), tangent=(-s, c),
+                          normal=(-c, -s), curvature=1.0 / r + 0.0 * phi, signed_distance=r - xp.hypot(ex, ez))
 
     def _s_at(self, xp, t):
         return xp.mod(t, self.period)

@@ -78,9 +78,8 @@ class TransitionTask(Task):
 
     def reference(self, xp, t):
         """``(vx_ref, vz_ref, ax_ref, az_ref)`` at time ``t`` [s]: the ramp, then the target speed."""
-        c = self.config
-        ramp = t < self.ramp_end
-        return xp.where(ramp, c.ramp_acceleration * t, c.target_speed), 0.0, xp.where(ramp, c.ramp_acceleration, 0.0), 0.0
+        c = self.config  # a t reaches V at the ramp's end
+        return xp.minimum(c.ramp_acceleration * t, c.target_speed), 0.0, c.ramp_acceleration * (t < self.ramp_end), 0.0
 
     def observation(self, xp, t, s, ep):
         vx_ref, vz_ref, ax_ref, az_ref = self.reference(xp, t)
