@@ -226,7 +226,9 @@ class TailSitterEnv(gym.Env):
             raise RuntimeError("the episode has terminated (crash, flight envelope, divergence or the task's end); "
                                "call reset() before stepping again")
         rules, sim, task = self.rules, self.sim, self.task
-        command = rules.command(FLOATS, *self._validate_action(action))
+        command = self._validate_action(action)
+        if rules.normalized:
+            command = rules.command(FLOATS, *command)
         thrust, torque, clipped = rules.clip(FLOATS, *command)
         ok = sim.step(thrust, torque)
         self._steps += 1
@@ -236,10 +238,11 @@ class TailSitterEnv(gym.Env):
             s = self._start  # finite numbers for the task; the episode ends as diverged
         t = sim.data.time
         ep = self._episode = task.update_episode(FLOATS, t, s, self._episode)
-        outcome = rules.judge(FLOATS, t, s, ep, sim.contact_speed, rules.effort(FLOATS, thrust, torque,
-                                                                                  self._hover_normalised))
-        values = rules.observation(FLOATS, t, self._measure(s), ep)
-        info = rules.info(FLOATS, t, s, ep, command, (thrust, torque), clipped, self._outputs(), outcome)
+        outcome = rules.judge(FLOATS, t, s, ep, sim.contact_speed, thrust, torque, self._hover_normalised)
+        values = rules.observation(FLOATS, t, s if self.sensor_noise is None else self._measure(s), ep)
+        wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = sim.plugin_state[_OUTPUTS].tolist()
+        info = rules.info(FLOATS, t, s, ep, command, (thrust, torque), clipped,
+                          (wx, wz, alpha, speed, lx, lz, dx, dz), outcome)
         if finite and math.isfinite(sum(values)):
             terminated = outcome.terminated
             self._last_obs = values

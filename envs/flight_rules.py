@@ -6,10 +6,10 @@ the same numbers.
 
 - :meth:`FlightRules.command`: the action as a command [N, N·m] (normalized actions mapped);
 - :meth:`FlightRules.clip`: the command clipped to the airframe's bounds;
-- :meth:`FlightRules.effort`: the effort term's |a - a_hover|² of the normalised action;
 - :meth:`FlightRules.measure`: the measured state (sensor noise);
 - :meth:`FlightRules.observation`: state block + the task's block;
-- :meth:`FlightRules.judge`: crash, envelope, the task's own end, the reward terms;
+- :meth:`FlightRules.judge`: crash, envelope, the task's own end, the reward terms (with the
+  effort term's |a - a_hover|² of the applied action, normalised by the airframe's bounds);
 - :meth:`FlightRules.info`: the ``info`` values (keys and units: :mod:`tailsitter.envs.env`).
 
 Units SI, frames of :mod:`tailsitter.envs.frames`.
@@ -75,13 +75,6 @@ class FlightRules:
         reference; the hover thrust is at most the airframe's maximum)."""
         return (xp.minimum(mass * self._gravity, self.thrust_max) - self._thrust_mid) / self._thrust_half
 
-    def effort(self, xp, thrust, torque, hover_normalised):
-        """The effort term's squared normalised action: thrust [N] as a deviation from the hover
-        thrust (``hover_normalised``, normalised units of the thrust range), torque [N·m] over its bound."""
-        u0 = (thrust - self._thrust_mid) / self._thrust_half - hover_normalised
-        u1 = torque / self.torque_max
-        return u0 * u0 + u1 * u1
-
     def measure(self, xp, s: State, normals) -> State:
         """The measured state: ``s`` plus the sensor noise scaled from 6 standard normals
         (``normals``, in state order), θ wrapped; ``s`` itself without sensor noise."""
@@ -95,15 +88,18 @@ class FlightRules:
         return [measured.x, measured.z, xp.cos(measured.theta), xp.sin(measured.theta), measured.vx, measured.vz,
                 measured.q, *self.task.observation(xp, t, measured, ep)]
 
-    def judge(self, xp, t, s: State, ep: dict, contact_speed, effort) -> Outcome:
+    def judge(self, xp, t, s: State, ep: dict, contact_speed, thrust, torque, hover_normalised) -> Outcome:
         """Crash (ground contact faster than the touch-down speed at any force evaluation of the
         step: ``contact_speed`` [m/s]), leaving the envelope, the task's own end, and the reward
-        terms (the task's, plus ``crash``: minus the penalty on a failure)."""
+        terms (the task's, with the effort of the applied ``thrust`` [N], ``torque`` [N·m]
+        (:meth:`effort`), plus ``crash``: minus the penalty on a failure)."""
         crashed = contact_speed > self.touchdown_speed
-        out = xp.logical_not(self.envelope.contains(s.x, s.z, s.vx, s.vz, s.q))
+        out = self.envelope.contains(s.x, s.z, s.vx, s.vz, s.q) ^ True  # ^ True: not, on bools and arrays
         failed = crashed | out
-        finished = self.task.is_finished(xp, t, s, ep) & xp.logical_not(failed)
-        terms = self.task.reward_terms(xp, t, s, ep, effort)
+        finished = self.task.is_finished(xp, t, s, ep) & (failed ^ True)
+        u0 = (thrust - self._thrust_mid) / self._thrust_half - hover_normalised
+        u1 = torque / self.torque_max
+        terms = self.task.reward_terms(xp, t, s, ep, u0 * u0 + u1 * u1)
         terms["crash"] = 0.0 - self.crash_penalty * failed
         return Outcome(crashed, out, finished, failed | finished, terms)
 

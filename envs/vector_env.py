@@ -193,8 +193,7 @@ class TailSitterVectorEnv(VectorEnv):
         if len(resetting):
             self._start_episodes(resetting, states[resetting])
             ep = self._episode
-        outcome = rules.judge(ARRAYS, t, s, ep, self.fleet.contact_speeds(),
-                              rules.effort(ARRAYS, thrust, torque, self._hover_normalised))
+        outcome = rules.judge(ARRAYS, t, s, ep, self.fleet.contact_speeds(), thrust, torque, self._hover_normalised)
         obs = self._observations(t, s, ep, np.flatnonzero(active))
         if len(resetting):  # the rows of resetting envs are their reset observations
             obs[resetting] = self._obs[resetting]
