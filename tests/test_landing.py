@@ -86,7 +86,7 @@ def test_a_soft_touchdown_on_the_pad_is_a_landing_after_the_settle_time():
 def test_a_touchdown_outside_the_limits_ends_the_episode_without_success(kwargs, why):
     info, ep, steps = _drop(**kwargs)
     assert info["finished"] and not info["is_success"] and not info["crashed"], why
-    assert info["reward_terms"]["landing"] == -50.0
+    assert info["reward_terms"]["landing"] == 0.0
     if why == "bounced":
         assert ep["bounced"]
     else:

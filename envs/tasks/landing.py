@@ -66,8 +66,9 @@ class LandingConfig:
         touchdown_speed [m/s], touchdown_pitch [rad], pad_radius [m], settle_time [s]: the
             landing's limits.
         hover_pitch [rad], hover_speed [m/s]: what counts as hover (``time_to_hover``).
-        landing_bonus: the ``landing`` reward term, paid once: + on a landing, -½ on a touchdown
-            outside the limits or a bounce.
+        landing_bonus: the ``landing`` reward term, paid once on a landing (a touchdown outside
+            the limits or a bounce earns none; contact faster than the airframe's touch-down speed
+            is a crash, the env's penalty).
         time_penalty: the ``time`` term, per step in the air (landing sooner pays).
         weights: ``position`` per m of distance to the touchdown point and ``attitude`` per rad
             from vertical, both as potentials (the ``approach`` term is the potential's gain over
@@ -89,7 +90,7 @@ class LandingConfig:
     hover_pitch: float = math.radians(10.0)
     hover_speed: float = 1.0
     landing_bonus: float = 100.0
-    time_penalty: float = 0.01
+    time_penalty: float = 0.02
     weights: RewardWeights = RewardWeights(alive=0.0, position=1.0, velocity=0.5, attitude=1.0)
 
 
@@ -211,14 +212,14 @@ class LandingTask(Task):
         height = xp.maximum(s.z - self.z_rest, 0.0)
         safe_descent = c.touchdown_speed + 0.5 * height
         finished = self.is_finished(xp, t, s, ep)
-        landed = self.is_success(xp, t, s, ep)
+        landed = self.is_success(xp, t, s, ep)  # at the episode's last step only
         return {
             "alive": w.alive,
             "time": xp.where(ep["touched"], 0.0, -c.time_penalty),
             "approach": ep["potential"] - ep["potential_before"],
             "velocity": -w.velocity * xp.maximum(-s.vz - safe_descent, 0.0),
             "effort": -w.effort * effort,
-            "landing": xp.where(finished, xp.where(landed, c.landing_bonus, -0.5 * c.landing_bonus), 0.0),
+            "landing": c.landing_bonus * (finished & landed),
         }
 
     # --- what the viewers draw ---------------------------------------------------------------------
