@@ -1,10 +1,11 @@
 """Per-aircraft randomisation for robustness sweeps and domain-randomised training.
 
-At each sub-env's reset, the vector env draws its aircraft's mass, pitch inertia, aerodynamic
-scale, a steady wind and an offset of the start state from a :class:`Randomization`, with a
-generator of its own per sub-env (seeded from the sub-env's seed, so that the rest of the episode
-— start state, turbulence, sensor noise — is exactly the un-randomised one's). The values drawn
-are reported in ``info["randomization"]`` at reset.
+At each reset, an env (single or vector: sub-env i seeded s + i draws what a single env seeded
+s + i draws) draws its aircraft's mass, pitch inertia, aerodynamic scale, a steady wind and an
+offset of the start state from a :class:`Randomization`, with a generator of its own (seeded
+from the env's seed, so that the rest of the episode — start state, turbulence, sensor noise —
+is exactly the un-randomised one's). The values drawn are reported in ``info["randomization"]``
+at reset.
 """
 
 from __future__ import annotations
@@ -16,6 +17,14 @@ import numpy as np
 from tailsitter.envs.checks import finite
 
 _STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")
+
+MAX_FACTOR = 100.0
+"""Largest mass, inertia or aerodynamic factor [-] (beyond it the forces and info overflow long
+before anything meaningful is simulated)."""
+MAX_WIND = 100.0
+"""Largest |steady wind| drawn [m/s]."""
+MAX_START_WIDTH = 1e4
+"""Largest start half-width (SI); the start must lie in the envelope anyway."""
 
 
 def _range(name: str, value) -> tuple[float, float]:
@@ -54,14 +63,17 @@ class Randomization:
             if f.name == "start":
                 continue
             low, high = _range(f.name, getattr(self, f.name))
-            if f.name in ("mass", "inertia", "aero_scale") and not low > 0:
-                raise ValueError(f"Randomization.{f.name} factors must be > 0, got {(low, high)}")
+            if f.name in ("mass", "inertia", "aero_scale") and not (low > 0 and high <= MAX_FACTOR):
+                raise ValueError(f"Randomization.{f.name} factors must be in (0, {MAX_FACTOR:g}], got {(low, high)}")
+            if f.name in ("wind_x", "wind_z") and not max(abs(low), abs(high)) <= MAX_WIND:
+                raise ValueError(f"Randomization.{f.name} must be within ±{MAX_WIND:g} m/s, got {(low, high)}")
             object.__setattr__(self, f.name, (low, high))
         if not isinstance(self.start, dict) or set(self.start) - set(_STATE_KEYS):
             raise ValueError(f"Randomization.start must be a dict with keys among {_STATE_KEYS}, got {self.start!r}")
         for key, width in self.start.items():
-            if not finite(f"Randomization.start[{key!r}]", width) >= 0:
-                raise ValueError(f"Randomization.start[{key!r}] must be a half-width >= 0, got {width!r}")
+            if not 0 <= finite(f"Randomization.start[{key!r}]", width) <= MAX_START_WIDTH:
+                raise ValueError(f"Randomization.start[{key!r}] must be a half-width in [0, {MAX_START_WIDTH:g}], "
+                                 f"got {width!r}")
 
     @property
     def active(self) -> bool:

@@ -23,7 +23,10 @@ def _actions(airframe, n, steps, seed=1):
 
 
 CASES = [(env_id, {}) for env_id in ENV_IDS] + [("TailSitter/Hover-v0", {"sensor_noise": "casau"}),
-                                                ("TailSitter/Transition-v0", {"wind": "casau_gust"})]
+                                                ("TailSitter/Transition-v0", {"wind": "casau_gust"}),
+                                                ("TailSitter/Landing-v0", {"sensor_noise": "casau", "wind": "casau_gust"}),
+                                                ("TailSitter/PathFollowing-v0", {"sensor_noise": {"position": 0.01}}),
+                                                ("TailSitter/Recovery-v0", {"action_space": "normalized"})]
 
 
 @pytest.mark.parametrize("env_id, kwargs", CASES, ids=[f"{e.split('/')[1]}{'+' if k else ''}{'-'.join(k)}" for e, k in CASES])
@@ -51,13 +54,13 @@ def test_sub_env_i_flies_as_the_single_env_seeded_s_plus_i(env_id, kwargs):
                 o, r, te, tr, single_info = env.step(action[i])
             done[i] = te or tr
             ended += done[i]
-            np.testing.assert_allclose(obs[i], o, rtol=0, atol=1e-9)
-            assert rewards[i] == pytest.approx(r, abs=1e-9)
+            np.testing.assert_allclose(obs[i], o, rtol=0, atol=1e-12)
+            assert rewards[i] == pytest.approx(r, abs=1e-12)
             assert (terminated[i], truncated[i]) == (te, tr)
             for key in ("crashed", "out_of_envelope", "diverged", "is_success", "action_clipped"):
                 assert info[key][i] == single_info[key], key
-            np.testing.assert_allclose(info["alpha"][i], single_info["alpha"], atol=1e-9)
-            np.testing.assert_allclose(info["wind"][i], single_info["wind"], atol=1e-9)
+            np.testing.assert_allclose(info["alpha"][i], single_info["alpha"], atol=1e-12)
+            np.testing.assert_allclose(info["wind"][i], single_info["wind"], atol=1e-12)
             data = env.unwrapped.sim.data
             exact += np.array_equal(states[i], np.concatenate([data.qpos, data.qvel]))
     assert ended > 0 or "Transition" in env_id  # the premise: episodes ended and restarted (Transition is 20 s)
