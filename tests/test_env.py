@@ -347,7 +347,9 @@ def test_path_following_progress_term_in_its_direction(direction, speeds, expect
 
     config = PathFollowingConfig(progress_weight=0.5, progress_direction=direction)
     np.testing.assert_array_equal(progress_reward(ARRAYS, config, np.array(speeds)), 0.5 * np.array(expected))
-    assert progress_reward(config, speeds[1]) == 0.5 * expected[1]  # scalar and batch alike
+    from tailsitter.envs.xp import FLOATS
+
+    assert progress_reward(FLOATS, config, speeds[1]) == 0.5 * expected[1]  # floats and arrays alike
 
 
 def test_path_following_progress_direction_is_checked():

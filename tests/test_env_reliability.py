@@ -149,3 +149,33 @@ def test_mujoco_warnings_reach_python_and_no_log_file_is_written(tmp_path, monke
     assert terminated and info["diverged"]
     assert any("MuJoCo" in str(w.message) and "unstable" in str(w.message) for w in caught), [str(w.message) for w in caught]
     assert not os.path.exists(tmp_path / "MUJOCO_LOG.TXT")
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_a_huge_or_unwrappable_start_names_the_key(vector):
+    env = (gym.make_vec("TailSitter/Hover-v0", 2, vectorization_mode="vector_entry_point") if vector
+           else gym.make("TailSitter/Hover-v0"))
+    with pytest.raises(ValueError, match=r"options\['state'\]\['x'\] = 1000000000.* too large for a float"):
+        env.reset(options={"state": {"x": 10**400}})
+    for theta in (1e300, -1e300):
+        with pytest.raises(ValueError, match="initial pitch theta must be within"):
+            env.reset(options={"state": {"theta": theta}})
+    obs, _ = env.reset(seed=0, options={"state": {"theta": 7.0}})  # a few turns are wrapped
+    assert np.all(np.isfinite(obs))
+
+
+def test_a_refused_first_reset_leaves_the_env_as_it_was_and_steps_refuse_cleanly():
+    """Gymnasium 1.4's PassiveEnvChecker broke every later step after a refused first reset (it
+    is off for the tailsitter ids: they pass check_env)."""
+    env = gym.make("TailSitter/Hover-v0")
+    with pytest.raises(ValueError, match="outside the flight envelope"):
+        env.reset(seed=0, options={"state": {"x": 1e9}})
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.array([16.0, 0.0], dtype=np.float32))
+    assert env.unwrapped.sim.time == 0.0  # nothing flew
+    obs, _ = env.reset(seed=0)
+    fresh = gym.make("TailSitter/Hover-v0")
+    np.testing.assert_array_equal(obs, fresh.reset(seed=0)[0])
+    for _ in range(3):
+        a = np.array([16.0, 0.0], dtype=np.float32)
+        np.testing.assert_array_equal(env.step(a)[0], fresh.step(a)[0])

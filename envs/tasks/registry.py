@@ -190,8 +190,12 @@ def register_task(task_class: type[Task], *, replace: bool = False) -> type[Task
     _TASKS[name] = task_class
     if task_class.__module__.startswith("tailsitter."):
         _SHIPPED.add(name)
+    # disable_env_checker: Gymnasium's PassiveEnvChecker marks its first reset as checked before
+    # the env's reset runs, so a refused first reset (bad options) left every later step raising
+    # TypeError while the simulation advanced (Gymnasium 1.4). Every id passes gymnasium's full
+    # check_env instead (tests/test_env.py); gymnasium.make(id, disable_env_checker=False) adds it.
     gymnasium.register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
-                       kwargs={"task": name})
+                       kwargs={"task": name}, disable_env_checker=True)
     return task_class
 
 
