@@ -8,18 +8,20 @@ name           policy                                                           
 ``casau``      :class:`~tailsitter.controllers.casau.CasauController` (hybrid)      Hover/Transition/
                                                                                     Recovery (casau)
 ``consolini``  :class:`~tailsitter.controllers.consolini.ConsoliniController`       PathFollowing (pvtol, 2 ms)
-a path         a saved SB3 agent (its directory or ``model.zip``) through
-               :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
+a path         a saved SB3 agent (its folder: ``./my_agent``, ``runs/hover/final``, a
+               ``Path``) through :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`
 an agent name  a shipped agent (``hover_ppo``, ``recovery_ppo``... : package data,  the env it was
                found from any working directory; the names are                      trained on
-               :func:`~tailsitter.controllers.sb3_policy.shipped_agents`)
+               :func:`~tailsitter.controllers.sb3_policy.shipped_agents`; a bare
+               name is never a folder of the working directory)
 =============  ===================================================================  =====================
 
 What a baseline fits is its class's :attr:`~tailsitter.controllers.base.Policy.requirements` (typed
 data: tasks, airframes, control period), read here and nowhere else; :func:`make_policy` refuses an
 env outside them. Controllers are imported only when asked for. Keyword arguments go to the
 controller's ``from_env`` (the fields of its config: ``PucciConfig``, ``CasauConfig``,
-``ConsoliniConfig``).
+``ConsoliniConfig``). An agent saved as SB3 pickles (``model.zip``) loads only with
+``trust_code=True``: unpickling runs any code the file carries.
 """
 
 from __future__ import annotations
@@ -44,8 +46,10 @@ class RandomPolicy(Policy):
     """
 
     def __init__(self, action_space, seed: int | None = None):
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed of the random policy must be an integer >= 0 or None, got {seed!r}")
         self.action_space = action_space
-        self.action_space.seed(seed)
+        self.action_space.seed(None if seed is None else int(seed))
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """A uniform sample of the action space (the observation is ignored); ``state`` passed through."""
@@ -102,11 +106,12 @@ def policy_requirements(name_or_path: str | Path) -> EnvRequirements:
         return EnvRequirements()
     if key in _BASELINES:
         return baseline_class(key).requirements
-    if not is_model_path(key):
-        raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or a saved agent's folder or model.zip")
+    if not is_model_path(name_or_path):
+        raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or the path of a saved agent's "
+                         f"folder (e.g. ./{key})")
     from tailsitter.envs import ENV_TASKS
 
-    meta = _agent_meta(key)
+    meta = _agent_meta(name_or_path)
     control_dt = meta.get("control_dt", meta.get("env_kwargs", {}).get("control_dt"))  # None: not recorded
     return EnvRequirements(tasks=(ENV_TASKS[meta["env_id"]],), airframes=(str(meta["airframe"]),),
                            control_dt=None if control_dt is None else float(control_dt))
@@ -123,7 +128,7 @@ def policy_env_kwargs(name_or_path: str | Path) -> dict[str, Any]:
     from tailsitter.controllers.sb3_policy import AgentLoadError
 
     try:
-        return dict(_agent_meta(key).get("env_kwargs", {}))
+        return dict(_agent_meta(name_or_path).get("env_kwargs", {}))
     except AgentLoadError:
         return {}
 
@@ -142,12 +147,12 @@ def check_fits(name: str, requirements: EnvRequirements, env) -> None:
 
 
 def is_model_path(name_or_path: str | Path) -> bool:
-    """Whether the argument names a saved agent (an existing path, anything ending in ``.zip`` or
-    with a path separator, or the name of a shipped agent)."""
-    from tailsitter.controllers.sb3_policy import shipped_agents
+    """Whether the argument names a saved agent: a path (a ``Path``, or text with a path
+    separator: ``./hover_ppo``) or the name of a shipped agent. A bare name is never looked up in
+    the working directory, so a folder there cannot stand in for a shipped agent."""
+    from tailsitter.controllers.sb3_policy import is_agent_path, shipped_agents
 
-    text = str(name_or_path)
-    return text.endswith(".zip") or Path(text).exists() or "/" in text or text in shipped_agents()
+    return is_agent_path(name_or_path) or str(name_or_path) in shipped_agents()
 
 
 def policy_names() -> list[str]:
@@ -157,12 +162,14 @@ def policy_names() -> list[str]:
     return [*POLICY_NAMES, *shipped_agents()]
 
 
-def make_policy(name_or_path: str | Path, env, **kwargs: Any) -> Policy:
+def make_policy(name_or_path: str | Path, env, trust_code: bool = False, **kwargs: Any) -> Policy:
     """The policy called ``name_or_path`` (see the module table), built for ``env``.
 
     Args:
         name_or_path: a name of :data:`POLICY_NAMES`, a shipped agent's name, or a saved agent.
         env: the env it flies (its observation layout, airframe, control period [s]).
+        trust_code: also load an agent saved as SB3 pickles (``model.zip``, ``vecnormalize.pkl``),
+            which runs any code they carry: only for files you trust.
         kwargs: ``seed`` for ``random``; a baseline's config fields (e.g. ``altitude_gain`` [1/s]
             for ``pucci``); nothing for an agent.
 
@@ -179,10 +186,11 @@ def make_policy(name_or_path: str | Path, env, **kwargs: Any) -> Policy:
         cls = baseline_class(key)
         check_fits(key, cls.requirements, env)
         return cls.from_env(env, **kwargs)
-    if is_model_path(key):
+    if is_model_path(name_or_path):
         if kwargs:
             raise ValueError(f"a saved model takes no keyword arguments, got {sorted(kwargs)}")
         from tailsitter.controllers.sb3_policy import load_sb3_policy
 
-        return load_sb3_policy(key, env)
-    raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or a saved agent's folder or model.zip")
+        return load_sb3_policy(name_or_path, env, trust_code=trust_code)
+    raise ValueError(f"unknown policy {key!r}; expected one of {policy_names()} or the path of a saved agent's folder "
+                     f"(e.g. ./{key})")

@@ -1,29 +1,37 @@
 """A trained stable-baselines3 agent behind the project's :class:`~.base.Policy` interface.
 
-A saved agent is a directory (written by ``tailsitter-train``)::
+A saved agent is a directory (written by ``tailsitter-train``) of data files that cannot run code
+when read (:mod:`.agent_format`)::
 
-    model.zip           the SB3 model (PPO, SAC or TD3)
-    vecnormalize.pkl    VecNormalize statistics (absent if trained without observation normalisation)
     meta.json           algorithm, env id and kwargs, dropped observation entries, training record
+    policy.json         the SB3 policy's class, constructor arguments and spaces
+    policy.safetensors  its network weights
+    vecnormalize.json   VecNormalize statistics (absent if trained without normalisation)
 
 The agent was trained on ``RescaleAction(env, -1, 1)`` with the observation entries named in
 ``drop_observations`` removed and normalised by VecNormalize. :class:`SB3Policy` takes the env's
 raw observation and returns the action in the env's PHYSICAL units ``[thrust (N), torque (N·m)]``
-by applying exactly those steps: select -> normalise -> ``model.predict`` -> clip to [-1, 1] ->
-Gymnasium's own inverse rescaling (:func:`gymnasium.wrappers.utils.rescale_box`).
+by applying exactly those steps: select -> normalise -> the policy's ``predict`` -> clip to [-1, 1]
+-> Gymnasium's own inverse rescaling (:func:`gymnasium.wrappers.utils.rescale_box`).
+
+Agents saved by SB3 itself (``model.zip``, ``vecnormalize.pkl``: pickles, whose unpickling runs
+any code their author put in them) load only with ``trust_code=True`` (``--trust-agent-code`` on
+the command lines); without it they are refused before any byte of them is unpickled.
+``python -m tailsitter.scripts.convert_agent`` turns a trusted one into data files.
 
 Loading checks every file and names the one that is missing, truncated or does not fit
 (:class:`AgentLoadError`, a ``ValueError``), and refuses an env of another task, airframe or
 control period than the agent was trained on. The agents shipped in ``tailsitter/models/``
 (package data) are found by name (``"hover_ppo"``) from any working directory:
-:func:`shipped_agents`, :func:`agent_directory`. ``model.zip`` and ``vecnormalize.pkl`` are
-unpickled: load only agents you trust, as with any SB3 model.
+:func:`shipped_agents`, :func:`agent_directory`. A bare name is only ever a shipped agent; a
+folder of your own is given as a path (``./hover_ppo``, ``runs/hover/final``, or a ``Path``).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import pickle
 import zipfile
 from pathlib import Path
@@ -31,12 +39,28 @@ from typing import Any
 
 import numpy as np
 
+from tailsitter.controllers.agent_format import (
+    NORMALIZER_FILE,
+    POLICY_SPEC_FILE,
+    WEIGHTS_FILE,
+    AgentFormatError,
+    load_normalizer,
+    load_policy,
+)
 from tailsitter.controllers.base import Policy
 
 MODEL_FILE = "model.zip"
+"""A pickled SB3 model (loaded only with ``trust_code=True``)."""
 VECNORMALIZE_FILE = "vecnormalize.pkl"
+"""Pickled VecNormalize statistics (loaded only with ``trust_code=True``)."""
 META_FILE = "meta.json"
+AGENT_FILES = (META_FILE, POLICY_SPEC_FILE, WEIGHTS_FILE, NORMALIZER_FILE)
+"""The files of a saved agent (:data:`NORMALIZER_FILE` absent without normalisation)."""
+PICKLED_FILES = (MODEL_FILE, VECNORMALIZE_FILE)
 ALGORITHMS = ("ppo", "sac", "td3", "a2c", "ddpg")
+TRUST_ADVICE = ("unpickling runs any code the file carries: load it only if you trust who made it, with "
+                "trust_code=True (--trust-agent-code on the command line), or convert it once with "
+                "python -m tailsitter.scripts.convert_agent")
 
 
 class AgentLoadError(ValueError):
@@ -70,24 +94,37 @@ def shipped_agents() -> dict[str, Path]:
     root = Path(str(importlib.resources.files("tailsitter") / "models"))
     if not root.is_dir():
         return {}
-    return {p.name: p for p in sorted(root.iterdir()) if (p / META_FILE).is_file() or (p / MODEL_FILE).is_file()}
+    return {p.name: p for p in sorted(root.iterdir()) if (p / META_FILE).is_file()}
+
+
+def is_agent_path(name_or_path: str | Path) -> bool:
+    """Whether the argument is a path rather than a name: a ``Path``, or text with a path separator
+    (``./hover_ppo``, ``runs/hover/final``, ``/abs/agent``, ``~/agent``)."""
+    if isinstance(name_or_path, Path):
+        return True
+    text = str(name_or_path)
+    return "/" in text or os.sep in text or (os.altsep is not None and os.altsep in text) or text.startswith("~")
 
 
 def agent_directory(name_or_path: str | Path) -> Path:
-    """The folder of a saved agent: an existing folder, the folder of a ``model.zip``, or the name
-    of a shipped agent (a name without a path separator that is not a folder in the working
-    directory)."""
-    path = Path(name_or_path)
+    """The folder of a saved agent: a shipped agent's for a bare name (never a folder of the
+    working directory that happens to have that name), else the path given (a folder, or the
+    folder of a ``model.zip``). Raises :class:`AgentLoadError`."""
+    shipped = shipped_agents()
+    if not is_agent_path(name_or_path):
+        text = str(name_or_path)
+        if text in shipped:
+            return shipped[text]
+        hint = f"; a folder of your own is given as a path: ./{text}" if Path(text).exists() else ""
+        raise AgentLoadError(Path(text), "not a shipped agent (shipped: " + (", ".join(shipped) or "none")
+                             + f"){hint}")
+    path = Path(name_or_path).expanduser()
     if path.is_dir():
         return path
     if path.is_file():
         if path.name != MODEL_FILE:
             raise AgentLoadError(path, f"expected an agent folder or its {MODEL_FILE} (written by tailsitter-train)")
         return path.parent
-    text = str(name_or_path)
-    shipped = shipped_agents()
-    if "/" not in text and "\\" not in text and text in shipped:
-        return shipped[text]
     raise AgentLoadError(path, "no such agent folder or file; shipped agents: " + (", ".join(shipped) or "none"))
 
 
@@ -120,13 +157,14 @@ def _read_meta(directory: Path) -> dict[str, Any]:
     need("drop_observations", isinstance(drop, list) and set(drop) <= set(names), "a list of observation names")
     bounds = meta.get("action_bounds")
     try:
-        ok = np.asarray(bounds, dtype=np.float64).shape == (2, 2) and np.all(np.isfinite(bounds))
+        ok = (np.asarray(bounds, dtype=np.float64).shape == (2, 2) and np.all(np.isfinite(bounds))
+              and not any(isinstance(v, bool) for row in bounds for v in row))
     except (TypeError, ValueError):
         ok = False
     need("action_bounds", bool(ok), "[[thrust_min, torque_min], [thrust_max, torque_max]]")
     dt = meta.get("control_dt")
-    need("control_dt", dt is None or (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0),
-         "a positive number of seconds")
+    need("control_dt", dt is None or (isinstance(dt, (int, float)) and not isinstance(dt, bool)
+                                      and math.isfinite(dt) and dt > 0), "a positive number of seconds")
     return meta
 
 
@@ -150,16 +188,66 @@ def _algorithm_class(name: str):
     return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3, "a2c": sb3.A2C, "ddpg": sb3.DDPG}[name]
 
 
-def load_agent_files(name_or_path: str | Path) -> tuple[Any, Any, dict[str, Any], Path]:
-    """(model, observation normaliser or None, meta, folder) of a saved agent, every file checked
-    against the others (no env needed). Raises :class:`AgentLoadError` naming the bad file."""
+def agent_format(directory: Path) -> str:
+    """``"data"`` (policy.json + policy.safetensors), ``"pickle"`` (an SB3 model.zip only) or
+    ``"none"``."""
+    if (directory / WEIGHTS_FILE).exists() or (directory / POLICY_SPEC_FILE).exists():
+        return "data"
+    return "pickle" if (directory / MODEL_FILE).exists() else "none"
+
+
+def load_agent_files(name_or_path: str | Path, trust_code: bool = False) -> tuple[Any, Any, dict[str, Any], Path]:
+    """(SB3 policy, observation normaliser or None, meta, folder) of a saved agent, every file
+    checked against the others (no env needed). Raises :class:`AgentLoadError` naming the bad file.
+
+    ``trust_code``: also load an agent saved as SB3 pickles (``model.zip``, ``vecnormalize.pkl``),
+    which runs any code they carry; without it such an agent is refused before it is read.
+    """
     directory = agent_directory(name_or_path)
-    if not (directory / MODEL_FILE).exists() and not (directory / META_FILE).exists():
-        raise AgentLoadError(directory, f"not a saved agent: no {MODEL_FILE} or {META_FILE} "
+    kind = agent_format(directory)
+    if kind == "none" and not (directory / META_FILE).exists():
+        raise AgentLoadError(directory, f"not a saved agent: no {META_FILE}, {POLICY_SPEC_FILE} or {WEIGHTS_FILE} "
                                         "(an agent folder is written by tailsitter-train)")
+    if kind == "pickle" and not trust_code:
+        raise AgentLoadError(directory / MODEL_FILE, f"a pickled stable-baselines3 model; {TRUST_ADVICE}")
     meta = _read_meta(directory)
     n_seen = len(meta["observation_names"]) - len(set(meta.get("drop_observations", [])))
+    config = meta.get("config", {}) if isinstance(meta.get("config"), dict) else {}
+    if kind == "pickle":
+        policy, normalizer = _load_pickled(directory, meta, n_seen)
+    else:
+        for name in (POLICY_SPEC_FILE, WEIGHTS_FILE):
+            if not (directory / name).is_file():
+                raise AgentLoadError(directory / name, f"missing: a saved agent needs {POLICY_SPEC_FILE} and "
+                                                       f"{WEIGHTS_FILE}")
+        try:
+            policy = load_policy(directory, meta["algo"])
+        except AgentFormatError as error:
+            raise AgentLoadError(getattr(error, "file", directory / POLICY_SPEC_FILE), str(error)) from None
+        normalizer = None
+        stats = directory / NORMALIZER_FILE
+        if stats.is_file():
+            try:
+                normalizer = load_normalizer(stats, n_seen)
+            except AgentFormatError as error:
+                raise AgentLoadError(stats, str(error)) from None
+        elif (directory / VECNORMALIZE_FILE).is_file():
+            if not trust_code:
+                raise AgentLoadError(directory / VECNORMALIZE_FILE, f"pickled VecNormalize statistics; {TRUST_ADVICE}")
+            normalizer = _unpickle_normalizer(directory / VECNORMALIZE_FILE, n_seen)
+        elif config.get("norm_obs", False):
+            raise AgentLoadError(stats, f"missing: the agent was trained with observation normalisation ({META_FILE})")
+    model_file = directory / (MODEL_FILE if kind == "pickle" else POLICY_SPEC_FILE)
+    if policy.observation_space.shape != (n_seen,):
+        raise AgentLoadError(model_file, f"the model takes {policy.observation_space.shape} observations; "
+                                         f"{META_FILE} says the agent sees {n_seen}")
+    if getattr(policy.action_space, "shape", None) != (2,):
+        raise AgentLoadError(model_file, f"the model acts in {policy.action_space}, expected 2 actions")
+    return policy, normalizer, meta, directory
 
+
+def _load_pickled(directory: Path, meta: dict[str, Any], n_seen: int) -> tuple[Any, Any]:
+    """(SB3 policy, normaliser) of an agent saved as SB3 pickles: RUNS THE CODE IN THEM (trusted only)."""
     model_path = directory / MODEL_FILE
     if not model_path.is_file():
         raise AgentLoadError(model_path, "missing: a saved agent needs its SB3 model")
@@ -170,35 +258,36 @@ def load_agent_files(name_or_path: str | Path) -> tuple[Any, Any, dict[str, Any]
     except Exception as error:  # SB3 raises whatever its unpickling meets (AssertionError, KeyError, ...)
         raise AgentLoadError(model_path, f"cannot be loaded as {meta['algo'].upper()} as {META_FILE} says "
                                          f"({type(error).__name__}: {error})") from None
-    if model.observation_space.shape != (n_seen,):
-        raise AgentLoadError(model_path, f"the model takes {model.observation_space.shape} observations; "
-                                         f"{META_FILE} says the agent sees {n_seen}")
-    if getattr(model.action_space, "shape", None) != (2,):
-        raise AgentLoadError(model_path, f"the model acts in {model.action_space}, expected 2 actions")
-
     normalizer = None
     stats = directory / VECNORMALIZE_FILE
     config = meta.get("config", {}) if isinstance(meta.get("config"), dict) else {}
     if stats.is_file():
-        try:
-            with stats.open("rb") as f:
-                normalizer = pickle.load(f)  # a VecNormalize pickled without its venv
-        except Exception as error:  # truncated or foreign pickles raise many types
-            raise AgentLoadError(stats, f"cannot be unpickled ({type(error).__name__}: {error})") from None
-        mean = getattr(getattr(normalizer, "obs_rms", None), "mean", None)
-        if not hasattr(normalizer, "normalize_obs") or mean is None:
-            raise AgentLoadError(stats, f"not VecNormalize statistics (a {type(normalizer).__name__})")
-        if normalizer.norm_obs and np.shape(mean) != (n_seen,):
-            raise AgentLoadError(stats, f"statistics of {np.shape(mean)} observations; the agent sees {n_seen}")
-        normalizer.training = False
-        if not normalizer.norm_obs:
-            normalizer = None
+        normalizer = _unpickle_normalizer(stats, n_seen)
     elif config.get("norm_obs", False):
         raise AgentLoadError(stats, f"missing: the agent was trained with observation normalisation ({META_FILE})")
-    return model, normalizer, meta, directory
+    return model.policy, normalizer
+
+
+def _unpickle_normalizer(stats: Path, n_seen: int):
+    """A pickled VecNormalize (without its venv), frozen; None if it does not normalise
+    observations. RUNS THE CODE IN THE FILE (trusted only)."""
+    try:
+        with stats.open("rb") as f:
+            normalizer = pickle.load(f)  # noqa: S301  (only with trust_code=True)
+    except Exception as error:  # truncated or foreign pickles raise many types
+        raise AgentLoadError(stats, f"cannot be unpickled ({type(error).__name__}: {error})") from None
+    mean = getattr(getattr(normalizer, "obs_rms", None), "mean", None)
+    if not hasattr(normalizer, "normalize_obs") or mean is None:
+        raise AgentLoadError(stats, f"not VecNormalize statistics (a {type(normalizer).__name__})")
+    if normalizer.norm_obs and np.shape(mean) != (n_seen,):
+        raise AgentLoadError(stats, f"statistics of {np.shape(mean)} observations; the agent sees {n_seen}")
+    normalizer.training = False
+    return normalizer if normalizer.norm_obs else None
 
 class SB3Policy(Policy):
-    """A loaded SB3 agent acting in physical units. Build it with :func:`load_sb3_policy`."""
+    """A loaded SB3 agent acting in physical units. Build it with :func:`load_sb3_policy`.
+    :attr:`model` is the SB3 policy (a ``BasePolicy``: ``predict``, ``observation_space``,
+    ``action_space``), rebuilt from the agent's data files."""
 
     def __init__(self, model, obs_normalizer, kept: np.ndarray, action_space, meta: dict[str, Any], n_obs: int):
         self.model = model
@@ -244,18 +333,20 @@ class SB3Policy(Policy):
         return np.clip(action, self._low, self._high)
 
 
-def load_sb3_policy(path: str | Path, env) -> SB3Policy:
-    """Load a saved agent (its folder, its ``model.zip`` or a shipped agent's name) to act in ``env``.
+def load_sb3_policy(path: str | Path, env, trust_code: bool = False) -> SB3Policy:
+    """Load a saved agent (a shipped agent's name, or the path of its folder) to act in ``env``.
 
     ``env`` is the env the policy will fly (any wrapper of :class:`TailSitterEnv`). It must be of
     the task, airframe (by name; a perturbed copy of it is fine), control period and observation
     layout the agent was trained on. The agent's normalised action is mapped onto the action
     bounds it was trained with (``meta.json``); the env's bounds must contain them.
+    ``trust_code=True`` also loads an agent saved as SB3 pickles (``model.zip``,
+    ``vecnormalize.pkl``): unpickling runs any code they carry, so only for files you trust.
     Raises :class:`AgentLoadError` (a ``ValueError``) naming the file at fault.
     """
     from tailsitter.envs import ENV_TASKS
 
-    model, normalizer, meta, directory = load_agent_files(path)
+    model, normalizer, meta, directory = load_agent_files(path, trust_code=trust_code)
     meta_path = directory / META_FILE
     base = env.unwrapped
     trained_task = ENV_TASKS[meta["env_id"]]

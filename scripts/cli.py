@@ -3,19 +3,82 @@ output checks made before anything flies, the exit status of an interrupted run,
 labels of printed and written quantities.
 
 Exit statuses: 0 success, 1 a run that failed, 2 a usage error (argparse's ``error:`` line), 130
-interrupted (Ctrl-C), as shells report SIGINT.
+interrupted (Ctrl-C, SIGINT) and 143 terminated (SIGTERM: what ``timeout``, a batch scheduler or a
+container stop sends), as shells report those signals. Inside :func:`stop_signals` SIGTERM raises
+:class:`Terminated`, a ``KeyboardInterrupt``, so every tool keeps and finalises what it did on
+either signal the same way; a second signal while it does so is ignored (SIGKILL still stops it).
+
+Output checks (:func:`output_file_problem`, :func:`output_dir_problem`) create nothing: a rejected
+argument leaves no folder behind; the outputs are made when they are written.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
+import signal
 import sys
 import tempfile
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 EXIT_INTERRUPTED = 130
+"""128 + SIGINT."""
+EXIT_TERMINATED = 143
+"""128 + SIGTERM."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised (inside :func:`stop_signals`) where SIGINT raises ``KeyboardInterrupt``."""
+
+
+class StopSignals:
+    """SIGINT raises ``KeyboardInterrupt`` and SIGTERM :class:`Terminated`, once: a later signal
+    is only counted (the outputs are being finalised). :attr:`received` is the first signal."""
+
+    def __init__(self):
+        self.received: int | None = None
+        self.ignored = 0
+        self._previous: dict[int, object] = {}
+
+    def _handle(self, signum, frame) -> None:
+        if self.received is not None:
+            self.ignored += 1
+            return
+        self.received = signum
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+    def install(self) -> None:
+        """(Re)install the handlers (after a library, e.g. Ray, replaced them); main thread only."""
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous = signal.signal(signum, self._handle)
+            self._previous.setdefault(signum, previous)
+
+    def restore(self) -> None:
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
+        self._previous.clear()
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[StopSignals]:
+    """Within: SIGTERM handled like SIGINT (see :class:`StopSignals`); the handlers before are restored after."""
+    handlers = StopSignals()
+    handlers.install()
+    try:
+        yield handlers
+    finally:
+        handlers.restore()
+
+
+def interrupt_status(error: BaseException | None = None) -> int:
+    """143 for :class:`Terminated` (SIGTERM), else 130 (SIGINT)."""
+    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -84,10 +147,16 @@ def env_id(text: str) -> str:
 
 
 def _probe_directory(directory: Path) -> str | None:
-    """Create ``directory`` (and its parents) and write a probe file in it; an error message or None."""
+    """Whether ``directory`` can be made and written, without making it: its nearest existing
+    ancestor must be a folder in which a probe file can be written (and is removed again); an
+    error message or None."""
+    existing = Path(os.path.abspath(directory))
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"cannot write to {directory}: {existing} is not a folder"
     try:
-        directory.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=directory, prefix=".write-test-"):
+        with tempfile.NamedTemporaryFile(dir=existing, prefix=".write-test-"):
             pass
     except OSError as error:
         return f"cannot write to {directory}: {error.strerror or error}"
@@ -96,7 +165,7 @@ def _probe_directory(directory: Path) -> str | None:
 
 def output_file_problem(path: str | Path, overwrite: bool, option: str) -> str | None:
     """Why ``path`` cannot be written as an output file (or None): its folder must be writable
-    (created if missing) and an existing file is replaced only with ``--overwrite``."""
+    (it is not created here) and an existing file is replaced only with ``--overwrite``."""
     path = Path(path)
     if path.is_dir():
         return f"{option} {path} is a folder, expected a file name"
@@ -110,7 +179,7 @@ def output_file_problem(path: str | Path, overwrite: bool, option: str) -> str |
 
 def output_dir_problem(path: str | Path, overwrite: bool, option: str) -> str | None:
     """Why ``path`` cannot be an output folder (or None): a non-empty folder is reused only with
-    ``--overwrite``; the folder is created and must be writable."""
+    ``--overwrite``; the folder must be creatable and writable (it is not created here)."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         return f"{option} {path} exists and is not a folder"
@@ -163,7 +232,9 @@ def unit_system(airframe) -> str:
     return "normalised" if unit_labels(airframe).normalised else "SI"
 
 
-def report_interrupted(what: str) -> int:
-    """Print what an interrupted run kept (to stderr) and return the exit status 130."""
-    print(f"\ninterrupted: {what}", file=sys.stderr)
-    return EXIT_INTERRUPTED
+def report_interrupted(what: str, error: BaseException | None = None) -> int:
+    """Print what an interrupted run kept (to stderr) and return its exit status: 143 after
+    SIGTERM (``error`` a :class:`Terminated`), else 130."""
+    name = "terminated (SIGTERM)" if isinstance(error, Terminated) else "interrupted"
+    print(f"\n{name}: {what}", file=sys.stderr)
+    return interrupt_status(error)

@@ -17,12 +17,16 @@ def pyplot() -> Any:
 
 
 def save(fig: Any, path: str | Path, dpi: int = 110) -> Path:
-    """Lay ``fig`` out, write it to ``path`` (its folder made if missing), close it; the path."""
+    """Lay ``fig`` out, write it to ``path`` (its folder made if missing; under a temporary name, renamed
+    when complete), close it; the path."""
     import matplotlib.pyplot as plt
+
+    from tailsitter.envs.viewers.output_files import write_atomically
 
     path = Path(path)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    try:  # under a temporary name, renamed when complete (a killed run leaves no half PNG)
+        write_atomically(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png"))
+    finally:
+        plt.close(fig)
     return path

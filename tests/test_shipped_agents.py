@@ -76,3 +76,24 @@ def test_path_following_agent_stays_within_the_success_distance_all_the_way_roun
     for success, errors in fly("path_following_ppo", "path_following"):
         assert success
         assert errors[250:].max() < 0.1, errors[250:].max()
+
+
+@pytest.mark.parametrize("name", sorted(AGENTS))
+def test_shipped_agent_acts_as_its_pickled_original(name):
+    """The data files fly exactly as the pickled model.zip + vecnormalize.pkl they were converted
+    from: ``tests/data/<name>_actions.npz`` holds every 5th observation of benchmark seeds 0 and 1
+    flown by the pickled agent, and its actions there, one by one and in one batched call
+    (``python -m tailsitter.scripts.convert_agent ... --check-every 5 --save-check``, before the
+    pickles were removed)."""
+    from pathlib import Path
+
+    from tailsitter.controllers.sb3_policy import load_sb3_policy
+
+    reference = np.load(Path(__file__).parent / "data" / f"{name}_actions.npz", allow_pickle=False)
+    observations, actions = reference["observations"], reference["actions"]
+    env = gym.make(resolve_env_id(AGENTS[name][0]), **policy_env_kwargs(name))
+    policy = load_sb3_policy(name, env)
+    assert len(observations) >= 200
+    single = np.array([policy.predict(o)[0] for o in observations])
+    assert np.abs(single - actions).max() <= 1e-6
+    assert np.abs(policy.predict_batch(observations) - reference["batch_actions"]).max() <= 1e-6
