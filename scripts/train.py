@@ -11,11 +11,16 @@ either way the config's observation entries dropped, actions in [-1, 1], under `
 PPO keeps the config's steps per update when ``--n-envs`` changes (``n_steps`` per worker scaled,
 or ``--n-steps``). Evaluation runs ``--eval-episodes`` episodes at once on as many native sub-envs
 (one env on the dummy/subproc paths). Callbacks: EvalCallback (the best model and its
-normalisation statistics are kept), CheckpointCallback (with statistics), a tqdm progress bar.
-Outputs in ``--out``: ``final/`` and ``best/`` agents (each ``model.zip`` + ``vecnormalize.pkl``
-+ ``meta.json``, loadable by :func:`tailsitter.controllers.sb3_policy.load_sb3_policy`; meta.json
-records the vectorisation used), ``checkpoints/``, ``monitor/``, ``eval/evaluations.npz``,
-``training_curve.png``. Hyper-parameters: :mod:`tailsitter.scripts.rl_configs`.
+normalisation statistics are kept), checkpoints (agents with their statistics), a tqdm progress bar.
+Outputs in ``--out``: ``final/`` and ``best/`` agents (each ``meta.json`` + ``policy.json`` +
+``policy.safetensors`` + ``vecnormalize.json``: data that cannot run code when read
+(:mod:`tailsitter.controllers.agent_format`), loadable by
+:func:`tailsitter.controllers.sb3_policy.load_sb3_policy`; meta.json records the vectorisation
+used), ``checkpoints/<algo>_<steps>_steps/`` (agents too), ``monitor/``, ``eval/evaluations.npz``,
+``training_curve.png``. Every agent folder and file is written under a temporary name and renamed
+when complete. Interrupted (SIGINT or SIGTERM), the run saves the agent as it is in
+``interrupted/`` and its curve, and exits 130 or 143. Hyper-parameters:
+:mod:`tailsitter.scripts.rl_configs`.
 """
 
 from __future__ import annotations
@@ -34,7 +39,9 @@ import gymnasium as gym
 import numpy as np
 
 import tailsitter  # noqa: F401  (registers the env ids)
-from tailsitter.controllers.sb3_policy import META_FILE, MODEL_FILE, VECNORMALIZE_FILE
+from tailsitter.envs.viewers.output_files import INCOMPLETE
+from tailsitter.controllers.agent_format import save_normalizer, save_policy
+from tailsitter.controllers.sb3_policy import AGENT_FILES, META_FILE
 from tailsitter.envs import ENV_ALIASES, ENV_TASKS
 from tailsitter.scripts import cli, train_options
 from tailsitter.scripts.cli import HelpFormatter
@@ -72,18 +79,51 @@ class HyperparameterError(ValueError):
     """The algorithm refused its hyper-parameters (raised before any step is trained)."""
 
 
+def _build_model(config: TrainConfig, train_env, seed: int, verbose: int = 0, tensorboard=None):
+    """The SB3 algorithm of ``config`` on ``train_env``; :class:`HyperparameterError` if it refuses them."""
+    try:
+        return _algorithm(config.algo)("MlpPolicy", train_env, seed=seed, device="cpu", verbose=verbose,
+                                       tensorboard_log=None if tensorboard is None else str(tensorboard),
+                                       **_hyperparams(config))
+    except (TypeError, ValueError, AssertionError) as error:  # SB3 checks its arguments with asserts too
+        raise HyperparameterError(f"{config.algo.upper()} refused the hyper-parameters: {error}") from None
+
+
+def check_hyperparameters(config: TrainConfig, seed: int = 0) -> None:
+    """Build the algorithm once on the training env, writing nothing (no monitor files, no
+    folder): :class:`HyperparameterError` before any output exists when it refuses them."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    env = make_vec_env(config, seed, None)
+    try:
+        if config.norm_obs or config.norm_reward:
+            env = VecNormalize(env, norm_obs=config.norm_obs, norm_reward=config.norm_reward, clip_obs=config.clip_obs,
+                               gamma=config.hyperparams.get("gamma", 0.99))
+        _build_model(config, env, seed)
+    finally:
+        env.close()
+
+
 def save_agent(model, vecnorm, directory: Path, meta: dict[str, Any]) -> Path:
-    """Write ``model.zip``, ``vecnormalize.pkl`` (if any) and ``meta.json`` to ``directory``."""
-    directory.mkdir(parents=True, exist_ok=True)
-    model.save(directory / MODEL_FILE)
-    if vecnorm is not None:
-        vecnorm.save(str(directory / VECNORMALIZE_FILE))
-    (directory / META_FILE).write_text(json.dumps(meta, indent=2, default=str))
-    return directory
+    """Write the agent's data files (``policy.json``, ``policy.safetensors``, ``vecnormalize.json``
+    if normalised, ``meta.json``) as the folder ``directory``, replaced as a whole once complete."""
+    from tailsitter.envs.viewers.output_files import replace_directory
+
+    def fill(folder: Path) -> None:
+        save_policy(model.policy, meta["algo"], folder)
+        if vecnorm is not None:
+            save_normalizer(vecnorm, folder)
+        (folder / META_FILE).write_text(json.dumps(meta, indent=2, default=str))
+
+    return replace_directory(directory, fill)
 
 
 def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, progress: bool):
-    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    from tailsitter.envs.viewers.output_files import temporary_path
+
+    evaluations_tmp = temporary_path(out / "eval" / "evaluations.npz")
 
     class SaveBestAgent(BaseCallback):
         """On a new best evaluation: save the agent with its normalisation statistics."""
@@ -92,6 +132,24 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
             parent = self.parent
             save_agent(self.model, train_env if config.norm_obs or config.norm_reward else None, out / "best",
                        {**meta, "timesteps": int(self.num_timesteps), "best_mean_reward": float(parent.best_mean_reward)})
+            return True
+
+    class SaveCheckpoint(BaseCallback):
+        """Every ``checkpoint_freq`` steps: the agent, with its statistics, as ``checkpoints/<algo>_<steps>_steps/``."""
+
+        def _on_step(self) -> bool:
+            if self.n_calls % max(config.checkpoint_freq // n_envs, 1) == 0:
+                steps = int(self.num_timesteps)
+                save_agent(self.model, train_env if config.norm_obs or config.norm_reward else None,
+                           out / "checkpoints" / f"{config.algo}_{steps}_steps", {**meta, "timesteps": steps})
+            return True
+
+    class PublishEvaluations(BaseCallback):
+        """After each evaluation: ``eval/evaluations.npz``, written by EvalCallback under a temporary name, renamed."""
+
+        def _on_step(self) -> bool:
+            if evaluations_tmp.exists():
+                os.replace(evaluations_tmp, out / "eval" / "evaluations.npz")
             return True
 
     class TqdmBar(BaseCallback):
@@ -110,24 +168,19 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
         def _on_training_end(self) -> None:
             self.bar.close()
 
-    callbacks = [
-        EvalCallback(
-            eval_env,
-            callback_on_new_best=SaveBestAgent(),
-            n_eval_episodes=config.eval_episodes,
-            eval_freq=max(config.eval_freq // n_envs, 1),
-            log_path=str(out / "eval"),
-            best_model_save_path=None,
-            deterministic=True,
-            verbose=0,
-        ),
-        CheckpointCallback(
-            save_freq=max(config.checkpoint_freq // n_envs, 1),
-            save_path=str(out / "checkpoints"),
-            name_prefix=config.algo,
-            save_vecnormalize=config.norm_obs or config.norm_reward,
-        ),
-    ]
+    evaluation = EvalCallback(
+        eval_env,
+        callback_on_new_best=SaveBestAgent(),
+        callback_after_eval=PublishEvaluations(),
+        n_eval_episodes=config.eval_episodes,
+        eval_freq=max(config.eval_freq // n_envs, 1),
+        log_path=str(out / "eval"),
+        best_model_save_path=None,
+        deterministic=True,
+        verbose=0,
+    )
+    evaluation.log_path = str(evaluations_tmp)  # np.savez keeps a name ending in .npz
+    callbacks = [evaluation, SaveCheckpoint()]
     if progress:
         callbacks.append(TqdmBar())
     return callbacks
@@ -153,7 +206,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
             shutil.rmtree(out / sub)
     (out / "monitor").mkdir(parents=True, exist_ok=True)
 
-    train_env = make_vec_env(config, seed, out / "monitor")
+    train_env = make_vec_env(config, seed, out / "monitor", monitor_suffix=f".{INCOMPLETE}-{os.getpid()}")
     # evaluation: all episodes at once on the native env; one env otherwise (as before)
     native = config.vec_env == "native"
     eval_env = make_vec_env(config, seed + 10_000, None, n_envs=config.eval_episodes if native else 1,
@@ -194,17 +247,23 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
     probe.close()
 
     try:
-        model = _algorithm(config.algo)("MlpPolicy", train_env, seed=seed, device="cpu", verbose=verbose,
-                                        tensorboard_log=None if tensorboard is None else str(tensorboard),
-                                        **_hyperparams(config))
-    except (TypeError, ValueError, AssertionError) as error:  # SB3 checks its arguments with asserts too
+        model = _build_model(config, train_env, seed, verbose, tensorboard)
+    except HyperparameterError:
         train_env.close()
         eval_env.close()
-        raise HyperparameterError(f"{config.algo.upper()} refused the hyper-parameters: {error}") from None
+        raise
     callbacks = _make_callbacks(config, out, train_env if normalise else None, eval_env, meta, train_env.num_envs, progress)
+    title = f"{config.algo.upper()} on {config.env_id} ({meta['airframe']})"
     start = time.perf_counter()
-    model.learn(total_timesteps=config.total_timesteps, callback=callbacks,
-                tb_log_name=f"{ENV_TASKS[config.env_id]}_{config.algo}")
+    try:
+        model.learn(total_timesteps=config.total_timesteps, callback=callbacks,
+                    tb_log_name=f"{ENV_TASKS[config.env_id]}_{config.algo}")
+    except KeyboardInterrupt:  # SIGINT or SIGTERM: keep the agent as it is, the logs, the curve
+        wall = time.perf_counter() - start
+        save_agent(model, train_env if normalise else None, out / "interrupted",
+                   {**meta, "timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1), "interrupted": True})
+        _finish_logs(out, title, train_env, eval_env)
+        raise
     wall = time.perf_counter() - start
 
     record = {**meta, "timesteps": int(model.num_timesteps), "wall_time_s": round(wall, 1),
@@ -217,22 +276,32 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
     if best.is_file():  # add the wall time of the whole run to the best agent's record
         best_meta = json.loads(best.read_text())
         best.write_text(json.dumps({**best_meta, "run_wall_time_s": record["wall_time_s"]}, indent=2, default=str))
-    record["curve"] = str(plot_training_curve(out, f"{config.algo.upper()} on {config.env_id} ({meta['airframe']})"))
-    train_env.close()
-    eval_env.close()
+    record["curve"] = str(_finish_logs(out, title, train_env, eval_env))
     return record
 
 
+def _finish_logs(out: Path, title: str, train_env, eval_env) -> Path:
+    """Close the envs (their monitor files flushed), give the monitor files their final names and
+    plot the training curve; the curve's path."""
+    train_env.close()
+    eval_env.close()
+    marker = f".{INCOMPLETE}-{os.getpid()}"
+    for path in (out / "monitor").glob(f"*{marker}.monitor.csv"):
+        os.replace(path, path.with_name(path.name.replace(marker, "")))
+    return plot_training_curve(out, title)
+
+
 def export_agent(source: Path, destination: Path) -> Path:
-    """Copy a saved agent directory (model, statistics, meta) to ``destination``, replacing the
-    agent files there (a stale ``vecnormalize.pkl`` must not survive next to a new model)."""
-    destination.mkdir(parents=True, exist_ok=True)
-    for name in (MODEL_FILE, VECNORMALIZE_FILE, META_FILE):
-        (destination / name).unlink(missing_ok=True)
-    for name in (MODEL_FILE, VECNORMALIZE_FILE, META_FILE):
-        if (source / name).is_file():
-            shutil.copy2(source / name, destination / name)
-    return destination
+    """Copy a saved agent's files to ``destination``, replaced as one folder once complete (no
+    stale ``vecnormalize.json`` survives next to a new model)."""
+    from tailsitter.envs.viewers.output_files import replace_directory
+
+    def fill(folder: Path) -> None:
+        for name in AGENT_FILES:
+            if (source / name).is_file():
+                shutil.copy2(source / name, folder / name)
+
+    return replace_directory(destination, fill)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -290,6 +359,10 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
         parser.error(str(error))
     if args.tensorboard and train_options.tensorboard_problem():
         parser.error(train_options.tensorboard_problem())
+    if args.tensorboard:
+        problem = cli.output_dir_problem(args.tensorboard, True, "--tensorboard")
+        if problem:
+            parser.error(problem)
     short = ENV_TASKS[config.env_id]
     out = Path(args.out or os.path.join("runs", f"{short}_{config.algo}"))
     problems = [cli.output_dir_problem(out, args.overwrite, "--out")]
@@ -298,6 +371,10 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     for problem in problems:
         if problem:
             parser.error(problem)
+    try:
+        check_hyperparameters(config, args.seed)
+    except HyperparameterError as error:
+        parser.error(f"--hp: {error}")
     try:
         record = train(config, out, seed=args.seed, progress=not args.no_progress, verbose=args.verbose,
                        tensorboard=args.tensorboard, command=["tailsitter-train", *(sys.argv[1:] if argv is None else argv)])
@@ -309,7 +386,7 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
           f"agent in {out / 'final'}; curve {record['curve']}")
     if args.export:
         source = out / args.export_which
-        if not (source / MODEL_FILE).is_file():
+        if not (source / META_FILE).is_file():
             source = out / "final"
         dest = export_agent(source, Path(args.export))
         size = sum(f.stat().st_size for f in dest.iterdir()) / 1e6
@@ -319,12 +396,13 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: the exit status (0 trained, 2 bad arguments, 130 interrupted)."""
-    try:
-        run(argv)
-    except KeyboardInterrupt:
-        return cli.report_interrupted("training stopped; the checkpoints and the best agent so far are in the "
-                                      "run's --out folder")
+    """Console entry point: the exit status (0 trained, 2 bad arguments, 130 interrupted, 143 terminated)."""
+    with cli.stop_signals():
+        try:
+            run(argv)
+        except KeyboardInterrupt as error:
+            return cli.report_interrupted("training stopped; the agent as it was is in the run's interrupted/ "
+                                          "folder, the checkpoints and the best agent so far beside it", error)
     return 0
 
 

@@ -132,9 +132,10 @@ def make_native_vec_env(config: TrainConfig, n_envs: int, monitor_file: str | No
 
 
 def make_vec_env(config: TrainConfig, seed: int, monitor_dir: Path | None, n_envs: int | None = None,
-                 vec_env: str | None = None, training: bool = True):
+                 vec_env: str | None = None, training: bool = True, monitor_suffix: str = ""):
     """The (un-normalised) vectorised env of ``config`` (or ``n_envs`` / ``vec_env`` instead of the
-    config's), sub-env ``i`` seeded ``seed + i``; monitor files in ``monitor_dir`` (``None``: none).
+    config's), sub-env ``i`` seeded ``seed + i``; monitor files in ``monitor_dir`` (``None``: none),
+    named ``vector<suffix>.monitor.csv`` / ``worker<i><suffix>.monitor.csv``.
     ``training``: the training env (``train_env_kwargs`` and ``randomization`` applied); otherwise
     the agent's own env (evaluation)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
@@ -142,10 +143,10 @@ def make_vec_env(config: TrainConfig, seed: int, monitor_dir: Path | None, n_env
     n = n_envs or config.n_envs
     kind = vec_env or config.vec_env
     if kind == "native":
-        venv = make_native_vec_env(config, n, str(monitor_dir / "vector") if monitor_dir is not None else None,
+        venv = make_native_vec_env(config, n, str(monitor_dir / f"vector{monitor_suffix}") if monitor_dir is not None else None,
                                    training=training)
     else:
-        factories = [_EnvFactory(config, str(monitor_dir / f"worker{i}") if monitor_dir is not None else None,
+        factories = [_EnvFactory(config, str(monitor_dir / f"worker{i}{monitor_suffix}") if monitor_dir is not None else None,
                                  training) for i in range(n)]
         venv = (SubprocVecEnv(factories, start_method="forkserver") if kind == "subproc" and n > 1
                 else DummyVecEnv(factories))

@@ -33,10 +33,18 @@ def test_short_run_writes_agent_curve_and_checkpoints(hover_run):
     out, record = hover_run
     assert record["timesteps"] >= 2048
     for sub in ("final", "best", "exported"):
-        for name in ("model.zip", "vecnormalize.pkl", "meta.json"):
-            assert (out / sub / name).is_file(), f"{sub}/{name} missing"
-    assert list((out / "checkpoints").glob("*.zip")), "no checkpoint"
+        names = sorted(p.name for p in (out / sub).iterdir())
+        # data files only: nothing that is unpickled (runs code) when loaded
+        assert names == ["meta.json", "policy.json", "policy.safetensors", "vecnormalize.json"], (sub, names)
+    checkpoints = sorted((out / "checkpoints").iterdir(), key=lambda p: int(p.name.split("_")[1]))
+    # an agent folder every 1024 steps (16 steps of 64 workers)
+    assert [p.name for p in checkpoints] == [f"ppo_{1024 * k}_steps" for k in range(1, 9)], checkpoints
+    load_sb3_policy(checkpoints[0], gym.make("TailSitter/Hover-v0"))
     assert (out / "eval" / "evaluations.npz").is_file()
+    # every output has its final name: no temporary file or folder is left
+    leftovers = [p for p in out.rglob("*") if "incomplete" in p.name or "replaced" in p.name]
+    assert not leftovers, leftovers
+    assert sorted(p.name for p in (out / "monitor").iterdir()) == sorted(f"worker{i}.monitor.csv" for i in range(64))
     curve = out / "training_curve.png"
     assert curve.is_file() and curve.stat().st_size > 10_000
     meta = json.loads((out / "final" / "meta.json").read_text())
@@ -195,7 +203,7 @@ def test_native_run_records_its_vectorisation(native_run):
     assert record["config"]["hyperparams"]["n_steps"] == 256 and record["timesteps"] == 2048
     assert 0 < record["env_step_time_s"] < record["wall_time_s"]
     assert (out / "monitor" / "vector.monitor.csv").is_file()
-    assert (out / "eval" / "evaluations.npz").is_file() and (out / "best" / "model.zip").is_file()
+    assert (out / "eval" / "evaluations.npz").is_file() and (out / "best" / "policy.safetensors").is_file()
     assert np.load(out / "eval" / "evaluations.npz")["results"].shape == (2, 2)  # 2 evaluations x 2 episodes
 
 
@@ -213,8 +221,10 @@ def test_native_agent_flies_a_single_env_as_it_flew_the_vector_env(native_run):
     pipeline = train_script.make_training_env(get_config("hover", "ppo"))
     assert policy.model.observation_space == pipeline.observation_space
     assert policy.model.action_space == pipeline.action_space
-    vector = VecNormalize.load(str(agent / "vecnormalize.pkl"), make_native_vec_env(get_config("hover", "ppo"), 1))
-    vector.training = vector.norm_reward = False
+    stats = json.loads((agent / "vecnormalize.json").read_text())
+    vector = VecNormalize(make_native_vec_env(get_config("hover", "ppo"), 1), training=False, norm_reward=False,
+                          clip_obs=stats["clip_obs"], epsilon=stats["epsilon"])
+    vector.obs_rms.mean, vector.obs_rms.var = np.array(stats["obs_mean"]), np.array(stats["obs_var"])
     vector.seed(21)
     obs_vector = vector.reset()
     obs_single, _ = single.reset(seed=21)

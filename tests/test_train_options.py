@@ -56,9 +56,10 @@ def test_hyperparameters_reach_the_model_and_kwargs_the_training_env(steered_run
     out, meta = steered_run
     env = gym.make("TailSitter/Hover-v0", **meta["env_kwargs"])
     policy = load_sb3_policy(out / "final", env)
-    assert policy.model.learning_rate == 1e-4 and policy.model.n_steps == 64
+    hp = json.loads((out / "final" / "meta.json").read_text())["config"]["hyperparams"]
+    assert hp["learning_rate"] == 1e-4 and hp["n_steps"] == 64  # what the algorithm was built with
     assert policy.model.observation_space.shape == (env.observation_space.shape[0] - 3,)
-    assert policy.model.policy.mlp_extractor.policy_net[0].out_features == 16
+    assert policy.model.mlp_extractor.policy_net[0].out_features == 16
     # duration=1 s: 50 steps per episode of the training env (8 x 256 steps: every worker ended some)
     lines = (out / "monitor" / "vector.monitor.csv").read_text().splitlines()[2:]
     lengths = [int(line.split(",")[1]) for line in lines]
