@@ -9,21 +9,27 @@ Example::
 
 Each baseline flies the tasks and airframes it declares (one printed line per (task, policy)
 skipped), each agent the task it was trained on, the random floor every task. The K episodes of
-one (task, policy, condition) fly together as one vector env of K aircraft: aircraft ``k`` is reset
-with ``seed = base_seed + k`` and flies exactly as a single env with that seed, so every policy meets
-the same initial states, gusts and noise samples (``benchmarking/episodes.py``). Policies are built
+one (task, policy, condition) fly together as one vector env of K aircraft (up to 100; more fly as
+batches of 100 consecutive seeds, one after the other, so a large run keeps finished batches when
+stopped): aircraft ``k`` is reset with ``seed = base_seed + k`` and flies exactly as a single env
+with that seed, so every policy meets the same initial states, gusts and noise samples
+(``benchmarking/episodes.py``). Policies are built
 on the NOMINAL env and fly the perturbed one of a sweep: a mass or aerodynamic sweep is a real
 mismatch. ``--backend local`` flies the groups one after the other on this machine; ``--backend ray``
 makes each group a Ray task (``--ray-address`` of a cluster whose workers have tailsitter installed;
-without it, a local Ray is started and stopped); the same seeds give the same tables on both.
+without it, a local Ray of this run only is started and stopped: every server on 127.0.0.1, token
+authentication on); the same seeds give the same tables on both.
 Statistics: Wilson 95 % intervals for rates (scipy), Student-t 95 % intervals for means over the
 episodes where a metric is defined, clipped at 0 where it cannot be negative; a metric defined in no
 episode is missing ("–", no bar), never zero. Units: SI, except on the ``pvtol`` airframe (Hauser's
 normalised PVTOL), whose rows are labelled normalised (``units`` column, "norm." in the headers).
 Outputs in ``--out``: ``benchmark.md``, ``summary.csv``, ``episodes.csv`` (a row appended as each
-episode ends, so an interrupted run keeps every episode it flew), ``<task>_metrics.png`` and, with
-``--sweep``, ``sweep_<task>_<sweep>.png``. Exit status: 0 done, 2 bad arguments, 130 interrupted
-(the outputs then cover the episodes flown).
+episode ends, to ``episodes.incomplete-<pid>.csv`` until the run ends, so a killed run keeps every
+episode it flew and no file reads as complete), ``<task>_metrics.png`` and, with ``--sweep``,
+``sweep_<task>_<sweep>.png``, each written under a temporary name and renamed when complete.
+Agents saved as SB3 pickles load only with ``--trust-agent-code`` (unpickling runs their code).
+Exit status: 0 done, 2 bad arguments, 130 interrupted (SIGINT), 143 terminated (SIGTERM); both
+write the tables and plots of the episodes flown.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ from typing import Any
 
 import tailsitter  # noqa: F401  (registers the env ids)
 from tailsitter.envs import ENV_TASKS, resolve_env_id
+from tailsitter.envs.viewers.output_files import write_text_atomically
 from tailsitter.scripts import cli
 from tailsitter.scripts.benchmarking import backends
 from tailsitter.scripts.benchmarking.conditions import SWEEPS
@@ -61,15 +68,18 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``tailsitter-benchmark`` argument parser (every option with its meaning and default)."""
     p = argparse.ArgumentParser(prog="tailsitter-benchmark", description=__doc__.split("\n")[0],
                                 formatter_class=cli.HelpFormatter,
-                                epilog="Exit status: 0 done, 2 bad arguments, 130 interrupted (Ctrl-C: the outputs "
-                                       "cover every episode flown).")
+                                epilog="Exit status: 0 done, 2 bad arguments, 130 interrupted (Ctrl-C), 143 terminated "
+                                       "(SIGTERM); after either, the outputs cover every episode flown.")
     p.add_argument("--tasks", nargs="+", type=_task_name, default=["hover", "transition"],
                    help="tasks to fly (names, env ids or aliases: " + ", ".join(TASK_IDS) + ")")
     p.add_argument("--baselines", nargs="*", default=list(BASELINES), choices=BASELINES,
                    help="baseline controllers (registry names; each flies the tasks and airframes it fits)")
     p.add_argument("--agents", nargs="*", default=None,
-                   help="saved agents: folders, model.zip files or shipped names (default: every shipped agent, "
-                        "tailsitter/models/*); each flies the task it was trained on")
+                   help="shipped agents by name, or saved agents by path (./my_agent, runs/hover/final) (default: every "
+                        "shipped agent, tailsitter/models/*); each flies the task it was trained on")
+    p.add_argument("--trust-agent-code", action="store_true",
+                   help="also load agents saved as stable-baselines3 pickles (model.zip, vecnormalize.pkl): unpickling "
+                        "RUNS ANY CODE they carry, so only for files you trust (default: refused)")
     p.add_argument("--episodes", "-K", type=cli.positive_int, default=20,
                    help="episodes per task and policy (flown together: K aircraft in one vector env)")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="episode k is reset with seed + k")
@@ -81,16 +91,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="local: this machine, one (task, policy, sweep point) after the other; ray: each of those "
                         "a Ray task")
     p.add_argument("--ray-address", metavar="ADDRESS",
-                   help="the Ray cluster to join (e.g. ray://head:10001 or auto; --backend ray only; default: start "
-                        "a local Ray for this run)")
+                   help="the Ray cluster to join (e.g. ray://head:10001 or auto; --backend ray only; use token "
+                        "authentication and a private network, README 'Ray'); default: start a local Ray for this run, "
+                        "its servers on 127.0.0.1 with token authentication")
+    p.add_argument("--ray-allow-no-auth", action="store_true",
+                   help="start the local Ray even with RAY_AUTH_MODE=disabled (its servers then take any request "
+                        "that reaches them; default: refused)")
     p.add_argument("--out", default="results/benchmark", help="output folder")
     p.add_argument("--overwrite", action="store_true", help="replace the results in a non-empty --out folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
 
-def _check_agents(parser: argparse.ArgumentParser, agents: list[str], explicit: bool) -> list[str]:
-    """Load every agent's files before anything flies (a broken agent is a usage error)."""
+def _check_agents(parser: argparse.ArgumentParser, agents: list[str], explicit: bool,
+                  trust_code: bool = False) -> list[str]:
+    """Load every agent's files before anything flies (a broken or untrusted pickled agent is a usage error)."""
     from tailsitter.controllers.sb3_policy import AgentLoadError, agent_directory, load_agent_files
 
     try:
@@ -103,7 +118,7 @@ def _check_agents(parser: argparse.ArgumentParser, agents: list[str], explicit: 
     for agent in agents:
         try:
             directory = agent_directory(agent).resolve()
-            load_agent_files(agent)
+            load_agent_files(agent, trust_code=trust_code)
         except AgentLoadError as error:
             parser.error(f"--agents: {error}")
         if directory in seen:
@@ -121,12 +136,15 @@ def _checked_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> tu
         parser.error(f"--gust-direction must be a finite non-zero vector, got {tuple(args.gust_direction)}")
     if args.ray_address is not None and args.backend != "ray":
         parser.error("--ray-address needs --backend ray")
+    if args.backend != "ray" and args.ray_allow_no_auth:
+        parser.error("--ray-allow-no-auth needs --backend ray")
     if args.backend == "ray":
-        problem = backends.ray_problem(args.ray_address)
+        problem = backends.ray_problem(args.ray_address, args.ray_allow_no_auth)
         if problem:
             parser.error(problem)
     explicit = args.agents is not None
-    agents = _check_agents(parser, list(args.agents) if explicit else list(shipped_agents()), explicit)
+    agents = _check_agents(parser, list(args.agents) if explicit else list(shipped_agents()), explicit,
+                           args.trust_agent_code)
     try:
         agent_labels(agents)
     except ValueError as error:
@@ -138,29 +156,38 @@ def _checked_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> tu
 
 
 def run(argv: list[str] | None = None) -> dict[str, Any]:
-    """``tailsitter-benchmark`` as a Python call: returns rows, records, notes, plots, out and
-    ``interrupted`` (True after a Ctrl-C: the outputs then cover the episodes flown).
+    """``tailsitter-benchmark`` as a Python call: returns rows, records, notes, plots, out,
+    ``interrupted`` (True after SIGINT or SIGTERM: the outputs then cover the episodes flown) and
+    ``status`` (0, or 130/143 after SIGINT/SIGTERM).
 
-    Bad arguments (unknown task, bad numbers, a broken agent, an unwritable or non-empty
-    ``--out``, Ray missing or not answering at ``--ray-address``) exit through argparse (status 2)
-    before anything flies.
+    Bad arguments (unknown task, bad numbers, a broken or untrusted agent, an unwritable or
+    non-empty ``--out``, Ray missing or not answering at ``--ray-address``) exit through argparse
+    (status 2) before anything flies or is written. While it runs, SIGTERM is handled as SIGINT.
     """
+    with cli.stop_signals() as stop:
+        return _run(argv, stop)
+
+
+def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
     from tqdm import tqdm
 
     parser = build_parser()
     args, agents = _checked_args(parser, argv)
     tasks = list(dict.fromkeys(args.tasks))
     groups, skipped = backends.plan_groups(tasks, args.baselines, agents, args.episodes, args.seed, args.sweep,
-                                           args.sweep_episodes, tuple(args.gust_direction))
+                                           args.sweep_episodes, tuple(args.gust_direction),
+                                           trust_code=args.trust_agent_code)
     for line in skipped:
         print("skip:", line)
     started = False
     if args.backend == "ray":
         try:
-            started = backends.start_ray(args.ray_address)
+            started = backends.start_ray(args.ray_address, args.ray_allow_no_auth)
         except (ConnectionError, RuntimeError, ValueError) as error:
             parser.error(f"--backend ray: Ray did not start or join {args.ray_address or 'a local Ray'} ({error})")
+        stop.install()  # ray.init installs its own SIGTERM handler
     out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     for pattern in OUTPUT_PATTERNS:  # --overwrite: no stale plot of an earlier run stays behind
         for old in out.glob(pattern):
             old.unlink()
@@ -180,13 +207,14 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
 
     fly = backends.run_ray if args.backend == "ray" else backends.run_local
     start = time.perf_counter()
-    interrupted = False
+    interrupted: BaseException | None = None
     try:
         for result in fly(groups, on_record=keep):
             notes += result.notes
-    except KeyboardInterrupt:
-        interrupted = True
-        notes.append(f"interrupted after {len(records)} episodes (Ctrl-C); the tables cover those only")
+    except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (cli.Terminated)
+        interrupted = error
+        what = "SIGTERM" if isinstance(error, cli.Terminated) else "Ctrl-C"
+        notes.append(f"interrupted after {len(records)} episodes ({what}); the tables cover those only")
     finally:
         bar.close()
         log.close()
@@ -195,7 +223,7 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     rows = summarise(records)
     write_csv(out / "summary.csv", rows,
               fields=None if rows else ("task", "policy", "airframe", "units", "sweep", "value", "episodes"))
-    (out / "benchmark.md").write_text(markdown_table(rows, notes, args.episodes, args.seed))
+    write_text_atomically(out / "benchmark.md", markdown_table(rows, notes, args.episodes, args.seed))
     plots = [plot_task(out / f"{task}_metrics.png", task, rows) for task in dict.fromkeys(r["task"] for r in rows)]
     plots += [plot_sweep(out / f"sweep_{task}_{sweep}.png", task, sweep, rows)
               for task, sweep in dict.fromkeys((r["task"], r["sweep"]) for r in rows if r["sweep"] != "nominal")]
@@ -204,18 +232,19 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
     print(f"benchmark ({args.backend}): {len(records)} episodes in {time.perf_counter() - start:.1f} s -> "
           f"{out / 'benchmark.md'}, {out / 'summary.csv'}, {out / 'episodes.csv'}, {len(plots)} plots")
     return {"rows": rows, "records": records, "notes": notes, "plots": [str(p) for p in plots], "out": str(out),
-            "interrupted": interrupted}
+            "interrupted": interrupted is not None,
+            "status": 0 if interrupted is None else cli.interrupt_status(interrupted), "stop": interrupted}
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: the exit status (0 done, 2 bad arguments, 130 interrupted)."""
+    """Console entry point: the exit status (0 done, 2 bad arguments, 130 interrupted, 143 terminated)."""
     try:
         result = run(argv)
-    except KeyboardInterrupt:  # while loading agents or writing the outputs
-        return cli.report_interrupted("stopped before the results were written")
+    except KeyboardInterrupt as error:  # while loading agents or writing the outputs
+        return cli.report_interrupted("stopped before the results were written", error)
     if result["interrupted"]:
         return cli.report_interrupted(f"kept {len(result['records'])} episodes in {Path(result['out']) / 'episodes.csv'}"
-                                      f"; tables and plots of those in {result['out']}")
+                                      f"; tables and plots of those in {result['out']}", result["stop"])
     return 0
 
 

@@ -416,13 +416,18 @@ def test_interrupted_benchmark_keeps_every_episode_and_exits_130(tmp_path, monke
 
 
 def test_episode_rows_are_on_disk_as_soon_as_each_episode_ends(tmp_path, monkeypatch):
+    """Under the temporary name episodes.incomplete-<pid>.csv while the run lasts (a killed run
+    leaves no episodes.csv that reads as complete), renamed episodes.csv when it ends."""
     rows_on_disk = []
 
     def count(record):
-        with (tmp_path / "results" / "episodes.csv").open() as f:
+        assert not (tmp_path / "results" / "episodes.csv").exists()
+        (writing,) = (tmp_path / "results").glob("episodes.incomplete-*.csv")
+        with writing.open() as f:
             rows_on_disk.append(len(list(csv.DictReader(f))))
 
     _fly_group_calling(monkeypatch, count)
     assert bench.main(["--tasks", "hover", "--baselines", "--agents", "--episodes", "3", "--out",
                        str(tmp_path / "results"), "--no-progress"]) == 0
     assert rows_on_disk == [0, 1, 2]
+    assert sorted(p.name for p in (tmp_path / "results").glob("episodes*")) == ["episodes.csv"]

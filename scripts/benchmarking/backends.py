@@ -1,16 +1,30 @@
 """Where the benchmark flies: ``local`` (one group after the other here) or ``ray`` (a Ray task per group).
 
-A group is K episodes of one (task, policy, sweep point), flown as a batch of K aircraft. Both
-backends run the same :func:`~tailsitter.scripts.benchmarking.episodes.fly_group` on the same
-groups and return the records in the groups' order (episodes by seed), so the same seeds give the
-same tables on either (to the last digit; the wall-clock compute times aside).
+A group is up to :data:`CHUNK_AIRCRAFT` episodes of one (task, policy, sweep point), flown as a
+batch of aircraft; more episodes than that are split into groups of consecutive seeds flown one
+after the other (:func:`plan_groups`), so a large benchmark finishes episodes progressively and an
+interrupt keeps every group that ended. Both backends run the same
+:func:`~tailsitter.scripts.benchmarking.episodes.fly_group` on the same groups and return the
+records in the groups' order (episodes by seed), so the same seeds give the same tables on either
+(to the last digit; the wall-clock compute times aside).
+
+A local Ray (no ``--ray-address``) is started for the run only (``ray.init(address="local")``,
+never a cluster that happens to run here) with every server on the loopback address (Ray's own
+single-machine switch, ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``, which makes Ray use 127.0.0.1 as
+the node's address) and with token authentication on (``RAY_AUTH_MODE=token``) under a fresh
+token of this run (``RAY_AUTH_TOKEN``, in the environment of this process and the ones Ray starts,
+never written to disk); it refuses ``RAY_AUTH_MODE=disabled`` unless ``allow_no_auth``.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import logging
+import os
+import secrets
 import socket
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from tailsitter.scripts.benchmarking.conditions import Condition, sweep_conditions
@@ -18,24 +32,45 @@ from tailsitter.scripts.benchmarking.episodes import Group, GroupResult, fly_gro
 from tailsitter.scripts.benchmarking.policies import BASELINES, TASK_IDS, select_policies
 
 BACKENDS = ("local", "ray")
+CHUNK_AIRCRAFT = 100
+"""The most aircraft flown as one batch: K episodes of a (task, policy, condition) beyond it are
+flown as batches of consecutive seeds one after the other (aircraft ``i`` of a batch starting at
+seed ``s`` is reset with ``s + i``, as in one batch of K). Every benchmark of up to 100 episodes
+per row is one batch per row, as before chunking; 100 aircraft of the slowest row (Casau on
+Recovery) take ~10 s here, so an interrupt loses at most that much work per running batch."""
+
+
+def chunked(group: Group, size: int = CHUNK_AIRCRAFT) -> list[Group]:
+    """``group`` as groups of at most ``size`` aircraft of consecutive seeds (the same ``index``)."""
+    if size < 1:
+        raise ValueError(f"chunk size must be >= 1, got {size}")
+    return [replace(group, episodes=min(size, group.episodes - start), seed=group.seed + start)
+            for start in range(0, group.episodes, size)]
 
 
 def plan_groups(tasks, baselines=BASELINES, agents=(), episodes: int = 20, seed: int = 0, sweeps=(),
-                sweep_episodes: int | None = None, gust_direction=(0.0, 1.0)) -> tuple[list[Group], list[str]]:
+                sweep_episodes: int | None = None, gust_direction=(0.0, 1.0), chunk: int = CHUNK_AIRCRAFT,
+                trust_code: bool = False) -> tuple[list[Group], list[str]]:
     """(every group to fly, one line per (task, policy) skipped): each task x fitting policy x
-    condition (nominal, then the sweeps' points), in the order the tables list them."""
+    condition (nominal, then the sweeps' points), in the order the tables list them, split into
+    groups of at most ``chunk`` aircraft (:func:`chunked`). ``trust_code``: agents saved as
+    pickles may be loaded (their code runs)."""
     groups: list[Group] = []
     skipped: list[str] = []
+    rows = 0  # a table row's index, shared by its chunks
     conditions = [(Condition(), episodes)] + [
         (c, sweep_episodes or episodes) for s in sweeps for c in sweep_conditions(s, gust_direction)]
     for task in tasks:
         if task not in TASK_IDS:
             raise ValueError(f"unknown task {task!r}; expected some of {sorted(TASK_IDS)}")
         specs, lines = select_policies(task, baselines, agents)
+        if trust_code:
+            specs = [replace(spec, trust_code=True) for spec in specs]
         skipped += lines
         for condition, k in conditions:
             for spec in specs:
-                groups.append(Group(len(groups), task, spec, condition, k, seed))
+                groups += chunked(Group(rows, task, spec, condition, k, seed), chunk)
+                rows += 1
     return groups, skipped
 
 
@@ -50,13 +85,15 @@ def _fly_group_in_worker(group: Group) -> GroupResult:
     return fly_group(group)
 
 
-def ray_problem(address: str | None) -> str | None:
-    """Why ``--backend ray`` cannot work here (Ray not installed; nothing listening at the host and
-    port of ``address``, checked in 5 s, since Ray itself waits minutes), or None."""
-    try:
-        import ray  # noqa: F401
-    except ImportError:
+def ray_problem(address: str | None, allow_no_auth: bool = False) -> str | None:
+    """Why ``--backend ray`` cannot work here (Ray not installed; ``RAY_AUTH_MODE=disabled`` for a
+    local Ray without ``allow_no_auth``; nothing listening at the host and port of ``address``,
+    checked in 5 s, since Ray itself waits minutes), or None. Ray is not imported here."""
+    if importlib.util.find_spec("ray") is None:
         return "--backend ray needs Ray: pip install 'tailsitter[ray]'"
+    if address is None and os.environ.get("RAY_AUTH_MODE", "").lower() == "disabled" and not allow_no_auth:
+        return ("--backend ray: RAY_AUTH_MODE=disabled would start a local Ray whose servers take requests from "
+                "anyone who reaches them; unset it (token authentication), or pass --ray-allow-no-auth")
     if address is None or address == "auto":
         return None
     hostport = address.split("://", 1)[-1].rstrip("/")
@@ -72,25 +109,78 @@ def ray_problem(address: str | None) -> str | None:
     return None
 
 
-def start_ray(address: str | None) -> bool:
-    """Join the Ray cluster at ``address`` or, without one, start a local Ray on this machine (a
-    single node, no dashboard; Ray joins instead the cluster that ``RAY_ADDRESS`` or a running
-    ``ray start`` names); True if this call started or joined it (:func:`stop_ray` then ends or
-    leaves it)."""
-    import ray
+LOCAL_RAY_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "token"}
+"""The environment of a local Ray: its single-machine mode (the node's address is 127.0.0.1, so
+every server binds to loopback) and token authentication."""
 
-    if ray.is_initialized():
-        return False
-    ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+_saved_env: dict[str, str | None] = {}
+
+
+def start_ray(address: str | None, allow_no_auth: bool = False) -> bool:
+    """Join the Ray cluster at ``address`` or, without one, start a local Ray for this run (a
+    single node on the loopback address, token authentication on with a fresh token, no
+    dashboard: see the module docstring); True if this call started or joined it (:func:`stop_ray`
+    then ends or leaves it). Raises ``RuntimeError`` when the local Ray would run without token
+    authentication and ``allow_no_auth`` is False."""
+    if importlib.util.find_spec("ray") is not None:
+        import ray
+
+        if ray.is_initialized():
+            return False
+    if address is None:
+        keys = list(LOCAL_RAY_ENV) + ["RAY_AUTH_TOKEN"]
+        _saved_env.update({k: os.environ.get(k) for k in keys})
+        no_auth = os.environ.get("RAY_AUTH_MODE", "").lower() == "disabled" and allow_no_auth
+        os.environ.update({k: v for k, v in LOCAL_RAY_ENV.items() if not (no_auth and k == "RAY_AUTH_MODE")})
+        if not no_auth and not os.environ.get("RAY_AUTH_TOKEN_PATH"):
+            os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
+    import ray
+    from ray._private import ray_constants
+
+    single_machine = ray_constants.ENABLE_RAY_CLUSTER
+    try:
+        if address is None:
+            ray_constants.ENABLE_RAY_CLUSTER = False  # read when Ray picks the node's address (ray imported earlier)
+        ray.init(address=address or "local", include_dashboard=False, log_to_driver=False,
+                 logging_level=logging.WARNING)
+    except BaseException:
+        _restore_env()
+        raise
+    finally:
+        ray_constants.ENABLE_RAY_CLUSTER = single_machine
+    if address is None and not allow_no_auth and not token_authentication():
+        ray.shutdown()
+        _restore_env()
+        raise RuntimeError("the local Ray runs without token authentication (this Ray has none, or it was "
+                           "disabled); pass --ray-allow-no-auth to fly on it anyway")
     return True
 
 
+def token_authentication() -> bool:
+    """Whether the Ray this process is connected to checks its token (Ray's ``AuthenticationMode.TOKEN``)."""
+    try:
+        from ray._raylet import AuthenticationMode, get_authentication_mode
+    except ImportError:  # a Ray without token authentication
+        return False
+    return get_authentication_mode() == AuthenticationMode.TOKEN
+
+
+def _restore_env() -> None:
+    for key, value in _saved_env.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+    _saved_env.clear()
+
+
 def stop_ray(started: bool) -> None:
-    """End what :func:`start_ray` started."""
+    """End what :func:`start_ray` started (a local Ray's processes stop; a joined cluster is left)."""
     if started:
         import ray
 
         ray.shutdown()
+        _restore_env()
 
 
 def run_ray(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | None = None) -> list[GroupResult]:
@@ -102,15 +192,15 @@ def run_ray(groups: list[Group], on_record: Callable[[dict[str, Any]], None] | N
     import ray
 
     remote = ray.remote(num_cpus=1, max_retries=0)(_fly_group_in_worker)
-    pending = {remote.remote(group): group for group in groups}
+    pending = {remote.remote(group): position for position, group in enumerate(groups)}
     results: dict[int, GroupResult] = {}
     try:
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
             for ref in done:
-                group = pending.pop(ref)
+                position = pending.pop(ref)
                 result = ray.get(ref)
-                results[group.index] = result
+                results[position] = result
                 for record in result.records:
                     if on_record is not None:
                         on_record(record)

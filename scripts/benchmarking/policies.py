@@ -35,12 +35,14 @@ class PolicySpec:
         name: a registry name (``casau``, ``random``...) or a saved agent (folder, model.zip, name).
         env_kwargs: what it needs of the env (airframe, control period [s]...).
         airframe: the name of the airframe it flies.
+        trust_code: an agent saved as pickles may be loaded (``--trust-agent-code``: its code runs).
     """
 
     label: str
     name: str
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     airframe: str = ""
+    trust_code: bool = False
 
 
 def _describe(req: EnvRequirements) -> str:
@@ -101,19 +103,19 @@ def select_policies(task: str, baselines=BASELINES, agents=()) -> tuple[list[Pol
     return specs, skipped
 
 
-_PROTOTYPES: dict[tuple[str, str, str], Policy] = {}
+_PROTOTYPES: dict[tuple[str, str, str, bool], Policy] = {}
 
 
-def prototype(task: str, name: str, env_kwargs: dict[str, Any]) -> Policy:
+def prototype(task: str, name: str, env_kwargs: dict[str, Any], trust_code: bool = False) -> Policy:
     """The policy ``name`` built on the NOMINAL env of ``task`` (task defaults plus what the policy
     needs, ``env_kwargs``), once per process; batches fly copies of it, never it."""
     import gymnasium as gym
 
-    key = (task, name, repr(sorted(env_kwargs.items())))
+    key = (task, name, repr(sorted(env_kwargs.items())), trust_code)
     if key not in _PROTOTYPES:
         env = gym.make(TASK_IDS[task], **env_kwargs)
         try:
-            _PROTOTYPES[key] = make_policy(name, env)
+            _PROTOTYPES[key] = make_policy(name, env, trust_code=trust_code) if trust_code else make_policy(name, env)
         finally:
             env.close()
     return _PROTOTYPES[key]
@@ -130,7 +132,7 @@ def policy_batch(task: str, spec: PolicySpec, venv, seed: int) -> PolicyBatch:
     if spec.name == RANDOM:
         space = venv.unwrapped.single.action_space
         return PolicyBatch([RandomPolicy(copy.deepcopy(space), seed=seed + i) for i in range(n)])
-    proto = prototype(task, spec.name, spec.env_kwargs)
+    proto = prototype(task, spec.name, spec.env_kwargs, spec.trust_code)
     if hasattr(proto, "predict_batch"):  # an SB3 agent: stateless, one network call for the batch
         return PolicyBatch([proto] * n)
     return PolicyBatch([copy.deepcopy(proto) for _ in range(n)])

@@ -118,20 +118,33 @@ def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int)
 
 
 def write_csv(path: Path, rows: list[dict], fields=None) -> None:
-    """``rows`` as CSV (columns: ``fields``, or every key in order of appearance)."""
+    """``rows`` as CSV (columns: ``fields``, or every key in order of appearance), written under a
+    temporary name and renamed when complete."""
+    from tailsitter.envs.viewers.output_files import write_atomically
+
     keys = list(fields) if fields is not None else list(dict.fromkeys(k for r in rows for k in r))
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=keys)
-        writer.writeheader()
-        writer.writerows(rows)
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=keys)
+            writer.writeheader()
+            writer.writerows(rows)
+
+    write_atomically(path, write)
 
 
 class EpisodeLog:
-    """``episodes.csv``, one row appended and flushed to disk as each episode ends."""
+    """``episodes.csv``, one row appended and flushed to disk as each episode ends, under its
+    temporary name (:attr:`writing`, ``episodes.incomplete-<pid>.csv``) until :meth:`close` gives it
+    its final name; a killed run leaves the rows flown under the temporary name."""
 
     def __init__(self, path: Path):
+        from tailsitter.envs.viewers.output_files import OutputFile
+
         self.path = Path(path)
-        self._file = self.path.open("w", newline="")
+        self._output = OutputFile(self.path)
+        self.writing = self._output.temporary
+        self._file = self.writing.open("w", newline="")
         self._writer = csv.DictWriter(self._file, fieldnames=EPISODE_FIELDS)
         self._writer.writeheader()
         self._file.flush()
@@ -143,4 +156,6 @@ class EpisodeLog:
         self.rows += 1
 
     def close(self) -> None:
-        self._file.close()
+        if not self._file.closed:
+            self._file.close()
+            self._output.commit()
