@@ -27,8 +27,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tailsitter-demo", description=__doc__.split("\n\n")[0],
                                 formatter_class=cli.HelpFormatter,
                                 epilog="Writes <out>/transition.rrd and <out>/transition.mp4 (existing ones only with "
-                                       "--overwrite). Exit status: 0 flown, 1 the flight diverged, 2 bad arguments, "
-                                       "130 interrupted.")
+                                       "--overwrite; under temporary names until complete; after Ctrl-C or SIGTERM "
+                                       "finalised as transition.partial.rrd/.mp4). Exit status: 0 flown, 1 the flight "
+                                       "diverged, 2 bad arguments, 130 interrupted, 143 terminated (SIGTERM).")
     p.add_argument("--out", default="out/demo", help="output folder")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="env seed")
     p.add_argument("--no-video", action="store_true", help="write the Rerun recording only")
@@ -47,10 +48,15 @@ def main(argv: list[str] | None = None) -> int:
         problem = path is not None and cli.output_file_problem(path, args.overwrite, option)
         if problem:
             parser.error(problem)
-    try:
-        return _fly_demo(args, rrd, mp4)
-    except KeyboardInterrupt:
-        return cli.report_interrupted(f"the demo flight stopped; the recording so far is in {rrd}")
+    with cli.stop_signals():
+        try:
+            return _fly_demo(args, rrd, mp4)
+        except KeyboardInterrupt as error:
+            from tailsitter.envs.viewers.output_files import partial_path
+
+            kept = [str(partial_path(p)) for p in (rrd, mp4) if partial_path(p).exists()]
+            return cli.report_interrupted("the demo flight stopped; what was recorded is in "
+                                          + (", ".join(kept) or "no file"), error)
 
 
 def _fly_demo(args, rrd: Path, mp4: Path) -> int:
@@ -58,7 +64,7 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
     import gymnasium as gym
 
     from tailsitter.controllers.registry import make_policy, policy_env_kwargs
-    from tailsitter.envs.viewers.recording import RerunRecorder, has_modes
+    from tailsitter.envs.viewers.recording import RerunRecorder, has_modes, mark_interrupted
     from tailsitter.envs.viewers.video import VideoRecorder
     from tailsitter.scripts.record import fly
 
@@ -79,8 +85,11 @@ def _fly_demo(args, rrd: Path, mp4: Path) -> int:
         env = VideoRecorder(env, mp4, **mode)
     try:
         (summary,) = fly(env, policy, episodes=1, seed=args.seed, progress=not args.no_progress)
-    finally:
+    except BaseException:  # interrupted (or failed): the recording and the video kept, named partial
+        mark_interrupted(env)
         env.close()
+        raise
+    env.close()
     wall = time.perf_counter() - t0
     print(f"{ENV_ID}, airframe {airframe}, policy {policy_name}, control period {control_dt * 1e3:g} ms, "
           f"seed {args.seed}")

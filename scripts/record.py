@@ -13,8 +13,12 @@ Open a recording with ``rerun out/transition.rrd`` (on a machine without a displ
 output option the recording goes to ``out/record/<env>_<policy>.rrd``. Existing files are
 replaced only with ``--overwrite``. Everything is checked before the flight: the env id or alias,
 the numbers, the policy or agent, that the outputs can be written, that ``--spawn`` has a
-display and that a ``--connect`` server listens. Exit status: 0 flown, 2 bad arguments,
-130 interrupted (Ctrl-C; what was recorded so far is kept).
+display and that a ``--connect`` server listens; a rejected argument leaves no file or folder
+behind. Outputs are written as ``<name>.incomplete-<pid>.rrd|mp4`` and renamed when complete;
+after Ctrl-C (SIGINT) or SIGTERM the recording and the video are finalised with what was flown
+and named ``<name>.partial.rrd|mp4``. Agents saved as SB3 pickles load only with
+``--trust-agent-code`` (unpickling runs their code). Exit status: 0 flown, 2 bad arguments,
+130 interrupted (SIGINT), 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -76,7 +80,7 @@ def parse_value(text: str) -> Any:
     """A Python literal (number, tuple, True, None, ...) or, failing that, the string itself."""
     try:
         return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):  # too deeply nested: a string
         return text
 
 
@@ -143,12 +147,13 @@ def fly(env, policy, episodes: int, seed: int | None = 0, progress: bool = True,
 def make_recorded_env(env_id: str, policy_name: str, *, seed: int | None = 0, rrd: str | Path | None = None,
                       mp4: str | Path | None = None, spawn: bool = False, connect: bool | str | None = None,
                       env_kwargs: dict | None = None, policy_kwargs: dict | None = None,
-                      video_kwargs: dict | None = None):
+                      video_kwargs: dict | None = None, trust_code: bool = False):
     """(env wrapped in its recorders, policy): ``env_id`` made with what the policy needs (e.g.
     Pucci's 4 ms control period) overridden by ``env_kwargs``; nothing flown yet.
 
     Raises ``ValueError``/``TypeError`` for bad env options, an unknown policy or an agent that
-    cannot be loaded for this env (``AgentLoadError``, naming the file).
+    cannot be loaded for this env (``AgentLoadError``, naming the file). ``trust_code``: an
+    agent saved as SB3 pickles may be loaded (its code runs).
     """
     import gymnasium as gym
 
@@ -158,7 +163,7 @@ def make_recorded_env(env_id: str, policy_name: str, *, seed: int | None = 0, rr
 
     env = gym.make(env_id, **{**policy_env_kwargs(policy_name), **(env_kwargs or {})})
     try:
-        policy = make_policy(policy_name, env, **(policy_kwargs or {}))
+        policy = make_policy(policy_name, env, **({"trust_code": True} if trust_code else {}), **(policy_kwargs or {}))
         mode = {"policy": policy} if has_modes(policy) else {}
         if rrd is not None or spawn or connect:
             env = RerunRecorder(env, rrd, spawn=spawn, connect=connect,
@@ -222,7 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
                         f"trained on, else {DEFAULT_ENV_ID}")
     p.add_argument("--policy", default="random",
                    help="random | pucci | casau | consolini | a shipped agent (" + ", ".join(shipped_agents())
-                        + ") | a saved agent's folder or model.zip")
+                        + ") | the path of a saved agent's folder (./my_agent, runs/hover/final)")
+    p.add_argument("--trust-agent-code", action="store_true",
+                   help="also load an agent saved as stable-baselines3 pickles (model.zip, vecnormalize.pkl): "
+                        "unpickling RUNS ANY CODE it carries, so only for files you trust (default: refused)")
     p.add_argument("--episodes", type=cli.positive_int, default=1, help="episodes to fly")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="episode i is reset with seed + i")
     p.add_argument("--airframe", help="pucci | casau | pvtol (default: the task's)")
@@ -262,7 +270,15 @@ def _agent_env_id(policy: str) -> str | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: the exit status (0 flown, 2 bad arguments, 130 interrupted)."""
+    """Console entry point: the exit status (0 flown, 2 bad arguments, 130 interrupted, 143 terminated)."""
+    with cli.stop_signals():
+        try:
+            return _main(argv)
+        except KeyboardInterrupt as error:  # before the recorders existed
+            return cli.report_interrupted("nothing was recorded", error)
+
+
+def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -290,18 +306,25 @@ def main(argv: list[str] | None = None) -> int:
     try:
         env, policy = make_recorded_env(env_id, args.policy, seed=args.seed, rrd=rrd, mp4=args.mp4, spawn=args.spawn,
                                         connect=args.connect, env_kwargs=env_kwargs, policy_kwargs=policy_kwargs,
-                                        video_kwargs=video_kwargs)
+                                        video_kwargs=video_kwargs, trust_code=args.trust_agent_code)
     except (ValueError, TypeError) as e:  # bad env options, unknown policy, an agent that does not fit
         parser.error(str(e))
+    from tailsitter.envs.viewers.recording import mark_interrupted, written_outputs
+
     flown: list[EpisodeSummary] = []
     try:
         fly(env, policy, args.episodes, args.seed, not args.no_progress,
             on_episode=lambda s: (flown.append(s), print(s.line())))
-    except KeyboardInterrupt:  # the recorders are closed (flushed) below
-        return cli.report_interrupted(f"{len(flown)} of {args.episodes} episodes flown; recorded so far: "
-                                      + ", ".join(str(p) for p in (rrd, args.mp4) if p is not None))
-    finally:
+    except KeyboardInterrupt as error:  # SIGINT or SIGTERM: the recorders are finalised as partial
+        mark_interrupted(env)
         env.close()
+        kept = ", ".join(str(p) for p in written_outputs(env)) or "nothing"
+        return cli.report_interrupted(f"{len(flown)} of {args.episodes} episodes flown; recorded so far: {kept}", error)
+    except BaseException:
+        mark_interrupted(env)  # a failed flight: what was recorded is kept, named partial
+        env.close()
+        raise
+    env.close()
     for label, path in (("rerun recording", rrd), ("video", args.mp4)):
         if path is not None:
             print(f"{label}: {path} ({Path(path).stat().st_size / 1e6:.2f} MB)")

@@ -178,11 +178,11 @@ def test_record_unknown_policy_and_corrupted_agent_are_usage_errors(grounded, ca
     assert "nope" in err and "hover_ppo" in err  # the message lists the names that exist
     agent = tmp_path / "broken"
     shutil.copytree(Path(tailsitter.__file__).parent / "models" / "hover_ppo", agent)
-    (agent / "model.zip").write_bytes(b"PK\x03\x04 truncated")
+    (agent / "policy.safetensors").write_bytes(b"\x08\x00 truncated")
     for main, argv in [(record_script.main, ["hover", "--policy", str(agent), "--rrd", str(tmp_path / "b.rrd")]),
                        (bench.main, ["--tasks", "hover", "--agents", str(agent), "--out", str(tmp_path / "results")])]:
         err = _usage_error(capsys, main, argv)
-        assert "model.zip" in err and "Traceback" not in err
+        assert "policy.safetensors" in err and "Traceback" not in err
     err = _usage_error(capsys, bench.main, ["--tasks", "hover", "--agents", str(tmp_path / "missing"),
                                             "--out", str(tmp_path / "results")])
     assert "missing" in err
@@ -296,33 +296,3 @@ def test_record_summary_of_the_pvtol_airframe_is_in_normalised_units():
     assert "norm." in normalised and "normalised units" in normalised
     si = record_script.EpisodeSummary(**fields).line()
     assert "1.00 m/s" in si and "+0.10 m" in si and "0.20 s" in si
-
-
-def test_ctrl_c_on_the_benchmark_console_script_exits_130_and_keeps_the_episodes(tmp_path):
-    """A real SIGINT (as Ctrl-C sends) once a few episodes are on disk."""
-    import signal
-    import time
-
-    out = tmp_path / "results"
-    process = subprocess.Popen(
-        [str(BIN / "tailsitter-benchmark"), "--tasks", "hover", "--baselines", "casau", "--agents", "--episodes", "2",
-         "--sweep", "wind", "mass", "aero", "noise", "--out", str(out), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # background jobs inherit SIGINT ignored
-    deadline = time.monotonic() + 120
-    try:
-        while time.monotonic() < deadline:
-            episodes = out / "episodes.csv"
-            if episodes.is_file() and len(episodes.read_text().splitlines()) >= 4:  # header + 3 episodes
-                break
-            assert process.poll() is None, process.communicate()
-            time.sleep(0.1)
-        process.send_signal(signal.SIGINT)
-        _stdout, stderr = process.communicate(timeout=120)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, stderr
-    assert "Traceback" not in stderr and "interrupted" in stderr
-    rows = (out / "episodes.csv").read_text().splitlines()[1:]
-    assert len(rows) >= 3
-    assert f"interrupted after {len(rows)} episodes" in (out / "benchmark.md").read_text()

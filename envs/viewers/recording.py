@@ -3,7 +3,8 @@
 :class:`RerunRecorder` wraps any tailsitter env and logs every reset and step through a
 :class:`FlightLogger` (one recording: an ``.rrd`` file, a spawned viewer, a running viewer, or
 several); :func:`record_rerun` flies a policy for some episodes with it. Open the file with
-``rerun out/flight.rrd``; it carries its blueprint (:mod:`.rerun_blueprint`: a chase and a
+``rerun out/flight.rrd``; it is written as ``flight.incomplete-<pid>.rrd`` and renamed when the
+recorder is closed (:func:`mark_interrupted` first: renamed ``flight.partial.rrd``). It carries its blueprint (:mod:`.rerun_blueprint`: a chase and a
 side-on 3D view framed on the aircraft, the events, the controller's mode, the plots).
 
 Timelines: ``sim_time`` (simulation time [s]; episode k starts one control period after episode
@@ -30,8 +31,31 @@ from tailsitter.envs.viewers.rerun_geometry import mujoco_to_rerun_quaternion, p
 from tailsitter.envs.viewers.rerun_logger import FlightLogger
 from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes
 
-__all__ = ["FlightLogger", "RerunRecorder", "has_modes", "maybe_record_rerun", "mujoco_to_rerun_quaternion",
-           "pitch_quaternion_wxyz", "record_rerun"]
+__all__ = ["FlightLogger", "RerunRecorder", "has_modes", "mark_interrupted", "maybe_record_rerun",
+           "mujoco_to_rerun_quaternion", "pitch_quaternion_wxyz", "record_rerun", "written_outputs"]
+
+
+def _sinks(env) -> list:
+    sinks = []
+    while env is not None:
+        sink = getattr(env, "sink", None)
+        if sink is not None and hasattr(sink, "mark_interrupted"):
+            sinks.append(sink)
+        env = getattr(env, "env", None)
+    return sinks
+
+
+def mark_interrupted(env: gym.Env) -> None:
+    """Tell every recorder in ``env``'s wrappers (Rerun, video) that the run was interrupted: when
+    the env is closed, each finalises its file under its partial name (``flight.partial.rrd``,
+    ``flight.partial.mp4``; :func:`tailsitter.envs.viewers.output_files.partial_path`)."""
+    for sink in _sinks(env):
+        sink.mark_interrupted()
+
+
+def written_outputs(env: gym.Env) -> list[Path]:
+    """The files the recorders in ``env``'s wrappers wrote, where they are once closed."""
+    return [sink.written for sink in _sinks(env) if getattr(sink, "written", None) is not None]
 
 
 class RerunRecorder(EpisodeSinkWrapper):

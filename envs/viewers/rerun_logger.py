@@ -126,13 +126,18 @@ class FlightLogger:
         self.flush_every = int(flush_every)
         self.trail_every = int(trail_every)
         self.path = Path(path) if path is not None else None
+        self.written: Path | None = None  # where the file is once closed (the partial name after an interrupt)
+        self._interrupted = False
 
         self.rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
         rr.set_log_time_enabled(False, recording=self.rec)  # only the simulation's timelines
         sinks = []
+        self._output = None
         if self.path is not None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            sinks.append(rr.FileSink(str(self.path)))
+            from tailsitter.envs.viewers.output_files import OutputFile
+
+            self._output = OutputFile(self.path)  # written as <stem>.incomplete-<pid>.rrd, renamed when closed
+            sinks.append(rr.FileSink(str(self._output.temporary)))
         local = f"rerun+http://127.0.0.1:{DEFAULT_GRPC_PORT}/proxy"
         if spawn:
             self.rec.spawn(port=DEFAULT_GRPC_PORT, connect=False)
@@ -353,13 +358,24 @@ class FlightLogger:
         elif self.episode_steps % self.flush_every == 0:
             self.flush()
 
+    def mark_interrupted(self) -> None:
+        """The run was interrupted: :meth:`close` finalises the file under its partial name
+        (``flight.partial.rrd``), with an event saying so."""
+        self._interrupted = True
+
     def close(self) -> None:
-        """Send what is buffered and close the sinks (the .rrd is complete afterwards)."""
+        """Send what is buffered and close the sinks: the .rrd is complete (its footer written) and
+        renamed to its final name, or to its partial name after :meth:`mark_interrupted`."""
         if self._closed:
             return
         self._closed = True
         atexit.unregister(self._exit_hook)
         self.flush()
+        if self._interrupted:
+            import rerun as rr
+
+            self.rec.log(EVENTS, rr.TextLog(f"recording interrupted in episode {self.episode} after "
+                                            f"{self.episode_steps} steps", level="WARN"))
         try:
             self.rec.flush()
         except RuntimeError as e:  # e.g. no viewer at the gRPC URL; a file sink is still completed
@@ -367,6 +383,8 @@ class FlightLogger:
 
             warnings.warn(f"Rerun could not deliver the recording to every sink: {e}", RuntimeWarning, stacklevel=2)
         self.rec.disconnect()
+        if self._output is not None:
+            self.written = self._output.keep_partial() if self._interrupted else self._output.commit()
 
     def __del__(self) -> None:
         # a logger dropped without close(): its buffered frames are still written

@@ -82,12 +82,17 @@ class FlightVideo:
         self.decorations = bool(decorations)
         self.legend = bool(legend)
         self.trail_points = int(trail_points)
+        from tailsitter.envs.viewers.output_files import OutputFile
+
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._output = OutputFile(self.path)  # written as <stem>.incomplete-<pid>.mp4, renamed when closed
+        self.written: Path | None = None  # where the file is once closed (the partial name after an interrupt)
+        self._interrupted = False
         self.renderer = OffscreenRenderer(self.sim.model, width, height, camera=camera, chase=chase, shadows=shadows,
                                          antialias=antialias)
-        self._writer = imageio.get_writer(str(self.path), fps=self.fps, codec="libx264", pixelformat="yuv420p",
-                                          quality=quality, macro_block_size=2, ffmpeg_log_level="error")
+        self._writer = imageio.get_writer(str(self._output.temporary), fps=self.fps, codec="libx264",
+                                          pixelformat="yuv420p", quality=quality, macro_block_size=2,
+                                          ffmpeg_log_level="error")
         self.frames = 0
         self._steps = 0
         self._trail: list[tuple[float, float]] = []
@@ -163,12 +168,20 @@ class FlightVideo:
         self._writer.append_data(self.renderer.render(self.sim.data, overlay))
         self.frames += 1
 
+    def mark_interrupted(self) -> None:
+        """The run was interrupted: :meth:`close` finalises the video with the frames recorded and
+        names it partial (``flight.partial.mp4``), so it does not pass for the whole flight."""
+        self._interrupted = True
+
     def close(self) -> None:
+        """Finalise the MP4 (ffmpeg writes its index) and rename it to its final name, or to its
+        partial name after :meth:`mark_interrupted`."""
         if self._closed:
             return
         self._closed = True
         self._writer.close()
         self.renderer.close()
+        self.written = self._output.keep_partial() if self._interrupted else self._output.commit()
 
 
 class VideoRecorder(EpisodeSinkWrapper):
