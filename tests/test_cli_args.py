@@ -296,3 +296,27 @@ def test_record_summary_of_the_pvtol_airframe_is_in_normalised_units():
     assert "norm." in normalised and "normalised units" in normalised
     si = record_script.EpisodeSummary(**fields).line()
     assert "1.00 m/s" in si and "+0.10 m" in si and "0.20 s" in si
+
+
+# --- a rejected argument leaves nothing behind -------------------------------------------------------
+
+
+@pytest.mark.parametrize("main, argv, names", [
+    (lambda a: train_script.main(a), ["--env", "hover", "--tensorboard", "/proc/nope/x"], "--tensorboard"),
+    (lambda a: train_script.main(a), ["--env", "hover", "--export", "/proc/nope/agent"], "--export"),
+    (lambda a: train_script.main(a), ["--env", "hover", "--n-envs", "2", "--hp", "batch_size=1"], "--hp"),
+    (lambda a: record_script.main(a), ["hover", "--policy", "random", "--policy-kwarg", "seed=-1"], "seed"),
+    (lambda a: record_script.main(a), ["hover", "--policy", "nope"], "nope"),
+    (lambda a: bench.main(a), ["--tasks", "hover", "--agents", "./nowhere"], "nowhere"),
+])
+def test_a_rejected_argument_is_named_and_leaves_no_file_or_folder(main, argv, names, capsys, tmp_path, monkeypatch):
+    """Exit 2 naming the argument, no traceback, and the working directory as it was: no runs/,
+    out/record/ or results/ folder (today's defects: a traceback with status 1 after folders were
+    made, or an empty out/record/ or runs/ folder)."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(bench_backends, "fly_group", _no_flight)
+    monkeypatch.setattr(record_script, "fly", _no_flight)
+    monkeypatch.setattr(train_script, "train", _no_flight)
+    err = _usage_error(capsys, main, argv)
+    assert names in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.rglob("*"))

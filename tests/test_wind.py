@@ -411,3 +411,23 @@ def test_validation_messages_name_the_parameter():
         DrydenTurbulence(**{**_GOOD_DRYDEN, "length_w": -2.0})
     with pytest.raises(ValueError, match=r"zero vector"):
         OneCosineGust(1.0, (0, 0), 0.0, 1.0)
+
+
+def test_deeply_nested_sum_wind_is_a_clear_error_not_a_recursion_error():
+    """A 3000-deep nested ``sum`` raised RecursionError (in make_wind and in gymnasium.make)."""
+    import gymnasium as gym
+
+    import tailsitter  # noqa: F401
+    from tailsitter.envs.wind.specs import MAX_SUM_DEPTH
+
+    def nested(depth):
+        spec = {"type": "constant", "vx": 1.0}
+        for _ in range(depth):
+            spec = {"type": "sum", "components": [spec]}
+        return spec
+
+    for build in (make_wind, lambda spec: gym.make("TailSitter/Hover-v0", wind=spec)):
+        with pytest.raises(ValueError, match="'sum' specs nested more than"):
+            build(nested(3000))
+    wind = make_wind(nested(MAX_SUM_DEPTH))  # as deep as allowed: one constant wind inside
+    assert wind.velocity(0.0, 0.0, 0.0) == pytest.approx((1.0, 0.0))

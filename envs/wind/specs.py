@@ -33,6 +33,11 @@ PRESETS: dict[str, Any] = {"calm": ConstantWind, "casau_gust": _casau_gust}
 _DRYDEN_EXPLICIT = ("sigma_u", "sigma_w", "length_u", "length_w", "airspeed", "dt")
 _DRYDEN_LOW_ALTITUDE = ("altitude", "w20", "airspeed", "dt")
 
+MAX_SUM_DEPTH = 32
+"""The deepest nesting of ``sum`` specs :func:`make_wind` builds (a sum of sums is a sum: nesting
+deeper than this is refused with a ``ValueError``, checked without recursion, before anything is
+built, rather than exhausting Python's recursion limit)."""
+
 _SPEC_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     # type: (required keys, optional keys)
     "constant": ((), ("vx", "vz")),
@@ -64,8 +69,27 @@ def make_wind(spec: Any = None, *, dt: float | None = None) -> WindModel:
 
     Raises:
         ValueError: unknown name, type or key, or a missing or invalid value; the message lists
-            what is accepted.
+            what is accepted; ``sum`` specs nested more than :data:`MAX_SUM_DEPTH` deep.
     """
+    _check_sum_depth(spec)
+    return _make_wind(spec, dt)
+
+
+def _check_sum_depth(spec: Any) -> None:
+    """``ValueError`` if ``sum`` specs nest deeper than :data:`MAX_SUM_DEPTH` (an explicit stack, no recursion)."""
+    stack = [(spec, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Mapping) and node.get("type") == "sum":
+            if depth >= MAX_SUM_DEPTH:
+                raise ValueError(f"wind spec: 'sum' specs nested more than {MAX_SUM_DEPTH} deep in 'components'; "
+                                 "a sum of sums is one sum: list the components in one 'sum'")
+            components = node.get("components")
+            if isinstance(components, Sequence) and not isinstance(components, str):
+                stack.extend((c, depth + 1) for c in components)
+
+
+def _make_wind(spec: Any, dt: float | None) -> WindModel:
     if spec is None:
         return ConstantWind()
     if isinstance(spec, WindModel):
@@ -98,7 +122,7 @@ def make_wind(spec: Any = None, *, dt: float | None = None) -> WindModel:
         components = spec["components"]
         if isinstance(components, (str, Mapping)) or not isinstance(components, Sequence) or not components:
             raise ValueError(f"'components' of a sum wind must be a non-empty list of wind specs, got {components!r}")
-        return SumWind(*(make_wind(c, dt=dt) for c in components))
+        return SumWind(*(_make_wind(c, dt) for c in components))
     # dryden
     if "dt" not in spec and dt is not None:
         spec["dt"] = dt
