@@ -185,7 +185,6 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
             started = backends.start_ray(args.ray_address, args.ray_allow_no_auth)
         except (ConnectionError, RuntimeError, ValueError) as error:
             parser.error(f"--backend ray: Ray did not start or join {args.ray_address or 'a local Ray'} ({error})")
-        stop.install()  # ray.init installs its own SIGTERM handler
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for pattern in OUTPUT_PATTERNS:  # --overwrite: no stale plot of an earlier run stays behind
@@ -213,7 +212,7 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
             notes += result.notes
     except KeyboardInterrupt as error:  # SIGINT, or SIGTERM (cli.Terminated)
         interrupted = error
-        what = "SIGTERM" if isinstance(error, cli.Terminated) else "Ctrl-C"
+        what = "SIGTERM" if cli.terminated(error, stop) else "Ctrl-C"
         notes.append(f"interrupted after {len(records)} episodes ({what}); the tables cover those only")
     finally:
         bar.close()
@@ -233,7 +232,8 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
           f"{out / 'benchmark.md'}, {out / 'summary.csv'}, {out / 'episodes.csv'}, {len(plots)} plots")
     return {"rows": rows, "records": records, "notes": notes, "plots": [str(p) for p in plots], "out": str(out),
             "interrupted": interrupted is not None,
-            "status": 0 if interrupted is None else cli.interrupt_status(interrupted), "stop": interrupted}
+            "status": 0 if interrupted is None else cli.interrupt_status(interrupted, stop),
+            "terminated": interrupted is not None and cli.terminated(interrupted, stop)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -244,7 +244,8 @@ def main(argv: list[str] | None = None) -> int:
         return cli.report_interrupted("stopped before the results were written", error)
     if result["interrupted"]:
         return cli.report_interrupted(f"kept {len(result['records'])} episodes in {Path(result['out']) / 'episodes.csv'}"
-                                      f"; tables and plots of those in {result['out']}", result["stop"])
+                                      f"; tables and plots of those in {result['out']}",
+                                      cli.Terminated() if result["terminated"] else KeyboardInterrupt())
     return 0
 
 

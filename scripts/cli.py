@@ -76,9 +76,15 @@ def stop_signals() -> Iterator[StopSignals]:
         handlers.restore()
 
 
-def interrupt_status(error: BaseException | None = None) -> int:
-    """143 for :class:`Terminated` (SIGTERM), else 130 (SIGINT)."""
-    return EXIT_TERMINATED if isinstance(error, Terminated) else EXIT_INTERRUPTED
+def terminated(error: BaseException | None = None, stop: StopSignals | None = None) -> bool:
+    """Whether the stop was SIGTERM: ``error`` a :class:`Terminated`, or ``stop`` received SIGTERM
+    first (a library, e.g. Ray, may re-raise the interrupt as a plain ``KeyboardInterrupt``)."""
+    return isinstance(error, Terminated) or (stop is not None and stop.received == signal.SIGTERM)
+
+
+def interrupt_status(error: BaseException | None = None, stop: StopSignals | None = None) -> int:
+    """143 after SIGTERM (:func:`terminated`), else 130 (SIGINT)."""
+    return EXIT_TERMINATED if terminated(error, stop) else EXIT_INTERRUPTED
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -232,9 +238,9 @@ def unit_system(airframe) -> str:
     return "normalised" if unit_labels(airframe).normalised else "SI"
 
 
-def report_interrupted(what: str, error: BaseException | None = None) -> int:
+def report_interrupted(what: str, error: BaseException | None = None, stop: StopSignals | None = None) -> int:
     """Print what an interrupted run kept (to stderr) and return its exit status: 143 after
-    SIGTERM (``error`` a :class:`Terminated`), else 130."""
-    name = "terminated (SIGTERM)" if isinstance(error, Terminated) else "interrupted"
+    SIGTERM (:func:`terminated`), else 130."""
+    name = "terminated (SIGTERM)" if terminated(error, stop) else "interrupted"
     print(f"\n{name}: {what}", file=sys.stderr)
-    return interrupt_status(error)
+    return interrupt_status(error, stop)

@@ -22,7 +22,9 @@ import importlib.util
 import logging
 import os
 import secrets
+import signal
 import socket
+import threading
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -109,11 +111,63 @@ def ray_problem(address: str | None, allow_no_auth: bool = False) -> str | None:
     return None
 
 
+NO_CRASH_HANDLER = "RAY_DISABLE_FAILURE_SIGNAL_HANDLER"
+"""Set before ``ray`` is first imported (Ray reads it then): Ray's C++ crash handler otherwise
+takes SIGTERM (a stack dump, then an abort: exit -6) before the tool's own handler, which
+finalises the outputs (exit 143)."""
+
 LOCAL_RAY_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_AUTH_MODE": "token"}
 """The environment of a local Ray: its single-machine mode (the node's address is 127.0.0.1, so
 every server binds to loopback) and token authentication."""
 
 _saved_env: dict[str, str | None] = {}
+_keeper: dict[str, Any] = {}
+
+
+class _QuietSigtermWarning(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "SIGTERM handler is not set" not in record.getMessage()
+
+
+def _init_in_keeper_thread(init_kwargs: dict[str, Any]) -> list[int]:
+    """``ray.init`` in a thread that then waits until :func:`stop_ray` (the processes ray.init
+    starts die with the THREAD that started them, Linux's PR_SET_PDEATHSIG), so that ray.init
+    neither replaces this process's SIGTERM handler nor is interrupted half-way: a SIGINT or SIGTERM
+    meanwhile is deferred and returned (Ray's C++ crash handler is off: :data:`NO_CRASH_HANDLER`)."""
+    import ray
+
+    deferred: list[int] = []
+    main = threading.current_thread() is threading.main_thread()
+    previous = {}
+    if main:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous[signum] = signal.signal(signum, lambda number, frame: deferred.append(number))
+    ready, release, failure = threading.Event(), threading.Event(), []
+    quiet = _QuietSigtermWarning()
+    logging.getLogger("ray._private.worker").addFilter(quiet)
+
+    def keeper() -> None:
+        try:
+            ray.init(**init_kwargs)
+        except BaseException as error:  # handed to the caller
+            failure.append(error)
+        ready.set()
+        release.wait()
+
+    thread = threading.Thread(target=keeper, name="ray-keeper", daemon=True)
+    thread.start()
+    try:
+        while not ready.wait(0.1):
+            pass
+    finally:
+        logging.getLogger("ray._private.worker").removeFilter(quiet)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    if failure:
+        release.set()
+        raise failure[0]
+    _keeper["release"] = release
+    return deferred
 
 
 def start_ray(address: str | None, allow_no_auth: bool = False) -> bool:
@@ -122,35 +176,39 @@ def start_ray(address: str | None, allow_no_auth: bool = False) -> bool:
     dashboard: see the module docstring); True if this call started or joined it (:func:`stop_ray`
     then ends or leaves it). Raises ``RuntimeError`` when the local Ray would run without token
     authentication and ``allow_no_auth`` is False."""
-    if importlib.util.find_spec("ray") is not None:
-        import ray
+    import sys
 
-        if ray.is_initialized():
-            return False
+    if "ray" in sys.modules and sys.modules["ray"].is_initialized():
+        return False
+    _saved_env.setdefault(NO_CRASH_HANDLER, os.environ.get(NO_CRASH_HANDLER))
+    os.environ[NO_CRASH_HANDLER] = "1"  # read when ray is first imported
     if address is None:
         keys = list(LOCAL_RAY_ENV) + ["RAY_AUTH_TOKEN"]
-        _saved_env.update({k: os.environ.get(k) for k in keys})
+        _saved_env.update({k: os.environ.get(k) for k in keys if k not in _saved_env})
         no_auth = os.environ.get("RAY_AUTH_MODE", "").lower() == "disabled" and allow_no_auth
         os.environ.update({k: v for k, v in LOCAL_RAY_ENV.items() if not (no_auth and k == "RAY_AUTH_MODE")})
         if not no_auth and not os.environ.get("RAY_AUTH_TOKEN_PATH"):
             os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
-    import ray
     from ray._private import ray_constants
 
     single_machine = ray_constants.ENABLE_RAY_CLUSTER
+    if address is None:
+        ray_constants.ENABLE_RAY_CLUSTER = False  # read when Ray picks the node's address (ray imported earlier)
     try:
-        if address is None:
-            ray_constants.ENABLE_RAY_CLUSTER = False  # read when Ray picks the node's address (ray imported earlier)
-        ray.init(address=address or "local", include_dashboard=False, log_to_driver=False,
-                 logging_level=logging.WARNING)
+        deferred = _init_in_keeper_thread(dict(address=address or "local", include_dashboard=False,
+                                               log_to_driver=False, logging_level=logging.WARNING))
     except BaseException:
         _restore_env()
         raise
     finally:
         ray_constants.ENABLE_RAY_CLUSTER = single_machine
+    if deferred:  # SIGINT or SIGTERM while Ray started: stop it again, then act on the signal
+        stop_ray(True)
+        from tailsitter.scripts.cli import Terminated
+
+        raise Terminated() if deferred[0] == signal.SIGTERM else KeyboardInterrupt()
     if address is None and not allow_no_auth and not token_authentication():
-        ray.shutdown()
-        _restore_env()
+        stop_ray(True)
         raise RuntimeError("the local Ray runs without token authentication (this Ray has none, or it was "
                            "disabled); pass --ray-allow-no-auth to fly on it anyway")
     return True
@@ -180,6 +238,9 @@ def stop_ray(started: bool) -> None:
         import ray
 
         ray.shutdown()
+        release = _keeper.pop("release", None)
+        if release is not None:
+            release.set()
         _restore_env()
 
 
