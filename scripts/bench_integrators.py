@@ -132,8 +132,9 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(text)
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+        from tailsitter.envs.viewers.output_files import write_text_atomically
+
+        write_text_atomically(args.out, text + "\n")
     return 0
 
 

@@ -190,11 +190,12 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(problem)
     load = os.getloadavg()
     records = []
-    try:
-        for kind, n in args.setups:
-            records.append(measure(args.env, kind, n, args.timesteps, args.seed, not args.no_progress))
-    except KeyboardInterrupt:
-        return cli.report_interrupted("benchmark stopped")
+    with cli.stop_signals():
+        try:
+            for kind, n in args.setups:
+                records.append(measure(args.env, kind, n, args.timesteps, args.seed, not args.no_progress))
+        except KeyboardInterrupt as error:
+            return cli.report_interrupted("benchmark stopped", error)
     print(f"PPO on {args.env}, {args.timesteps} env steps per setup, torch threads 1, {os.cpu_count()} CPUs; "
           f"load average before {load[0]:.2f}, after {os.getloadavg()[0]:.2f}")
     print(format_table(records))
@@ -203,8 +204,10 @@ def main(argv: list[str] | None = None) -> int:
         for r in records[1:]:
             print(f"{r['setup']}: {r['steps_per_s'] / base['steps_per_s']:.2f}x the env steps/s of {base['setup']}")
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"load_average": [load[0], os.getloadavg()[0]], "records": records}, f, indent=2)
+        from tailsitter.envs.viewers.output_files import write_text_atomically
+
+        write_text_atomically(args.json, json.dumps({"load_average": [load[0], os.getloadavg()[0]], "records": records},
+                                                    indent=2))
     return 0
 
 

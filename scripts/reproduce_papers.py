@@ -33,16 +33,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: the exit status (0 done, 2 bad arguments, 130 interrupted)."""
+    """Console entry point: the exit status (0 done, 2 bad arguments, 130 interrupted, 143 terminated)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     problem = cli.output_dir_problem(args.out, args.overwrite, "--out")
     if problem:
         parser.error(problem)
-    try:
-        _run_steps(args.out, args.only or list(STEPS))
-    except KeyboardInterrupt:
-        return cli.report_interrupted(f"the figures written so far are in {args.out}")
+    with cli.stop_signals():
+        try:
+            _run_steps(args.out, args.only or list(STEPS))
+        except KeyboardInterrupt as error:
+            return cli.report_interrupted(f"the figures written so far are in {args.out}", error)
     return 0
 
 

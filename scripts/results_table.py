@@ -107,7 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     table = results_table(rows)
     print(table, end="")
     if args.out:
-        Path(args.out).write_text(table)
+        from tailsitter.envs.viewers.output_files import write_text_atomically
+
+        write_text_atomically(args.out, table)
     return 0
 
 

@@ -26,8 +26,9 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
         names = set(archive.namelist())
     for agent in ("hover_ppo", "hover_ppo_randomized", "transition_ppo", "recovery_ppo", "recovery_ppo_noise_trained",
                   "path_following_ppo"):
-        for name in ("model.zip", "vecnormalize.pkl", "meta.json"):
+        for name in ("meta.json", "policy.json", "policy.safetensors", "vecnormalize.json"):
             assert f"tailsitter/models/{agent}/{name}" in names, f"{agent}/{name} not in the wheel"
+    assert not [n for n in names if n.endswith((".pkl", ".zip"))], "a pickle in the wheel"
     assert any(n.endswith(".dist-info/licenses/LICENSE") or n.endswith(".dist-info/LICENSE") for n in names)
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
