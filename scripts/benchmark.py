@@ -109,6 +109,7 @@ def _check_agents(parser: argparse.ArgumentParser, agents: list[str], explicit: 
     from tailsitter.controllers.sb3_policy import AgentLoadError, agent_directory, load_agent_files
 
     try:
+        import safetensors  # noqa: F401  (the agents' weights)
         import stable_baselines3  # noqa: F401
     except ImportError:
         if explicit and agents:

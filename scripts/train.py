@@ -201,7 +201,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
 
     torch.set_num_threads(1)
     out = Path(out)
-    for sub in ("monitor", "eval", "checkpoints", "best", "final"):
+    for sub in ("monitor", "eval", "checkpoints", "best", "final", "interrupted"):
         if (out / sub).exists():
             shutil.rmtree(out / sub)
     (out / "monitor").mkdir(parents=True, exist_ok=True)

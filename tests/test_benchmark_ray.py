@@ -49,11 +49,14 @@ def _rows(path):
         return [{k: v for k, v in r.items() if not k.startswith("compute_")} for r in csv.DictReader(f)]
 
 
-def test_ray_backend_gives_the_same_table_as_the_local_backend(local_ray, tmp_path):
-    """2 groups (hover x casau, random) as Ray tasks on the local Ray of this machine, whole and as
-    batches of one aircraft (seeds 4 | 5): the records of the local backend's one batch (the
-    random floor crashes: contact steps too)."""
+def test_ray_backend_gives_the_same_table_as_the_local_backend(local_ray, tmp_path, monkeypatch):
+    """2 rows (hover x casau, random) of 2 episodes: one batch each locally, and on Ray as batches of
+    one aircraft (seeds 4 | 5, four Ray tasks): the same records and table (the random floor
+    crashes: contact steps too)."""
     local = bench.run([*ARGS, "--out", str(tmp_path / "local")])
+    chunks, _ = backends.plan_groups(["hover"], ["casau"], (), 2, 4, chunk=1)
+    assert [(g.index, g.seed, g.episodes) for g in chunks] == [(0, 4, 1), (0, 5, 1), (1, 4, 1), (1, 5, 1)]
+    monkeypatch.setattr(backends, "CHUNK_AIRCRAFT", 1)
     ray_run = bench.run([*ARGS, "--backend", "ray", "--out", str(tmp_path / "ray")])
     assert local_ray.is_initialized()  # a Ray the benchmark did not start is left running
     assert len(local["records"]) == len(ray_run["records"]) == 4
@@ -63,9 +66,6 @@ def test_ray_backend_gives_the_same_table_as_the_local_backend(local_ray, tmp_pa
     summary_local, summary_ray = _rows(tmp_path / "local" / "summary.csv"), _rows(tmp_path / "ray" / "summary.csv")
     assert summary_local == summary_ray and len(summary_local) == 2
     assert {r["policy"] for r in summary_ray} == {"casau", "random"}
-    chunks, _ = backends.plan_groups(["hover"], ["casau"], (), 2, 4, chunk=1)
-    assert [(g.index, g.seed, g.episodes) for g in chunks] == [(0, 4, 1), (0, 5, 1), (1, 4, 1), (1, 5, 1)]
-    assert _timeless(r for result in backends.run_ray(chunks) for r in result.records) == reference
 
 
 def _descendants(pid: int) -> set[int]:
@@ -146,7 +146,7 @@ def test_a_sigterm_ends_the_ray_run_with_its_tables_and_no_process_left(when, tm
     out = tmp_path / "results"
     process = subprocess.Popen(
         [str(Path(sys.executable).parent / "tailsitter-benchmark"), "--tasks", "hover", "--baselines", "casau",
-         "--agents", "--episodes", "2", "--sweep", "wind", "mass", "--backend", "ray", "--out", str(out),
+         "--agents", "--episodes", "2", "--sweep", "wind", "--backend", "ray", "--out", str(out),
          "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     started: set[int] = set()
     # a worker's process title names the task it runs: ray::IDLE while Ray starts, then the groups

@@ -51,11 +51,11 @@ def chunked(group: Group, size: int = CHUNK_AIRCRAFT) -> list[Group]:
 
 
 def plan_groups(tasks, baselines=BASELINES, agents=(), episodes: int = 20, seed: int = 0, sweeps=(),
-                sweep_episodes: int | None = None, gust_direction=(0.0, 1.0), chunk: int = CHUNK_AIRCRAFT,
+                sweep_episodes: int | None = None, gust_direction=(0.0, 1.0), chunk: int | None = None,
                 trust_code: bool = False) -> tuple[list[Group], list[str]]:
     """(every group to fly, one line per (task, policy) skipped): each task x fitting policy x
     condition (nominal, then the sweeps' points), in the order the tables list them, split into
-    groups of at most ``chunk`` aircraft (:func:`chunked`). ``trust_code``: agents saved as
+    groups of at most ``chunk`` aircraft (default :data:`CHUNK_AIRCRAFT`; :func:`chunked`). ``trust_code``: agents saved as
     pickles may be loaded (their code runs)."""
     groups: list[Group] = []
     skipped: list[str] = []
@@ -71,7 +71,7 @@ def plan_groups(tasks, baselines=BASELINES, agents=(), episodes: int = 20, seed:
         skipped += lines
         for condition, k in conditions:
             for spec in specs:
-                groups += chunked(Group(rows, task, spec, condition, k, seed), chunk)
+                groups += chunked(Group(rows, task, spec, condition, k, seed), chunk or CHUNK_AIRCRAFT)
                 rows += 1
     return groups, skipped
 

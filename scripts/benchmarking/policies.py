@@ -32,7 +32,7 @@ class PolicySpec:
 
     Attributes:
         label: its unique name in the tables.
-        name: a registry name (``casau``, ``random``...) or a saved agent (folder, model.zip, name).
+        name: a registry name (``casau``, ``random``...), a shipped agent's name or a saved agent's path.
         env_kwargs: what it needs of the env (airframe, control period [s]...).
         airframe: the name of the airframe it flies.
         trust_code: an agent saved as pickles may be loaded (``--trust-agent-code``: its code runs).
