@@ -9,9 +9,11 @@ Example::
 
 Each baseline flies the tasks and airframes it declares (one printed line per (task, policy)
 skipped), each agent the task it was trained on, the random floor every task. The K episodes of
-one (task, policy, condition) fly together as one vector env of K aircraft (up to 100; more fly as
-batches of 100 consecutive seeds, one after the other, so a large run keeps finished batches when
-stopped): aircraft ``k`` is reset with ``seed = base_seed + k`` and flies exactly as a single env
+one (task, policy, condition) fly together as one vector env of K aircraft (up to
+``--batch-aircraft``, 100; more fly as batches of consecutive seeds, one after the other, so a large
+run keeps finished batches when stopped; an SB3 agent's batched network call rounds differently
+with another batch size, so its rows of more episodes than that may differ in the last digits from
+one batch of K): aircraft ``k`` is reset with ``seed = base_seed + k`` and flies exactly as a single env
 with that seed, so every policy meets the same initial states, gusts and noise samples
 (``benchmarking/episodes.py``). Policies are built
 on the NOMINAL env and fly the perturbed one of a sweep: a mass or aerodynamic sweep is a real
@@ -83,6 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", "-K", type=cli.positive_int, default=20,
                    help="episodes per task and policy (flown together: K aircraft in one vector env)")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="episode k is reset with seed + k")
+    p.add_argument("--batch-aircraft", type=cli.positive_int, default=backends.CHUNK_AIRCRAFT,
+                   help="the most episodes of a row flown at once; more fly as batches of consecutive seeds, one "
+                        "after the other (an interrupt keeps the finished batches; give at least --episodes to fly "
+                        "each row as one batch, as before this option)")
     p.add_argument("--sweep", nargs="*", default=[], choices=SWEEPS, help="robustness sweeps to run")
     p.add_argument("--sweep-episodes", type=cli.positive_int, help="episodes per sweep point (default: --episodes)")
     p.add_argument("--gust-direction", type=float, nargs=2, default=(0.0, 1.0), metavar=("DX", "DZ"),
@@ -177,7 +183,7 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
     tasks = list(dict.fromkeys(args.tasks))
     groups, skipped = backends.plan_groups(tasks, args.baselines, agents, args.episodes, args.seed, args.sweep,
                                            args.sweep_episodes, tuple(args.gust_direction),
-                                           trust_code=args.trust_agent_code)
+                                           chunk=args.batch_aircraft, trust_code=args.trust_agent_code)
     for line in skipped:
         print("skip:", line)
     started = False

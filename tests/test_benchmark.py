@@ -431,3 +431,27 @@ def test_episode_rows_are_on_disk_as_soon_as_each_episode_ends(tmp_path, monkeyp
                        str(tmp_path / "results"), "--no-progress"]) == 0
     assert rows_on_disk == [0, 1, 2]
     assert sorted(p.name for p in (tmp_path / "results").glob("episodes*")) == ["episodes.csv"]
+
+
+def test_a_large_row_finishes_its_episodes_batch_by_batch(tmp_path, monkeypatch, capsys):
+    """6 episodes of a row flown as batches of 2 aircraft: stopped when the third batch starts,
+    the 4 episodes of the first two batches are kept (in one batch of 6, none would have ended)."""
+    real = backends.fly_group
+    batches = []
+
+    def stop_at_the_third(group, on_record=None):
+        batches.append((group.seed, group.episodes))
+        if len(batches) == 3:
+            raise KeyboardInterrupt
+        return real(group, on_record)
+
+    monkeypatch.setattr(backends, "fly_group", stop_at_the_third)
+    out = tmp_path / "results"
+    code = bench.main(["--tasks", "hover", "--baselines", "casau", "--agents", "--episodes", "6", "--batch-aircraft",
+                       "2", "--out", str(out), "--no-progress"])
+    assert code == 130 and "Traceback" not in capsys.readouterr().err
+    assert batches == [(0, 2), (2, 2), (4, 2)]  # consecutive seeds, casau's row first
+    with (out / "episodes.csv").open() as f:
+        assert [int(e["seed"]) for e in csv.DictReader(f)] == [0, 1, 2, 3]
+    with (out / "summary.csv").open() as f:
+        assert [(r["policy"], r["episodes"]) for r in csv.DictReader(f)] == [("casau", "4")]

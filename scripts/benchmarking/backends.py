@@ -35,11 +35,17 @@ from tailsitter.scripts.benchmarking.policies import BASELINES, TASK_IDS, select
 
 BACKENDS = ("local", "ray")
 CHUNK_AIRCRAFT = 100
-"""The most aircraft flown as one batch: K episodes of a (task, policy, condition) beyond it are
-flown as batches of consecutive seeds one after the other (aircraft ``i`` of a batch starting at
-seed ``s`` is reset with ``s + i``, as in one batch of K). Every benchmark of up to 100 episodes
-per row is one batch per row, as before chunking; 100 aircraft of the slowest row (Casau on
-Recovery) take ~10 s here, so an interrupt loses at most that much work per running batch."""
+"""The most aircraft flown as one batch by default (``--batch-aircraft``): K episodes of a (task,
+policy, condition) beyond it are flown as batches of consecutive seeds one after the other
+(aircraft ``i`` of a batch starting at seed ``s`` is reset with ``s + i``, as in one batch of K).
+Every row of up to 100 episodes (the documented runs: 50) is one batch, as before. Measured here,
+beside other work (load 5 on 2 cores): 100 aircraft of Casau on Hover took 34 s, 20 took 6 s.
+Rows of more episodes than that are not bit for bit those of one batch of K: on Hover, 50 episodes
+flown as batches of 20, 20, 10 gave the same records for Casau and the random floor except one
+crash of the random floor (seed 38: tracking_max 1 ulp apart, the contact step of a simulation of
+another size, see :data:`.episodes.FLEET_THREADS`), and for hover_ppo one episode (seed 48) whose
+metrics differ: its batched network call rounds in float32 differently with another batch size,
+and the flight grows the ulp."""
 
 
 def chunked(group: Group, size: int = CHUNK_AIRCRAFT) -> list[Group]:
