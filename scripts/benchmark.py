@@ -10,7 +10,7 @@ Example::
 Each baseline flies the tasks and airframes it declares (one printed line per (task, policy)
 skipped), each agent the task it was trained on, the random floor every task. The K episodes of
 one (task, policy, condition) fly together as one vector env of K aircraft (up to
-``--batch-aircraft``, 100; more fly as batches of consecutive seeds, one after the other, so a large
+``--batch-aircraft``, 50; more fly as batches of consecutive seeds, one after the other, so a large
 run keeps finished batches when stopped; an SB3 agent's batched network call rounds differently
 with another batch size, so its rows of more episodes than that may differ in the last digits from
 one batch of K): aircraft ``k`` is reset with ``seed = base_seed + k`` and flies exactly as a single env

@@ -34,12 +34,13 @@ from tailsitter.scripts.benchmarking.episodes import Group, GroupResult, fly_gro
 from tailsitter.scripts.benchmarking.policies import BASELINES, TASK_IDS, select_policies
 
 BACKENDS = ("local", "ray")
-CHUNK_AIRCRAFT = 100
+CHUNK_AIRCRAFT = 50
 """The most aircraft flown as one batch by default (``--batch-aircraft``): K episodes of a (task,
 policy, condition) beyond it are flown as batches of consecutive seeds one after the other
 (aircraft ``i`` of a batch starting at seed ``s`` is reset with ``s + i``, as in one batch of K).
-Every row of up to 100 episodes (the documented runs: 50) is one batch, as before. Measured here,
-beside other work (load 5 on 2 cores): 100 aircraft of Casau on Hover took 34 s, 20 took 6 s.
+Every row of up to 50 episodes (the documented runs' size) is one batch, as before. Measured here,
+beside other work (load 5 on 2 cores): 100 aircraft of Casau on Hover took 34 s, 40 took 10 s, 20
+took 6 s.
 Rows of more episodes than that are not bit for bit those of one batch of K: on Hover, 50 episodes
 flown as batches of 20, 20, 10 gave the same records for Casau and the random floor except one
 crash of the random floor (seed 38: tracking_max 1 ulp apart, the contact step of a simulation of
