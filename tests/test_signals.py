@@ -133,3 +133,39 @@ def test_sigterm_keeps_the_training_run(tmp_path):
     assert policy.meta["interrupted"] is True and policy.meta["timesteps"] >= 2048
     assert (out / "training_curve.png").is_file() and (out / "monitor" / "vector.monitor.csv").is_file()
     assert not _incomplete(out)
+
+
+class _StopsAfter:
+    """A policy that hovers, then raises KeyboardInterrupt (as Ctrl-C would) at its ``n``-th action."""
+
+    def __init__(self, env, n: int):
+        self.weight, self.n, self.calls = env.unwrapped.airframe.weight, n, 0
+
+    def reset(self):
+        pass
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import numpy as np
+
+        self.calls += 1
+        if self.calls == self.n:
+            raise KeyboardInterrupt
+        return np.array([self.weight, 0.0]), state
+
+
+def test_the_python_recorders_keep_an_interrupted_flight_as_partial(tmp_path):
+    import gymnasium as gym
+
+    import tailsitter  # noqa: F401
+    from tailsitter.envs.viewers.recording import record_rerun
+    from tailsitter.envs.viewers.video import record_video
+
+    for record, name in ((record_rerun, "flight.rrd"), (record_video, "flight.mp4")):
+        env = gym.make("TailSitter/Hover-v0")
+        with pytest.raises(KeyboardInterrupt):
+            record(env, _StopsAfter(env, 40), tmp_path / name)
+        env.close()
+        stem, suffix = name.split(".")
+        assert not (tmp_path / name).exists() and (tmp_path / f"{stem}.partial.{suffix}").is_file()
+    assert _frames(tmp_path / "flight.partial.mp4") >= 10  # 40 steps at 2 steps per frame
+    assert not _incomplete(tmp_path)

@@ -95,6 +95,10 @@ def record_rerun(env: gym.Env, policy, path: str | Path | None = None, *, episod
         logger_kwargs["policy"] = policy
     recorder = RerunRecorder(env, path, **logger_kwargs)
     try:
-        return fly_episodes(recorder, policy, episodes, seed)
-    finally:
+        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
+    except BaseException:  # interrupted or failed: what was recorded is kept under the partial name
+        recorder.logger.mark_interrupted()
         recorder.logger.close()
+        raise
+    recorder.logger.close()
+    return episodes_flown

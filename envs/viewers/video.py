@@ -214,7 +214,10 @@ def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, s
     recorder = VideoRecorder(env, path, **video_kwargs)
     try:
         episodes_flown = fly_episodes(recorder, policy, episodes, seed)
-    finally:
+    except BaseException:  # interrupted or failed: what was recorded is kept under the partial name
+        recorder.video.mark_interrupted()
         recorder.video.close()
+        raise
+    recorder.video.close()
     return {"path": str(path), "frames": recorder.video.frames, "fps": recorder.video.fps,
             "steps": sum(e["steps"] for e in episodes_flown)}
