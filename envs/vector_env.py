@@ -138,6 +138,10 @@ class TailSitterVectorEnv(VectorEnv):
 
         return TailSitterEnv.from_config(self.config)
 
+    def episode_value(self, key: str, i: int):
+        """One entry of sub-env ``i``'s episode memory (``KeyError`` for a name the task has not)."""
+        return self._episode[key][i]
+
     @property
     def episode(self) -> dict[str, np.ndarray]:
         """The task's memory of each sub-env's episode, ``(N,)`` arrays by name (a copy)."""

@@ -7,14 +7,17 @@ samples. Each aircraft is measured over its first episode only (later ones, from
 env's next-step autoreset, are ignored: :mod:`tailsitter.controllers.rollout`).
 
 Metrics per episode (SI; Hauser's normalised units on the ``pvtol`` airframe): ``success``
-(``info["is_success"]`` at the last step of an episode that was not terminated), ``failure``
-(terminated: crash, flight envelope or divergence), ``crashed``, ``time_to_success`` [s] (first
+(``info["is_success"]`` at the last step of an episode that did not fail), ``failure``
+(terminated by a crash, the flight envelope or divergence; a task that ends its own episode,
+``info["finished"]``, a landing, does not fail), ``crashed``, ``time_to_success`` [s] (first
 instant from which ``is_success`` holds to the end; NaN without success), ``altitude_lost`` [m]
 (``max(z0 - z)`` of the true state, >= 0), ``tracking_rms``/``tracking_max`` (the task's
 ``info["tracking_error"]``, its unit), ``thrust_rms`` [N], ``torque_rms`` [N·m],
 ``thrust_integral`` [N·s], ``torque_integral`` [N·m·s] (applied actions), ``compute_ms``/
 ``compute_ms_max`` [ms] (wall clock of the batched ``predict`` divided by the aircraft it
-served: the cost of one action), ``return`` and ``duration`` [s].
+served: the cost of one action), ``return`` and ``duration`` [s]; and each task's own :attr:`~tailsitter.envs.tasks.Task.metrics`
+(Landing's ``balloon``, ``time_to_hover``, ``touchdown_speed``, ``pad_distance``), read from its
+episode memory at the episode's end (NaN where the task has no such metric).
 """
 
 from __future__ import annotations
@@ -43,7 +46,26 @@ TIMING_METRICS = ("compute_ms", "compute_ms_max")
 NON_NEGATIVE_METRICS = tuple(m for m in METRICS if m != "return")
 """Metrics that cannot be negative: their intervals are clipped at 0."""
 EPISODE_FIELDS = ("task", "policy", "airframe", "units", "sweep", "value", "seed", *METRICS)
-"""The columns of ``episodes.csv`` (one row per episode, written as it ends)."""
+"""The columns of ``episodes.csv`` (one row per episode, written as it ends) before the tasks' own
+metrics (:func:`task_metrics`)."""
+
+
+def task_metrics(tasks=None) -> dict[str, tuple[str, str]]:
+    """The tasks' own metrics ``{key: (label, quantity)}``, of ``tasks`` (names) or of every
+    registered task, in registration order (the extra columns of the tables)."""
+    from tailsitter.envs.tasks import registered_tasks, task_class
+
+    classes = registered_tasks().values() if tasks is None else [task_class(t) for t in tasks]
+    out: dict[str, tuple[str, str]] = {}
+    for cls in classes:
+        out.update(cls.metrics)
+    return out
+
+
+def episode_fields(tasks=None) -> tuple[str, ...]:
+    """The columns of ``episodes.csv`` for a run flying ``tasks``: :data:`EPISODE_FIELDS` and the
+    tasks' own metrics."""
+    return EPISODE_FIELDS + tuple(task_metrics(tasks))
 FLEET_THREADS = 1
 """Threads of a group's MuJoCo batch, which also fix how its K aircraft are grouped into
 simulations (:func:`tailsitter.envs.physics.fleet.fleet_layout`). In a step with ground contact
@@ -104,11 +126,13 @@ class EpisodeMetrics(Observer):
 
     def end(self, venv, i):
         s, steps = self.last, int(self.steps[i])
-        terminated = bool(s.terminated[i])
-        success = bool(s.info["is_success"][i]) and not terminated
+        failed = bool(s.terminated[i]) and not bool(s.info["finished"][i])
+        success = bool(s.info["is_success"][i]) and not failed
+        base = venv.unwrapped
+        own = {key: float(base.episode_value(key, i)) for key in base.task.metrics}
         self.on_episode(i, {
             "success": float(success),
-            "failure": float(terminated),
+            "failure": float(failed),
             "crashed": float(self.crashed[i]),
             "time_to_success": float(self.success_since[i]) if success else math.nan,
             "altitude_lost": max(0.0, float(self.z0[i] - self.min_z[i])),
@@ -122,6 +146,7 @@ class EpisodeMetrics(Observer):
             "compute_ms_max": 1e3 * float(self.compute_max[i]),
             "return": float(self.ret[i]),
             "duration": steps * self.dt,
+            **own,
         })
 
 

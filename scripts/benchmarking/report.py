@@ -9,7 +9,7 @@ from typing import Any
 
 from tailsitter.scripts import cli
 from tailsitter.scripts.benchmarking.conditions import SWEEP_LABELS
-from tailsitter.scripts.benchmarking.episodes import EPISODE_FIELDS
+from tailsitter.scripts.benchmarking.episodes import episode_fields, task_metrics
 from tailsitter.scripts.benchmarking.policies import TASK_IDS
 
 TABLE_COLUMNS = (
@@ -52,9 +52,14 @@ def unit_label(kind: str | None, units: str) -> str:
     return f" [{' or '.join(labels)}]"
 
 
+def task_columns(task: str) -> tuple[tuple[str, str, str, str], ...]:
+    """The table columns of a task's own metrics (:func:`.episodes.task_metrics`), after the common ones."""
+    return tuple((key, label, quantity, "{:.3g}") for key, (label, quantity) in task_metrics([task]).items())
+
+
 def column_labels(task: str, units: str) -> dict[str, str]:
     """Metric -> header with its unit, for one task in one unit system."""
-    labels = {key: header + unit_label(kind, units) for key, header, kind, _ in TABLE_COLUMNS}
+    labels = {key: header + unit_label(kind, units) for key, header, kind, _ in TABLE_COLUMNS + task_columns(task)}
     what, kind = tracking(task)
     labels["tracking_rms"] = f"tracking RMS, {what}{unit_label(kind, units)}"
     labels["tracking_max"] = f"tracking max, {what}{unit_label(kind, units)}"
@@ -62,7 +67,7 @@ def column_labels(task: str, units: str) -> dict[str, str]:
 
 
 def _cell(row: dict, key: str, fmt: str) -> str:
-    value = row[key]
+    value = row.get(key, math.nan)
     if not (isinstance(value, float) and math.isfinite(value)):
         return "–"
     text = fmt.format(value)
@@ -100,10 +105,11 @@ def markdown_table(rows: list[dict], notes: list[str], episodes: int, seed: int)
         if "normalised" in units:
             heading += ", normalised units (pvtol: m = 1, I = 1, g = 1, dimensionless time)"
         lines += [heading, ""]
-        lines.append("| policy | " + " | ".join(labels[k] for k, _, _, _ in TABLE_COLUMNS) + " |")
-        lines.append("|---|" + "---|" * len(TABLE_COLUMNS))
+        columns = TABLE_COLUMNS + task_columns(task)
+        lines.append("| policy | " + " | ".join(labels[k] for k, _, _, _ in columns) + " |")
+        lines.append("|---|" + "---|" * len(columns))
         for r in (r for r in nominal if r["task"] == task):
-            lines.append(f"| {r['policy']} | " + " | ".join(_cell(r, k, f) for k, _, _, f in TABLE_COLUMNS) + " |")
+            lines.append(f"| {r['policy']} | " + " | ".join(_cell(r, k, f) for k, _, _, f in columns) + " |")
         lines.append("")
     sweeps = [r for r in rows if r["sweep"] != "nominal"]
     if sweeps:
@@ -151,13 +157,14 @@ class EpisodeLog:
         self._output = OutputFile(self.path)
         self.writing = self._output.temporary
         self._file = self.writing.open("w", newline="")
-        self._writer = csv.DictWriter(self._file, fieldnames=EPISODE_FIELDS)
+        self.fields = episode_fields()
+        self._writer = csv.DictWriter(self._file, fieldnames=self.fields)
         self._writer.writeheader()
         self._file.flush()
         self.rows = 0
 
     def write(self, record: dict[str, Any]) -> None:
-        self._writer.writerow({k: record.get(k, "") for k in EPISODE_FIELDS})
+        self._writer.writerow({k: record.get(k, "") for k in self.fields})
         self._file.flush()
         self.rows += 1
 

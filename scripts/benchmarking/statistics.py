@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from tailsitter.scripts.benchmarking.episodes import METRICS, NON_NEGATIVE_METRICS, RATE_METRICS
+from tailsitter.scripts.benchmarking.episodes import METRICS, NON_NEGATIVE_METRICS, RATE_METRICS, task_metrics
 
 
 def wilson_interval(successes: int, n: int) -> tuple[float, float]:
@@ -39,7 +39,8 @@ def t_interval(values) -> tuple[float, float, float, int]:
 
 def summarise(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (task, policy, sweep, value): rates with Wilson, means with t intervals
-    (clipped at 0 for :data:`NON_NEGATIVE_METRICS`); ``airframe`` and ``units`` of its episodes."""
+    (clipped at 0 for :data:`NON_NEGATIVE_METRICS` and the tasks' own metrics, which are magnitudes);
+    ``airframe`` and ``units`` of its episodes."""
     groups: dict[tuple, list[dict]] = {}
     for e in episodes:
         groups.setdefault((e["task"], e["policy"], e["sweep"], e["value"]), []).append(e)
@@ -49,15 +50,15 @@ def summarise(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
                                "airframe": "+".join(dict.fromkeys(str(e.get("airframe", "")) for e in eps)),
                                "units": "+".join(dict.fromkeys(str(e.get("units", "SI")) for e in eps)),
                                "sweep": sweep, "value": value, "episodes": len(eps)}
-        for m in METRICS:
-            values = [e[m] for e in eps]
+        for m in METRICS + tuple(k for k in task_metrics([task]) if any(k in e for e in eps)):
+            values = [float(e.get(m, math.nan)) for e in eps]
             if m in RATE_METRICS:
                 k = int(sum(values))
                 lo, hi = wilson_interval(k, len(eps))
                 row.update({m: k / len(eps), f"{m}_lo": lo, f"{m}_hi": hi})
             else:
                 mean, lo, hi, n = t_interval(values)
-                if m in NON_NEGATIVE_METRICS and math.isfinite(lo):
+                if (m in NON_NEGATIVE_METRICS or m not in METRICS) and math.isfinite(lo):
                     lo = max(0.0, lo)
                 row.update({m: mean, f"{m}_lo": lo, f"{m}_hi": hi, f"{m}_n": n})
         rows.append(row)
