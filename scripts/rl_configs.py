@@ -183,7 +183,7 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     # models/hover_ppo: 3 M steps; the task's position and velocity terms 5x and 3x (the env's
     # weights left the agent 0.4 m off the point at the end, 64 % success on fresh seeds)
     ("TailSitter/Hover-v0", "ppo"): TrainConfig(
-        "TailSitter/Hover-v0", "ppo", total_timesteps=3_000_000, n_envs=64, drop_observations=_POSITION,
+        "TailSitter/Hover-v0", "ppo", total_timesteps=2_500_000, n_envs=64, drop_observations=_POSITION,
         train_env_kwargs={"weights": {"position": 0.5, "velocity": 0.3}}, hyperparams=_PPO_NATIVE,
     ),
     ("TailSitter/Hover-v0", "sac"): TrainConfig(
@@ -202,7 +202,7 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     # Recovery (casau, any attitude; 10 s). Absolute altitude kept: the ground is 80 m below.
     # models/recovery_ppo: 3 M steps (every evaluation a success from 180 k on)
     ("TailSitter/Recovery-v0", "ppo"): TrainConfig(
-        "TailSitter/Recovery-v0", "ppo", total_timesteps=3_000_000, n_envs=64, drop_observations=("x",),
+        "TailSitter/Recovery-v0", "ppo", total_timesteps=1_500_000, n_envs=64, drop_observations=("x",),
         hyperparams=_PPO_NATIVE,
     ),
     ("TailSitter/Recovery-v0", "sac"): TrainConfig(

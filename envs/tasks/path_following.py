@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -11,7 +12,16 @@ from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
 from tailsitter.envs.tasks.path_presets import make_path
 from tailsitter.envs.tasks.reference import PATH_POINTS, ReferenceGeometry
 from tailsitter.envs.tasks.registry import register_task
+from tailsitter.envs.tasks.success_hold import SETTLING_METRIC, check_hold, held, start_hold, update_hold
 from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_start_state
+
+
+STARTS = ("manifold", "paper", "rest")
+MANIFOLD_NOISE = {"offset": 0.3, "heading": 0.5}
+"""The default start's uniform half-widths: offset [m, normalised on the PVTOL] around
+``start_offset`` along the path's normal and heading error [rad] of the start velocity."""
+PAPER_NOISE = {"offset": 0.02}
+"""Consolini et al.'s start: 3-7 cm outside the path (``start_offset`` -0.05 ± 0.02), on the manifold."""
 
 
 @dataclass(frozen=True)
@@ -24,13 +34,19 @@ class PathFollowingConfig:
     i.e. inside these counter-clockwise paths), and
 
     - ``start="manifold"`` (default when the airframe has Hauser's torque-force coupling, i.e.
-      the PVTOL): flying on the roll-dynamics manifold with the energy ``start_energy_margin``
-      above the separatrix (:func:`tailsitter.envs.tasks.roll_manifold.manifold_start_state`), the
-      paper's setting, from which the whole path can be traversed;
+      the PVTOL): flying along the path with the roll-dynamics manifold's speed, roll and roll rate
+      at that point, the energy ``start_energy_margin`` above the separatrix
+      (:func:`tailsitter.envs.tasks.roll_manifold.manifold_start_state`), from which the whole path
+      can be traversed, with the offset drawn within ``reset_noise["offset"]`` of ``start_offset``
+      and the velocity turned by a heading error drawn within ``reset_noise["heading"]`` [rad]
+      (default :data:`MANIFOLD_NOISE`: up to 0.35 off the path, either side, and ±0.5 rad);
+    - ``start="paper"``: the same on the manifold, as Consolini et al. fly it: 3-7 cm outside
+      the path (``reset_noise`` default :data:`PAPER_NOISE`), heading along it;
     - ``start="rest"``: hovering at rest (below the separatrix: Consolini's controller then
       oscillates about the lowest point instead of traversing, Remark 3.11).
 
-    Success: within ``success_distance`` of the path after one full lap.
+    Goal: within ``success_distance`` of the path after one full lap; success: the goal held for
+    the last ``success_hold`` (:mod:`~tailsitter.envs.tasks.success_hold`).
     """
 
     path: str = "circle"
@@ -40,8 +56,9 @@ class PathFollowingConfig:
     start_progress: float | None = None
     start_offset: float = -0.05
     start_energy_margin: float = 0.1
-    reset_noise: dict = field(default_factory=lambda: {"offset": 0.02})
+    reset_noise: dict | None = None
     success_distance: float = 0.1
+    success_hold: float = 5.0
     weights: RewardWeights = RewardWeights(position=1.0, velocity=0.2)
     progress_weight: float = 0.1  # per m/s of speed along the path
     progress_speed_cap: float = 2.0  # [m/s] speed beyond which progress earns no more reward
@@ -69,7 +86,8 @@ class PathFollowingTask(Task):
     [0, 1)), ``path_speed`` (ds/dt) [m/s], ``path_tangent_cos``, ``path_tangent_sin`` (unit
     tangent at the closest point). Episode memory: the true state's projection (``s``,
     ``distance``, ``curvature``, ``tx``, ``tz``, the projected position ``px``, ``pz``) and
-    ``laps``, the signed number of laps travelled since the start.
+    ``laps``, the signed number of laps travelled since the start, and ``settling_time`` [s], from which
+    the goal has held (NaN: not holding).
     """
 
     name = "path_following"
@@ -78,7 +96,8 @@ class PathFollowingTask(Task):
     config_class = PathFollowingConfig
     default_airframe = "pvtol"
     tracking = Tracking("distance to path", "length")
-    reset_noise_keys = ("offset",)
+    reset_noise_keys = ("offset", "heading")
+    metrics = SETTLING_METRIC
     observation_names = (
         "path_distance",
         "path_distance_rate",
@@ -91,15 +110,23 @@ class PathFollowingTask(Task):
     def __init__(self, airframe, config: PathFollowingConfig | None = None):
         config = config or PathFollowingConfig()
         start = config.start or ("manifold" if airframe.torque_force_coupling > 0 else "rest")
-        if start not in ("manifold", "rest"):
-            raise ValueError(f"PathFollowingConfig.start must be 'manifold' or 'rest', got {config.start!r}")
+        if not isinstance(start, str) or start not in STARTS:
+            raise ValueError(f"PathFollowingConfig.start must be one of {STARTS}, got {config.start!r}")
         if config.progress_direction not in (-1, 0, 1) or isinstance(config.progress_direction, bool):
             raise ValueError(f"PathFollowingConfig.progress_direction must be -1, 0 or +1, got {config.progress_direction!r}")
-        if start == "manifold" and not airframe.torque_force_coupling > 0:
+        if start != "rest" and not airframe.torque_force_coupling > 0:
             raise ValueError(
-                f"start='manifold' needs Hauser's torque-force coupling (airframe 'pvtol'); {airframe.name!r} has none"
+                f"start={start!r} (on the roll-dynamics manifold) needs Hauser's torque-force coupling (airframe "
+                f"'pvtol'); {airframe.name!r} has none: use start='rest'"
             )
-        super().__init__(airframe, replace(config, start=start))
+        noise = config.reset_noise
+        if noise is None:
+            noise = dict(MANIFOLD_NOISE if start == "manifold" else PAPER_NOISE)
+        if start == "rest" and isinstance(noise, dict) and "heading" in noise:
+            raise ValueError("PathFollowingConfig.reset_noise: 'heading' needs a start in flight "
+                             "(start='manifold'); start='rest' hovers")
+        super().__init__(airframe, replace(config, start=start, reset_noise=noise))
+        check_hold(self.config)
         self.path = make_path(self.config.path)
         self.origin = (0.0, float(self.config.altitude))
         self._manifold = None
@@ -112,19 +139,26 @@ class PathFollowingTask(Task):
     def default_state(self):
         return self._start_state(self.config.start_offset)
 
-    def _start_state(self, offset: float) -> dict[str, float]:
+    def _start_state(self, offset: float, heading: float = 0.0) -> dict[str, float]:
+        """The start ``offset`` off the path, its velocity turned by ``heading`` [rad] (nose-up positive)."""
         c = self.config
         s0 = self.path.theta0 if c.start_progress is None else c.start_progress * self.path.length
         if self._manifold is not None:
-            return manifold_start_state(self._manifold, s0, offset, c.start_energy_margin, self.origin)
+            state = manifold_start_state(self._manifold, s0, offset, c.start_energy_margin, self.origin)
+            ch, sh = math.cos(heading), math.sin(heading)
+            vx, vz = state["vx"], state["vz"]
+            return {**state, "vx": ch * vx - sh * vz, "vz": sh * vx + ch * vz}
         px, pz = self.path.point(s0)
         nx, nz = self.path.normal(s0)
         return {"x": self.origin[0] + px + offset * nx, "z": self.origin[1] + pz + offset * nz,
                 "theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0, "q": 0.0}
 
     def sample_initial_state(self, rng):
-        scale = self.config.reset_noise.get("offset", 0.0)
-        return self._start_state(self.config.start_offset + float(rng.uniform(-scale, scale)))
+        noise = self.config.reset_noise
+        scale, turn = noise.get("offset", 0.0), noise.get("heading", 0.0)
+        offset = self.config.start_offset + float(rng.uniform(-scale, scale))  # drawn first, as before headings
+        heading = float(rng.uniform(-turn, turn)) if "heading" in noise else 0.0
+        return self._start_state(offset, heading)
 
     def start_bounds(self):
         scale = self.config.reset_noise.get("offset", 0.0)
@@ -142,14 +176,16 @@ class PathFollowingTask(Task):
                 "tz": p.tangent[1], "px": x, "pz": z, "laps": laps}
 
     def start_episode(self, xp, s):
-        return self._memory(self._project(xp, s.x, s.z, None), s.x, s.z, 0.0 * s.x)  # a global search
+        return {**self._memory(self._project(xp, s.x, s.z, None), s.x, s.z, 0.0 * s.x),  # a global search
+                **start_hold(xp, s)}
 
     def update_episode(self, xp, t, s, ep):
         p = self._project(xp, s.x, s.z, ep["s"])
         length = self.path.length
         half = 0.5 * length
         ds = xp.mod(p.s - ep["s"] + half, length) - half
-        return self._memory(p, s.x, s.z, ep["laps"] + ds / length)
+        ep_new = self._memory(p, s.x, s.z, ep["laps"] + ds / length)
+        return {**ep_new, **update_hold(xp, t, self.goal(xp, t, s, ep_new), ep)}
 
     def _frenet(self, xp, s, distance, curvature, tx, tz, arc):
         """The task block from a projection: distance, its rate, progress, ds/dt, tangent."""
@@ -182,8 +218,12 @@ class PathFollowingTask(Task):
             "effort": -w.effort * effort,
         }
 
-    def is_success(self, xp, t, s, ep):
+    def goal(self, xp, t, s, ep):
+        """One full lap done and within ``success_distance`` of the path at this instant."""
         return (xp.abs(ep["laps"]) >= 1.0) & (xp.abs(ep["distance"]) < self.config.success_distance)
+
+    def is_success(self, xp, t, s, ep):
+        return held(xp, t, self.goal(xp, t, s, ep), ep, self.config.success_hold)
 
     def reference_geometry(self, start, ep, control_dt):
         s = np.linspace(0.0, self.path.length, PATH_POINTS)

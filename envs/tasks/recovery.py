@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from tailsitter.envs.frames import HOVER_PITCH
 from tailsitter.envs.tasks.base import RewardWeights, Task, Tracking
 from tailsitter.envs.tasks.registry import register_task
+from tailsitter.envs.tasks.success_hold import SETTLING_METRIC, check_hold, held, start_hold, update_hold
 
 
 @dataclass(frozen=True)
@@ -16,7 +17,8 @@ class RecoveryConfig:
 
     The initial pitch is uniform on [-π, π), the velocity components uniform within
     ``max_initial_speed`` [m/s], the pitch rate within ``max_initial_rate`` [rad/s]. Success:
-    pitch within ``success_pitch`` of vertical, speed below ``success_speed``, |q| below ``success_rate``.
+    pitch within ``success_pitch`` of vertical, speed below ``success_speed``, |q| below ``success_rate``
+    (the goal), held for the last ``success_hold`` [s] (:mod:`~tailsitter.envs.tasks.success_hold`).
     """
 
     altitude: float = 80.0
@@ -26,6 +28,7 @@ class RecoveryConfig:
     success_pitch: float = math.radians(10.0)
     success_speed: float = 1.0
     success_rate: float = 0.5
+    success_hold: float = 5.0
     weights: RewardWeights = RewardWeights(position=0.0, velocity=0.2, attitude=1.0)
 
 
@@ -33,6 +36,7 @@ class RecoveryTask(Task):
     """``TailSitter/Recovery-v0``: back to hover from any attitude and velocity.
 
     Task block: ``theta_error, vx_error, vz_error`` = wrap(θ - π/2) [rad], vx [m/s], vz [m/s].
+    Episode memory: ``settling_time`` [s], from which the goal has held (NaN: not holding).
     """
 
     name = "recovery"
@@ -41,6 +45,11 @@ class RecoveryTask(Task):
     default_airframe = "casau"
     observation_names = ("theta_error", "vx_error", "vz_error")
     tracking = Tracking("speed", "speed")
+    metrics = SETTLING_METRIC
+
+    def __init__(self, airframe, config: RecoveryConfig | None = None):
+        super().__init__(airframe, config)
+        check_hold(self.config)
 
     def default_state(self):
         return {"x": 0.0, "z": self.config.altitude, "theta": -3 * math.pi / 4, "vx": 0.0, "vz": 0.0, "q": 0.0}
@@ -57,6 +66,12 @@ class RecoveryTask(Task):
     def start_bounds(self):
         return self.config.altitude, -math.pi, math.pi
 
+    def start_episode(self, xp, s):
+        return start_hold(xp, s)
+
+    def update_episode(self, xp, t, s, ep):
+        return update_hold(xp, t, self.goal(xp, t, s, ep), ep)
+
     def observation(self, xp, t, s, ep):
         return xp.wrap_angle(s.theta - HOVER_PITCH), s.vx, s.vz
 
@@ -72,11 +87,15 @@ class RecoveryTask(Task):
             "effort": -w.effort * effort,
         }
 
-    def is_success(self, xp, t, s, ep):
+    def goal(self, xp, t, s, ep):
+        """Upright, slow and not rotating at this instant."""
         c = self.config
         return ((xp.abs(xp.wrap_angle(s.theta - HOVER_PITCH)) < c.success_pitch)
                 & (xp.hypot(s.vx, s.vz) < c.success_speed)
                 & (xp.abs(s.q) < c.success_rate))
+
+    def is_success(self, xp, t, s, ep):
+        return held(xp, t, self.goal(xp, t, s, ep), ep, self.config.success_hold)
 
     def reference_values(self, t, ep):
         return {"theta": HOVER_PITCH, "vx": 0.0, "vz": 0.0}
