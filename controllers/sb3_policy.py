@@ -63,6 +63,33 @@ TRUST_ADVICE = ("unpickling runs any code the file carries: load it only if you 
                 "python -m tailsitter.scripts.convert_agent")
 
 
+TORCH_THREADS_ENV = "TAILSITTER_TORCH_THREADS"
+"""Environment variable: torch's intra-op threads while agents fly (default 1; 0 leaves torch's own
+setting). ``--torch-threads`` of ``tailsitter-benchmark`` and ``tailsitter-record`` sets it."""
+
+
+def use_torch_threads(threads: int | None = None) -> int:
+    """Set torch's intra-op threads for running agents: ``threads``, else :data:`TORCH_THREADS_ENV`,
+    else 1 (0: leave torch as it is). Returns the number torch then uses.
+
+    One thread is the default wherever the package runs a policy (the loader calls this): an
+    agent's network is small (2 x 64), and on a loaded 2-core machine a batched predict of 50
+    aircraft took 160 ms on torch's default 2 threads against 8 ms on one (issue 21)."""
+    import torch
+
+    if threads is None:
+        text = os.environ.get(TORCH_THREADS_ENV, "").strip()
+        try:
+            threads = int(text) if text else 1
+        except ValueError:
+            raise ValueError(f"{TORCH_THREADS_ENV} must be an integer >= 0, got {text!r}") from None
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+        raise ValueError(f"torch threads must be an integer >= 0 (0: torch's own setting), got {threads!r}")
+    if threads and torch.get_num_threads() != threads:
+        torch.set_num_threads(threads)
+    return torch.get_num_threads()
+
+
 class AgentLoadError(ValueError):
     """A saved agent that cannot be used; the message starts with the file at fault."""
 
@@ -202,8 +229,11 @@ def load_agent_files(name_or_path: str | Path, trust_code: bool = False) -> tupl
 
     ``trust_code``: also load an agent saved as SB3 pickles (``model.zip``, ``vecnormalize.pkl``),
     which runs any code they carry; without it such an agent is refused before it is read.
+    Torch is set to run agents on one thread (:func:`use_torch_threads`: ``TAILSITTER_TORCH_THREADS``
+    says otherwise).
     """
     directory = agent_directory(name_or_path)
+    use_torch_threads()
     kind = agent_format(directory)
     if kind == "none" and not (directory / META_FILE).exists():
         raise AgentLoadError(directory, f"not a saved agent: no {META_FILE}, {POLICY_SPEC_FILE} or {WEIGHTS_FILE} "

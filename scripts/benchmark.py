@@ -21,6 +21,11 @@ mismatch. ``--backend local`` flies the groups one after the other on this machi
 makes each group a Ray task (``--ray-address`` of a cluster whose workers have tailsitter installed;
 without it, a local Ray of this run only is started and stopped: every server on 127.0.0.1, token
 authentication on); the same seeds give the same tables on both.
+Agents that are training runs of one config (``meta.json``'s ``family`` and ``seed``, written by
+``python -m tailsitter.scripts.train_seeds``) are also aggregated over their training seeds
+(``seeds.csv``, ``seeds_<task>.png``, a section of ``benchmark.md``): success and the IQM of the
+continuous metrics with bootstrap intervals over runs and episodes (``benchmarking/seeds.py``). Agents run torch
+on one thread (``--torch-threads``).
 Statistics: Wilson 95 % intervals for rates (scipy), Student-t 95 % intervals for means over the
 episodes where a metric is defined, clipped at 0 where it cannot be negative; a metric defined in no
 episode is missing ("–", no bar), never zero. Units: SI, except on the ``pvtol`` airframe (Hauser's
@@ -28,7 +33,8 @@ normalised PVTOL), whose rows are labelled normalised (``units`` column, "norm."
 Outputs in ``--out``: ``benchmark.md``, ``summary.csv``, ``episodes.csv`` (a row appended as each
 episode ends, to ``episodes.incomplete-<pid>.csv`` until the run ends, so a killed run keeps every
 episode it flew and no file reads as complete), ``<task>_metrics.png`` and, with ``--sweep``,
-``sweep_<task>_<sweep>.png``, each written under a temporary name and renamed when complete.
+``sweep_<task>_<sweep>.png``, and ``seeds.csv``, ``seeds_<task>.png`` for agents trained with several seeds, each
+written under a temporary name and renamed when complete.
 Agents saved as SB3 pickles load only with ``--trust-agent-code`` (unpickling runs their code).
 Exit status: 0 done, 2 bad arguments, 130 interrupted (SIGINT), 143 terminated (SIGTERM); both
 write the tables and plots of the episodes flown.
@@ -49,12 +55,14 @@ from tailsitter.envs.viewers.output_files import write_text_atomically
 from tailsitter.scripts import cli
 from tailsitter.scripts.benchmarking import backends
 from tailsitter.scripts.benchmarking.conditions import SWEEPS
-from tailsitter.scripts.benchmarking.plots import plot_sweep, plot_task
+from tailsitter.scripts.benchmarking.plots import plot_seeds, plot_sweep, plot_task
 from tailsitter.scripts.benchmarking.policies import BASELINES, TASK_IDS, agent_labels
 from tailsitter.scripts.benchmarking.report import EpisodeLog, markdown_table, write_csv
+from tailsitter.scripts.benchmarking.seeds import aggregate_runs
 from tailsitter.scripts.benchmarking.statistics import summarise
 
-OUTPUT_PATTERNS = ("benchmark.md", "summary.csv", "episodes.csv", "*_metrics.png", "sweep_*.png")
+OUTPUT_PATTERNS = ("benchmark.md", "summary.csv", "seeds.csv", "episodes.csv", "*_metrics.png", "sweep_*.png",
+                   "seeds_*.png")
 """The files a benchmark writes in ``--out`` (removed first under ``--overwrite``)."""
 
 
@@ -105,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "that reaches them; default: refused)")
     p.add_argument("--out", default="results/benchmark", help="output folder")
     p.add_argument("--overwrite", action="store_true", help="replace the results in a non-empty --out folder")
+    p.add_argument("--torch-threads", type=cli.non_negative_int, default=1,
+                   help="torch's threads for the agents' networks (0: torch's own default); the compute column is "
+                        "measured with it")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -178,8 +189,13 @@ def run(argv: list[str] | None = None) -> dict[str, Any]:
 def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
     from tqdm import tqdm
 
+    import os
+
+    from tailsitter.controllers.sb3_policy import TORCH_THREADS_ENV
+
     parser = build_parser()
     args, agents = _checked_args(parser, argv)
+    os.environ[TORCH_THREADS_ENV] = str(args.torch_threads)  # the loader reads it, here and in Ray's workers
     tasks = list(dict.fromkeys(args.tasks))
     groups, skipped = backends.plan_groups(tasks, args.baselines, agents, args.episodes, args.seed, args.sweep,
                                            args.sweep_episodes, tuple(args.gust_direction),
@@ -227,12 +243,18 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
         backends.stop_ray(started)
     records.sort(key=lambda r: (order[(r["task"], r["policy"], r["sweep"], r["value"])], r["seed"]))
     rows = summarise(records)
+    seed_rows = aggregate_runs(records)
     write_csv(out / "summary.csv", rows,
               fields=None if rows else ("task", "policy", "airframe", "units", "sweep", "value", "episodes"))
-    write_text_atomically(out / "benchmark.md", markdown_table(rows, notes, args.episodes, args.seed))
+    if seed_rows:
+        write_csv(out / "seeds.csv", seed_rows)
+    write_text_atomically(out / "benchmark.md", markdown_table(rows, notes, args.episodes, args.seed, seed_rows,
+                                                               args.sweep_episodes))
     plots = [plot_task(out / f"{task}_metrics.png", task, rows) for task in dict.fromkeys(r["task"] for r in rows)]
     plots += [plot_sweep(out / f"sweep_{task}_{sweep}.png", task, sweep, rows)
               for task, sweep in dict.fromkeys((r["task"], r["sweep"]) for r in rows if r["sweep"] != "nominal")]
+    plots += [plot_seeds(out / f"seeds_{task}.png", task, seed_rows, rows)
+              for task in dict.fromkeys(r["task"] for r in seed_rows)]
     for n in notes[len(skipped):]:
         print("note:", n)
     print(f"benchmark ({args.backend}): {len(records)} episodes in {time.perf_counter() - start:.1f} s -> "

@@ -240,6 +240,33 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
 }
 
 
+CASAU_NOISE_5X = {"velocity": 0.5, "pitch": 0.008726646259971648, "pitch_rate": 0.004363323129985824}
+"""5x Casau's sensor noise (VII-A: 0.1 m/s, 0.1°, 0.05 °/s), SI: what recovery_ppo_noise_trained trains under."""
+
+AGENT_CONFIGS: dict[str, TrainConfig] = {
+    "hover_ppo": CONFIGS[("TailSitter/Hover-v0", "ppo")],
+    "hover_ppo_randomized": CONFIGS[("TailSitter/Hover-v0", "ppo")].with_changes(
+        randomization={"mass": (0.8, 1.2), "aero_scale": (0.8, 1.2)}),
+    "transition_ppo": CONFIGS[("TailSitter/Transition-v0", "ppo")],
+    "recovery_ppo": CONFIGS[("TailSitter/Recovery-v0", "ppo")],
+    "recovery_ppo_noise_trained": CONFIGS[("TailSitter/Recovery-v0", "ppo")].with_changes(
+        train_env_kwargs={"sensor_noise": CASAU_NOISE_5X}),
+    "path_following_ppo": CONFIGS[("TailSitter/PathFollowing-v0", "ppo")],
+    "landing_ppo": CONFIGS[("TailSitter/Landing-v0", "ppo")],
+}
+"""The shipped agents' configs by agent name (``tailsitter/models/<name>``): what
+``python -m tailsitter.scripts.train_seeds <name>`` trains over several seeds."""
+
+TRAINING_SEEDS = (1_000_000, 1_100_000, 1_200_000, 1_300_000, 1_400_000)
+"""Training seeds of the runs of a config, in the order they are trained (the first 3 by
+default). Worker ``i`` of a run is seeded ``seed + i`` and its evaluation ``seed + 10000 + i``:
+far from the selection seeds (:data:`SELECTION_SEEDS`) and the benchmark's evaluation seeds."""
+SELECTION_SEEDS = (20_000, 100)
+"""(first seed, episodes) on which the shipped agent of a config is chosen among its runs."""
+EVALUATION_SEED = 40_000
+"""First seed of the documented benchmark (fresh: no training or selection flew it)."""
+
+
 GENERIC_PPO = TrainConfig("", "ppo", total_timesteps=1_000_000, n_envs=64, hyperparams=_PPO_NATIVE)
 """The config of a task that has none here (a user's registered task): PPO on 64 aircraft of the
 native vector env with the shipped agents' hyper-parameters, 1 M steps (``--timesteps``)."""

@@ -187,11 +187,13 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
 
 
 def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = True, verbose: int = 0,
-          tensorboard: str | Path | None = None, command: list[str] | None = None) -> dict[str, Any]:
+          tensorboard: str | Path | None = None, command: list[str] | None = None,
+          family: str | None = None) -> dict[str, Any]:
     """Train one agent; returns the training record (also in ``out/final/meta.json``).
 
     ``tensorboard``: a folder for SB3's TensorBoard logs (needs the tensorboard package);
-    ``command``: the command line recorded in ``meta.json``. The training env's sub-env ``i`` is
+    ``command``: the command line recorded in ``meta.json``; ``family``: the agent config this run
+    is one training seed of (``meta.json``'s ``family``: the benchmark aggregates a family's runs). The training env's sub-env ``i`` is
     seeded ``seed + i``, the evaluation's ``seed + 10000 + i``: train with seeds far from the
     benchmark's (0.. by default) so that it is flown on episodes the training never saw.
     """
@@ -243,6 +245,7 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         "stable_baselines3": stable_baselines3.__version__,
         "torch": torch.__version__,
         "command": command,
+        **({"family": family} if family else {}),
     }
     probe.close()
 

@@ -73,6 +73,21 @@ class NarrowAction(gym.ActionWrapper):
         return action
 
 
+class ActionBox(gym.Wrapper):
+    """The env's physical action box narrowed to ``[low, high]`` ([thrust N, torque N·m]) and shown
+    as [-1, 1]² (affinely onto it: Gymnasium's ``rescale_box``), for a library that explores around
+    0 with a unit scale (the rl-zoo3 hyper-parameters of PathFollowing: Hauser's PVTOL hovers at a
+    thrust of 1 in bounds of [-40, 120], which ``action_space="normalized"`` keeps)."""
+
+    def __init__(self, env: gym.Env, low, high):
+        narrowed = NarrowAction(env, gym.spaces.Box(np.asarray(low, dtype=np.float32), np.asarray(high, dtype=np.float32),
+                                                    dtype=np.float32))
+        space = agent_action_space(TrainConfig(env.spec.id if env.spec else "", "ppo", 1,
+                                               action_bounds=(tuple(low), tuple(high))), env.action_space)
+        narrowed.action_space = space
+        super().__init__(gym.wrappers.RescaleAction(narrowed, np.float32(-1.0), np.float32(1.0)))
+
+
 def make_training_env(config: TrainConfig, monitor_file: str | None = None, training: bool = False) -> gym.Env:
     """One worker: the env as the agent sees it (selected observation, actions in [-1, 1]);
     ``training``: with the config's ``train_env_kwargs`` on top of its ``env_kwargs``."""

@@ -130,7 +130,7 @@ class PathFollowingTask(Task):
         self.path = make_path(self.config.path)
         self.origin = (0.0, float(self.config.altitude))
         self._manifold = None
-        if start == "manifold":
+        if start != "rest":  # manifold or paper: in flight on the roll-dynamics manifold
             mu_over_eps = (1.0 / airframe.inertia_yy) / (airframe.torque_force_coupling / airframe.mass)
             self._manifold = RollDynamicsManifold(self.path, mu_over_eps, airframe.gravity)
 

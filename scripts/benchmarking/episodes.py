@@ -45,7 +45,8 @@ TIMING_METRICS = ("compute_ms", "compute_ms_max")
 """Wall-clock metrics: they differ from run to run; every other metric is a function of the seeds."""
 NON_NEGATIVE_METRICS = tuple(m for m in METRICS if m != "return")
 """Metrics that cannot be negative: their intervals are clipped at 0."""
-EPISODE_FIELDS = ("task", "policy", "airframe", "units", "sweep", "value", "seed", *METRICS)
+EPISODE_FIELDS = ("task", "policy", "family", "training_seed", "airframe", "units", "sweep", "value", "seed",
+                  *METRICS)
 """The columns of ``episodes.csv`` (one row per episode, written as it ends) before the tasks' own
 metrics (:func:`task_metrics`)."""
 
@@ -197,7 +198,8 @@ def fly_group(group: Group, on_record: Callable[[dict[str, Any]], None] | None =
     notes: list[str] = []
 
     def keep(i: int, metrics: dict[str, float]) -> None:
-        record = {"task": group.task, "policy": spec.label, "airframe": spec.airframe, "units": units,
+        record = {"task": group.task, "policy": spec.label, "family": spec.family,
+                  "training_seed": spec.training_seed if spec.family else "", "airframe": spec.airframe, "units": units,
                   "sweep": condition.sweep, "value": condition.value, "seed": group.seed + i, **metrics}
         records.append(record)
         if on_record is not None:

@@ -34,6 +34,9 @@ class PolicySpec:
         env_kwargs: what it needs of the env (airframe, control period [s]...).
         airframe: the name of the airframe it flies.
         trust_code: an agent saved as pickles may be loaded (``--trust-agent-code``: its code runs).
+        family: the agent config it is a training run of (``meta.json``'s ``family``, written by
+            ``tailsitter.scripts.train_seeds``; ``""``: none), ``training_seed`` its seed: the
+            benchmark aggregates a family's runs (:mod:`.seeds`).
     """
 
     label: str
@@ -41,6 +44,36 @@ class PolicySpec:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     airframe: str = ""
     trust_code: bool = False
+    family: str = ""
+    training_seed: int | None = None
+
+
+def agent_run(agent) -> tuple[str, int | None]:
+    """``(family, training seed)`` of a saved agent from its ``meta.json`` (``("", None)`` when it
+    names no family: an agent trained on its own)."""
+    import json
+
+    from tailsitter.controllers.sb3_policy import META_FILE, AgentLoadError, agent_directory
+
+    try:
+        meta = json.loads((agent_directory(agent) / META_FILE).read_text())
+    except (AgentLoadError, OSError, ValueError):
+        return "", None
+    family, seed = meta.get("family"), meta.get("seed")
+    if not isinstance(family, str) or not family or isinstance(seed, bool) or not isinstance(seed, int):
+        return "", None
+    return family, seed
+
+
+def run_labels(agents) -> list[str]:
+    """The agents' labels: ``<family>@<training seed>`` for a training run of a family given by its
+    path (unique among them), else :func:`agent_labels`' (a shipped agent keeps its name)."""
+    from tailsitter.controllers.sb3_policy import is_agent_path
+
+    labels = agent_labels(agents)
+    runs = [agent_run(a) if is_agent_path(a) else ("", None) for a in agents]
+    named = [f"{family}@{seed}" if family else label for (family, seed), label in zip(runs, labels)]
+    return named if len(set(named)) == len(named) and not set(named) & {*BASELINES, RANDOM} else labels
 
 
 def _describe(req: EnvRequirements) -> str:
@@ -90,13 +123,14 @@ def select_policies(task: str, baselines=BASELINES, agents=()) -> tuple[list[Pol
             continue
         label = name if airframe == default else f"{name} [{airframe} airframe]"
         specs.append(PolicySpec(label, name, kwargs, airframe))
-    for agent, label in zip(agents, agent_labels(agents)):
+    for agent, label in zip(agents, run_labels(agents)):
         req, kwargs = policy_requirements(agent), policy_env_kwargs(agent)
         airframe = str(kwargs.get("airframe", req.airframes[0]))
         if not req.fits(task, airframe):
             skipped.append(f"{task}: skipped agent {label} (trained on {TASK_IDS[req.tasks[0]]}, not this task)")
             continue
-        specs.append(PolicySpec(label, str(agent), kwargs, airframe))
+        family, training_seed = agent_run(agent)
+        specs.append(PolicySpec(label, str(agent), kwargs, airframe, family=family, training_seed=training_seed))
     specs.append(PolicySpec(RANDOM, RANDOM, {}, default))
     return specs, skipped
 
