@@ -190,10 +190,12 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
         "TailSitter/Hover-v0", "sac", total_timesteps=60_000, norm_reward=False,
         drop_observations=_POSITION, hyperparams=_SAC, eval_freq=10_000,
     ),
-    # Transition (pucci, 20 s = 1000 steps, ramp to 20 m/s).
+    # Transition (pucci, 20 s = 1000 steps, ramp to 20 m/s; the default start: ±20 m, ±20°, ±2 m/s,
+    # light turbulence). On 64 aircraft of the native env (the earlier agent: 2 workers of 2048
+    # steps, 1.4 k steps/s), gamma 0.995 as before.
     ("TailSitter/Transition-v0", "ppo"): TrainConfig(
-        "TailSitter/Transition-v0", "ppo", total_timesteps=1_000_000, drop_observations=_POSITION,
-        hyperparams={**_PPO, "n_steps": 2048, "gamma": 0.995},
+        "TailSitter/Transition-v0", "ppo", total_timesteps=1_000_000, n_envs=64, drop_observations=_POSITION,
+        hyperparams={**_PPO_NATIVE, "gamma": 0.995},
     ),
     ("TailSitter/Transition-v0", "sac"): TrainConfig(
         "TailSitter/Transition-v0", "sac", total_timesteps=80_000, norm_reward=False,
