@@ -62,7 +62,8 @@ def fly_section_v(
 
     airframe = PUCCI if torque_max is None else PUCCI.with_changes(torque_max=torque_max)
     kwargs = {} if duration is None else {"duration": duration}
-    env = gym.make("TailSitter/Transition-v0", airframe=airframe, control_dt=control_dt, **kwargs)
+    # start="paper": the paper's scenario, in calm air (the task's default start is wide, in turbulence)
+    env = gym.make("TailSitter/Transition-v0", airframe=airframe, control_dt=control_dt, start="paper", **kwargs)
     ctrl = PucciController.from_env(env, config)
     start = {"x": 0.0, "z": 100.0, "theta": math.pi / 2, "vx": 0.0, "vz": 0.0, "q": 0.0}
     obs, info = env.reset(seed=0, options={"state": start})

@@ -1,10 +1,13 @@
 """The README's results table, from a benchmark's ``summary.csv``.
 
 One row per (task, policy) flown at the nominal condition: success with its Wilson 95 % interval,
-the task's tracking error (RMS over the episode, mean over the episodes), and for every sweep in
-the file the lowest success rate over its points (with the point where it falls). Agents are
-labelled with their training budget and wall time when their ``meta.json`` is found (shipped
-agents by name, or a folder).
+the task's tracking error (RMS over the episode, mean over the episodes), settling time and
+altitude lost (means), and for every sweep in the file the lowest success rate over its points
+(with the point where it falls). Agents are labelled with their training budget and wall time when
+their ``meta.json`` is found (shipped agents by name, or a folder). With a ``seeds.csv`` beside the
+summary (a benchmark of agents trained with several seeds), each config's runs are one row: its
+success over all runs and episodes with the bootstrap interval over runs and episodes, each run's
+own rate, and the IQMs (:mod:`tailsitter.scripts.benchmarking.seeds`), in place of a row per run.
 
     python -m tailsitter.scripts.results_table results/benchmark [--out table.md]
 """
@@ -28,7 +31,8 @@ def read_summary(path: Path) -> list[dict]:
         rows = list(csv.DictReader(f))
     for row in rows:
         for key, value in row.items():
-            if key in ("task", "policy", "airframe", "units", "sweep"):
+            if key in ("task", "policy", "family", "airframe", "units", "sweep", "training_seeds", "seeds",
+                       "success_runs"):
                 continue
             row[key] = float(value) if value not in ("", None) else None
     return rows
@@ -69,26 +73,54 @@ def _tracking(row: dict) -> tuple[str, str]:
     return facts.label, " or ".join(dict.fromkeys(cli.UNIT_LABELS[u].get(facts.quantity, "") for u in systems))
 
 
-def results_table(rows: list[dict]) -> str:
-    """The Markdown table (see the module docstring)."""
+def _number(row: dict, key: str, unit: str = "", digits: str = "{:.3g}") -> str:
+    value = row.get(key)
+    return "–" if value is None or value != value else digits.format(value) + (f" {unit}" if unit else "")
+
+
+def _worst(points: list[dict], sweep: str) -> str:
+    if not points:
+        return "–"
+    worst = min(points, key=lambda r: (r["success"], r["value"]))
+    return f"{worst['success']:.0%} ({SWEEP_UNITS[sweep].format(worst['value'])})"
+
+
+def results_table(rows: list[dict], seed_rows: list[dict] | None = None) -> str:
+    """The Markdown table (see the module docstring); ``seed_rows``: a ``seeds.csv``'s rows."""
+    seed_rows = seed_rows or []
     sweeps = list(dict.fromkeys(r["sweep"] for r in rows if r["sweep"] != "nominal"))
-    header = ["task", "policy", "airframe", "success (95 % CI)", "tracking RMS"] + [f"{s} sweep: lowest success"
-                                                                                     for s in sweeps]
+    header = (["task", "policy", "airframe", "success (95 % CI)", "tracking RMS", "settling time", "altitude lost"]
+              + [f"{s} sweep: lowest success" for s in sweeps])
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    families = {r["family"] for r in seed_rows}
+    done: set[tuple[str, str]] = set()
     for row in rows:
         if row["sweep"] != "nominal":
             continue
         what, unit = _tracking(row)
+        family = row.get("family") or ""
+        if family in families and row["policy"] != family:  # one row for the config's runs
+            if (row["task"], family) in done:
+                continue
+            done.add((row["task"], family))
+            agg = next(r for r in seed_rows if r["task"] == row["task"] and r["family"] == family
+                       and r["sweep"] == "nominal")
+            each = " / ".join(f"{float(v):.0%}" for v in str(agg["success_runs"]).split())
+            cells = [row["task"], f"{family}: {agg['runs']:.0f} training seeds ({each})", row["airframe"],
+                     f"{_percent(agg)} of {agg['runs']:.0f} × {agg['episodes_per_run']:.0f}",
+                     _number(agg, "tracking_rms_iqm", unit) + " IQM", _number(agg, "settling_time_iqm", "s") + " IQM",
+                     _number(agg, "altitude_lost_iqm", "m", "{:.2f}") + " IQM"]
+            for sweep in sweeps:
+                cells.append(_worst([r for r in seed_rows if r["task"] == row["task"] and r["family"] == family
+                                     and r["sweep"] == sweep], sweep))
+            lines.append("| " + " | ".join(cells) + " |")
+            continue
         rms = "–" if row.get("tracking_rms") is None else f"{row['tracking_rms']:.3g} {unit} ({what})"
         cells = [row["task"], agent_label(row["policy"]), row["airframe"], f"{_percent(row)} of {row['episodes']:.0f}",
-                 rms]
+                 rms, _number(row, "settling_time", "s"), _number(row, "altitude_lost", "m", "{:.2f}")]
         for sweep in sweeps:
-            points = [r for r in rows if r["task"] == row["task"] and r["policy"] == row["policy"] and r["sweep"] == sweep]
-            if not points:
-                cells.append("–")
-                continue
-            worst = min(points, key=lambda r: (r["success"], r["value"]))
-            cells.append(f"{worst['success']:.0%} ({SWEEP_UNITS[sweep].format(worst['value'])})")
+            cells.append(_worst([r for r in rows if r["task"] == row["task"] and r["policy"] == row["policy"]
+                                 and r["sweep"] == sweep], sweep))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -114,7 +146,8 @@ def main(argv: list[str] | None = None) -> int:
             raise KeyError("success")
     except (KeyError, ValueError) as error:
         parser.error(f"{path}: not a benchmark summary ({error})")
-    table = results_table(rows)
+    seeds = path.with_name("seeds.csv")
+    table = results_table(rows, read_summary(seeds) if seeds.is_file() else None)
     print(table, end="")
     if args.out:
         from tailsitter.envs.viewers.output_files import write_text_atomically

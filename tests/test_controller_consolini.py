@@ -245,10 +245,13 @@ def test_refuses_a_slow_control_period():
         ConsoliniController.from_env(env)
 
 
-def test_task_default_start_is_traversed_from_a_seeded_reset():
-    """The PathFollowing task's default start (on the roll-dynamics manifold, 3-7 cm outside the
-    circle) is what the benchmark flies: the controller completes a lap and stays on the path."""
-    env = gym.make("TailSitter/PathFollowing-v0", path="circle", control_dt=0.002, duration=9.0)
+@pytest.mark.parametrize("start", ["paper", None])
+def test_task_starts_are_traversed_from_a_seeded_reset(start):
+    """The PathFollowing task's paper start (on the roll-dynamics manifold, 3-7 cm outside the
+    circle) and its default (up to 0.15 outside or 0.05 inside, ±0.1 rad of heading), which the
+    benchmark flies: the controller completes a lap and stays on the path."""
+    kwargs = {} if start is None else {"start": start}
+    env = gym.make("TailSitter/PathFollowing-v0", path="circle", control_dt=0.002, duration=9.0, **kwargs)
     ctl = ConsoliniController.from_env(env)
     obs, info = env.reset(seed=5)
     first, distances = True, []

@@ -260,7 +260,7 @@ def test_env_matches_independent_integration_of_pucci_1_2():
 
 @pytest.fixture(scope="module")
 def env():
-    e = gym.make("TailSitter/Transition-v0", airframe="pucci", control_dt=0.004)
+    e = gym.make("TailSitter/Transition-v0", airframe="pucci", control_dt=0.004, start="paper")
     yield e
     e.close()
 

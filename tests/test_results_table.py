@@ -34,11 +34,37 @@ def test_one_row_per_nominal_policy_with_the_worst_sweep_point(tmp_path, capsys)
     table = (tmp_path / "table.md").read_text()
     assert table == capsys.readouterr().out
     lines = table.splitlines()
-    assert lines[0] == "| task | policy | airframe | success (95 % CI) | tracking RMS | mass sweep: lowest success |"
+    assert lines[0] == ("| task | policy | airframe | success (95 % CI) | tracking RMS | settling time | altitude lost "
+                        "| mass sweep: lowest success |")
     assert len(lines) == 4  # header, rule, casau, random
-    assert lines[2] == "| recovery | casau | casau | 90% [70%, 100%] of 20 | 0.25 m/s (speed) | 40% (mass ×1.2) |"
+    assert lines[2] == "| recovery | casau | casau | 90% [70%, 100%] of 20 | 0.25 m/s (speed) | – | – | 40% (mass ×1.2) |"
     # an undefined metric is shown missing; of equal rates the lowest sweep value is named
-    assert lines[3] == "| recovery | random | casau | 0% [0%, 10%] of 20 | – | 0% (mass ×0.8) |"
+    assert lines[3] == "| recovery | random | casau | 0% [0%, 10%] of 20 | – | – | – | 0% (mass ×0.8) |"
+
+
+def test_the_runs_of_a_config_are_one_row_with_their_bootstrap_interval(tmp_path):
+    rows = [{**_row(f"hover_ppo@{k}", "nominal", 1.0, s), "family": "hover_ppo"} for k, s in ((1, 0.8), (2, 0.9))]
+    rows += [{**_row("casau", "nominal", 1.0, 0.85), "family": ""}]
+    with (tmp_path / "summary.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=FIELDS + ("family",))
+        writer.writeheader()
+        writer.writerows(rows)
+    seed_fields = ("task", "family", "sweep", "value", "runs", "training_seeds", "episodes_per_run", "seeds", "success",
+                   "success_lo", "success_hi", "success_runs", "tracking_rms_iqm", "settling_time_iqm",
+                   "altitude_lost_iqm")
+    with (tmp_path / "seeds.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=seed_fields)
+        writer.writeheader()
+        writer.writerow(dict(task="recovery", family="hover_ppo", sweep="nominal", value=0.0, runs=2, training_seeds="1 2",
+                             episodes_per_run=20, seeds="0..19", success=0.85, success_lo=0.7, success_hi=0.95,
+                             success_runs="0.800 0.900", tracking_rms_iqm=0.2, settling_time_iqm=2.5,
+                             altitude_lost_iqm=0.5))
+    table = results_table.results_table(results_table.read_summary(tmp_path / "summary.csv"),
+                                        results_table.read_summary(tmp_path / "seeds.csv"))
+    lines = table.splitlines()
+    assert len(lines) == 4  # header, rule, the config's runs as one row, casau
+    assert lines[2] == ("| recovery | hover_ppo: 2 training seeds (80% / 90%) | casau | 85% [70%, 95%] of 2 × 20 | "
+                        "0.2 m/s IQM | 2.5 s IQM | 0.50 m IQM |")
 
 
 def test_a_shipped_agent_is_labelled_with_its_budget_and_wall_time():

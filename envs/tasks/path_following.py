@@ -17,9 +17,14 @@ from tailsitter.envs.tasks.roll_manifold import RollDynamicsManifold, manifold_s
 
 
 STARTS = ("manifold", "paper", "rest")
-MANIFOLD_NOISE = {"offset": 0.3, "heading": 0.5}
+MANIFOLD_NOISE = {"offset": 0.1, "heading": 0.1}
 """The default start's uniform half-widths: offset [m, normalised on the PVTOL] around
-``start_offset`` along the path's normal and heading error [rad] of the start velocity."""
+``start_offset`` (-0.05: from 0.15 outside the path to 0.05 inside) along the path's normal and
+heading error [rad] of the start velocity (±5.7°). Chosen as the region where Consolini's law
+still succeeds: on 30 episodes (seeds 20000-20029) it succeeded in 87 % with these widths, 100 %
+with ±0.05 / ±0.05 and 17 % with ±0.3 / ±0.5 (a start inside the circle or turned away from the
+path loses the energy to traverse it, the aircraft swings about the lowest point, Remark 3.11; one
+far outside crashes); a larger energy margin did not help (17 % at 0.5 and at 1.0)."""
 PAPER_NOISE = {"offset": 0.02}
 """Consolini et al.'s start: 3-7 cm outside the path (``start_offset`` -0.05 ± 0.02), on the manifold."""
 
@@ -39,7 +44,7 @@ class PathFollowingConfig:
       (:func:`tailsitter.envs.tasks.roll_manifold.manifold_start_state`), from which the whole path
       can be traversed, with the offset drawn within ``reset_noise["offset"]`` of ``start_offset``
       and the velocity turned by a heading error drawn within ``reset_noise["heading"]`` [rad]
-      (default :data:`MANIFOLD_NOISE`: up to 0.35 off the path, either side, and ±0.5 rad);
+      (default :data:`MANIFOLD_NOISE`: from 0.15 outside the path to 0.05 inside, and ±0.1 rad);
     - ``start="paper"``: the same on the manifold, as Consolini et al. fly it: 3-7 cm outside
       the path (``reset_noise`` default :data:`PAPER_NOISE`), heading along it;
     - ``start="rest"``: hovering at rest (below the separatrix: Consolini's controller then

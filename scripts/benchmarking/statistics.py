@@ -46,7 +46,7 @@ def summarise(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
         groups.setdefault((e["task"], e["policy"], e["sweep"], e["value"]), []).append(e)
     rows = []
     for (task, policy, sweep, value), eps in groups.items():
-        row: dict[str, Any] = {"task": task, "policy": policy,
+        row: dict[str, Any] = {"task": task, "policy": policy, "family": str(eps[0].get("family") or ""),
                                "airframe": "+".join(dict.fromkeys(str(e.get("airframe", "")) for e in eps)),
                                "units": "+".join(dict.fromkeys(str(e.get("units", "SI")) for e in eps)),
                                "sweep": sweep, "value": value, "episodes": len(eps)}
