@@ -242,19 +242,7 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
         log.close()
         backends.stop_ray(started)
     records.sort(key=lambda r: (order[(r["task"], r["policy"], r["sweep"], r["value"])], r["seed"]))
-    rows = summarise(records)
-    seed_rows = aggregate_runs(records)
-    write_csv(out / "summary.csv", rows,
-              fields=None if rows else ("task", "policy", "airframe", "units", "sweep", "value", "episodes"))
-    if seed_rows:
-        write_csv(out / "seeds.csv", seed_rows)
-    write_text_atomically(out / "benchmark.md", markdown_table(rows, notes, args.episodes, args.seed, seed_rows,
-                                                               args.sweep_episodes))
-    plots = [plot_task(out / f"{task}_metrics.png", task, rows) for task in dict.fromkeys(r["task"] for r in rows)]
-    plots += [plot_sweep(out / f"sweep_{task}_{sweep}.png", task, sweep, rows)
-              for task, sweep in dict.fromkeys((r["task"], r["sweep"]) for r in rows if r["sweep"] != "nominal")]
-    plots += [plot_seeds(out / f"seeds_{task}.png", task, seed_rows, rows)
-              for task in dict.fromkeys(r["task"] for r in seed_rows)]
+    rows, plots = write_outputs(out, records, notes, args.episodes, args.seed, args.sweep_episodes)
     for n in notes[len(skipped):]:
         print("note:", n)
     print(f"benchmark ({args.backend}): {len(records)} episodes in {time.perf_counter() - start:.1f} s -> "
@@ -263,6 +251,105 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
             "interrupted": interrupted is not None,
             "status": 0 if interrupted is None else cli.interrupt_status(interrupted, stop),
             "terminated": interrupted is not None and cli.terminated(interrupted, stop)}
+
+
+def write_outputs(out: Path, records: list[dict[str, Any]], notes: list[str], episodes: int, seed: int,
+                  sweep_episodes: int | None = None) -> tuple[list[dict[str, Any]], list[Path]]:
+    """``summary.csv``, ``seeds.csv`` (agents of several training seeds), ``benchmark.md`` and the
+    plots of ``records`` in ``out``; the summary rows and the plots written."""
+    rows = summarise(records)
+    seed_rows = aggregate_runs(records)
+    write_csv(out / "summary.csv", rows,
+              fields=None if rows else ("task", "policy", "airframe", "units", "sweep", "value", "episodes"))
+    if seed_rows:
+        write_csv(out / "seeds.csv", seed_rows)
+    write_text_atomically(out / "benchmark.md", markdown_table(rows, notes, episodes, seed, seed_rows, sweep_episodes))
+    plots = [plot_task(out / f"{task}_metrics.png", task, rows) for task in dict.fromkeys(r["task"] for r in rows)]
+    plots += [plot_sweep(out / f"sweep_{task}_{sweep}.png", task, sweep, rows)
+              for task, sweep in dict.fromkeys((r["task"], r["sweep"]) for r in rows if r["sweep"] != "nominal")]
+    plots += [plot_seeds(out / f"seeds_{task}.png", task, seed_rows, rows)
+              for task in dict.fromkeys(r["task"] for r in seed_rows)]
+    return rows, plots
+
+
+TEXT_FIELDS = ("task", "policy", "family", "airframe", "units", "sweep")
+
+
+def read_episodes(path: Path, rename: dict[str, str] | None = None) -> list[dict[str, Any]]:
+    """The records of an ``episodes.csv`` (numbers as floats, ``seed`` and a run's
+    ``training_seed`` as ints, empty cells NaN), policies renamed by ``rename``."""
+    import csv
+
+    rename = rename or {}
+    records = []
+    with Path(path).open(newline="") as f:
+        for row in csv.DictReader(f):
+            record: dict[str, Any] = {}
+            for key, text in row.items():
+                if key in TEXT_FIELDS:
+                    record[key] = text
+                elif key in ("seed", "training_seed"):
+                    record[key] = int(text) if text not in ("", None) else ""
+                else:
+                    record[key] = float(text) if text not in ("", None) else math.nan
+            record["policy"] = rename.get(record["policy"], record["policy"])
+            records.append(record)
+    return records
+
+
+def merge(argv: list[str] | None = None) -> dict[str, Any]:
+    """``python -m tailsitter.scripts.benchmark merge RUN... --out DIR [--rename OLD=NEW]``: the
+    tables and plots of the episodes of several benchmark runs (their ``episodes.csv``), as one
+    run's, without flying; a (task, policy, condition, seed) met twice is kept once (the first)."""
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.benchmark merge",
+                                     description=merge.__doc__.split("\n")[0], formatter_class=cli.HelpFormatter)
+    parser.add_argument("runs", nargs="+", help="benchmark --out folders (each with its episodes.csv)")
+    parser.add_argument("--out", required=True, help="output folder")
+    parser.add_argument("--rename", action="append", default=[], metavar="OLD=NEW",
+                        help="label a policy of the runs anew (e.g. an earlier agent of a shipped name)")
+    parser.add_argument("--overwrite", action="store_true", help="replace the results in a non-empty --out folder")
+    args = parser.parse_args(argv)
+    rename = {}
+    for item in args.rename:
+        old, sep, new = item.partition("=")
+        if not sep or not old or not new:
+            parser.error(f"--rename: expected OLD=NEW, got {item!r}")
+        rename[old] = new
+    sources = [Path(r) / "episodes.csv" for r in args.runs]
+    for source in sources:
+        if not source.is_file():
+            parser.error(f"{source}: no such file (expected a benchmark's --out folder)")
+    problem = cli.output_dir_problem(Path(args.out), args.overwrite, "--out")
+    if problem:
+        parser.error(problem)
+    seen: set[tuple] = set()
+    records = []
+    for source in sources:
+        for record in read_episodes(source, rename):
+            key = (record["task"], record["policy"], record["sweep"], record["value"], record["seed"])
+            if key not in seen:
+                seen.add(key)
+                records.append(record)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for pattern in OUTPUT_PATTERNS:
+        for old in out.glob(pattern):
+            old.unlink()
+    from tailsitter.scripts.benchmarking.report import write_csv as _write_csv
+    from tailsitter.scripts.benchmarking.episodes import episode_fields
+
+    _write_csv(out / "episodes.csv", records, fields=episode_fields())
+    nominal = sorted({r["seed"] for r in records if r["sweep"] == "nominal"})
+    counts = {}
+    for r in records:
+        counts[(r["task"], r["policy"], r["sweep"], r["value"])] = counts.get((r["task"], r["policy"], r["sweep"],
+                                                                              r["value"]), 0) + 1
+    notes = [f"merged from {', '.join(map(str, args.runs))}" + (f"; renamed {rename}" if rename else "")]
+    episodes = max((n for k, n in counts.items() if k[2] == "nominal"), default=0)
+    sweep_episodes = max((n for k, n in counts.items() if k[2] != "nominal"), default=None)
+    rows, plots = write_outputs(out, records, notes, episodes, nominal[0] if nominal else 0, sweep_episodes)
+    print(f"merged {len(records)} episodes of {len(args.runs)} runs -> {out / 'benchmark.md'}, {len(plots)} plots")
+    return {"rows": rows, "records": records, "out": str(out)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -279,4 +366,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["merge"]:
+        merge(sys.argv[2:])
+        sys.exit(0)
     sys.exit(main())

@@ -124,3 +124,9 @@ def test_the_benchmark_flies_each_run_and_aggregates_them(two_runs, tmp_path):
         flown = list(csv.DictReader(f))
     assert {(e["policy"], e["family"], e["training_seed"]) for e in flown if e["family"]} == {
         ("tiny_ppo@7", "tiny_ppo", "7"), ("tiny_ppo@8", "tiny_ppo", "8")}
+
+    # the tables of several runs' episodes as one run's, without flying (an earlier agent renamed)
+    merged = bench.merge([str(tmp_path), "--out", str(tmp_path / "merged"), "--rename", "casau=casau (again)"])
+    assert {r["policy"] for r in merged["rows"]} == {"tiny_ppo@7", "tiny_ppo@8", "casau (again)", "random"}
+    with (tmp_path / "merged" / "seeds.csv").open() as f, (tmp_path / "seeds.csv").open() as g:
+        assert list(csv.DictReader(f)) == list(csv.DictReader(g))
