@@ -163,6 +163,30 @@ def ship(selection: dict[str, Any], destination: Path) -> Path:
     return dest
 
 
+def save_check(agent: Path, path: Path, seeds=(0, 1), every: int = 5) -> Path:
+    """The agent's actions on every ``every``-th observation of the episodes of ``seeds`` (one by
+    one and in one batched call) as an ``.npz`` (``observations``, ``actions``, ``batch_actions``):
+    the reference ``tests/test_shipped_agents.py`` checks the shipped agent against."""
+    import gymnasium as gym
+
+    from tailsitter.controllers.sb3_policy import load_sb3_policy
+    from tailsitter.envs.viewers.output_files import write_atomically
+    from tailsitter.scripts.convert_agent import flown_observations
+
+    meta = json.loads((Path(agent) / "meta.json").read_text())
+    env = gym.make(meta["env_id"], **meta.get("env_kwargs", {}))
+    try:
+        policy = load_sb3_policy(agent, env)
+        observations = flown_observations(policy, env, seeds, every)
+    finally:
+        env.close()
+    actions = np.array([policy.predict(o)[0] for o in observations])
+    batch = policy.predict_batch(observations)
+    write_atomically(Path(path), lambda tmp: np.savez(tmp.open("wb"), observations=observations, actions=actions,
+                                                      batch_actions=batch))
+    return Path(path)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.train_seeds", description=__doc__.split("\n")[0],
                                 formatter_class=cli.HelpFormatter)
@@ -174,6 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--retrain", action="store_true", help="train every seed anew (default: keep finished runs)")
     p.add_argument("--no-select", action="store_true", help="train and plot only")
     p.add_argument("--ship", metavar="DIR", help="copy the chosen agent here (e.g. models/hover_ppo)")
+    p.add_argument("--save-check", metavar="FILE", help="with --ship: the shipped agent's actions on seeds 0 and 1 "
+                   "(every 5th observation) as .npz, e.g. tests/data/hover_ppo_actions.npz")
     p.add_argument("--progress", action="store_true", help="a progress bar per run")
     return p
 
@@ -198,6 +224,8 @@ def main(argv: list[str] | None = None) -> int:
                 summary["selection"] = select(args.name, runs)
                 if args.ship:
                     summary["shipped"] = str(ship(summary["selection"], Path(args.ship)))
+                    if args.save_check:
+                        summary["check"] = str(save_check(Path(args.ship), Path(args.save_check)))
             walls = [r["wall_time_s"] for r in runs if r.get("wall_time_s") is not None]
             summary["wall_time_s"] = {"per_run": walls, "mean": float(np.mean(walls)) if walls else math.nan}
             path = out / args.name / SUMMARY
