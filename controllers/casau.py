@@ -184,17 +184,12 @@ class CasauController(Policy):
 
         The automaton drives to hover on the Hover and Recovery tasks and to level flight
         otherwise, unless ``target`` is given (Casau's run 1 recovers and goes on to level). On
-        the Landing task this is :class:`~tailsitter.controllers.casau_landing.CasauLandingController`
-        (the automaton with a landing law; ``law=`` a
-        :class:`~tailsitter.controllers.casau_landing.LandingLaw`). ``overrides`` are
-        :class:`CasauConfig` fields.
+        the Landing task, ``make_policy("casau", env)`` builds its subclass
+        :class:`~tailsitter.controllers.casau_landing.CasauLandingController` (the automaton with a
+        landing law). ``overrides`` are :class:`CasauConfig` fields.
         """
         base = getattr(env, "unwrapped", env)
         task = getattr(getattr(base, "task", None), "name", None)
-        if task == "landing" and cls is CasauController:
-            from tailsitter.controllers.casau_landing import CasauLandingController
-
-            return CasauLandingController.from_env(env, **overrides)
         overrides.setdefault("target", HOVER if task in ("hover", "recovery") else LEVEL)
         config = CasauConfig(airframe=get_airframe(base.airframe), dt=float(base.dt), **overrides)
         return cls(config, base.observation_layout)

@@ -186,6 +186,11 @@ def make_policy(name_or_path: str | Path, env, trust_code: bool = False, **kwarg
     if key in _BASELINES:
         cls = baseline_class(key)
         check_fits(key, cls.requirements, env)
+        task = env.unwrapped.task.name
+        if key == "casau" and task == "landing":  # the automaton with its landing law
+            from tailsitter.controllers.casau_landing import CasauLandingController
+
+            cls = CasauLandingController
         return cls.from_env(env, **kwargs)
     if is_model_path(name_or_path):
         if kwargs:

@@ -23,7 +23,7 @@ AIRFRAMES = ("pucci", "casau", "pvtol")
 
 DECLARED = {
     "pucci": EnvRequirements(tasks=("transition",), airframes=("pucci",), control_dt=0.004),
-    "casau": EnvRequirements(tasks=("hover", "transition", "recovery"), airframes=("casau",), control_dt=0.02),
+    "casau": EnvRequirements(tasks=("hover", "transition", "recovery", "landing"), airframes=("casau",), control_dt=0.02),
     "consolini": EnvRequirements(tasks=("path_following",), airframes=("pvtol",), control_dt=0.002),
 }
 

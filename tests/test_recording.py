@@ -11,6 +11,7 @@ import pytest
 
 import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
 from tailsitter.controllers.base import Policy
+from tailsitter.controllers.recorded_flights import record_rerun
 from tailsitter.controllers.registry import make_policy
 from tailsitter.envs.viewers.recording import (
     FlightLogger,
@@ -18,7 +19,6 @@ from tailsitter.envs.viewers.recording import (
     maybe_record_rerun,
     mujoco_to_rerun_quaternion,
     pitch_quaternion_wxyz,
-    record_rerun,
 )
 
 rerun_chunk = pytest.importorskip("rerun.chunk")

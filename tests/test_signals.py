@@ -157,8 +157,7 @@ def test_the_python_recorders_keep_an_interrupted_flight_as_partial(tmp_path):
     import gymnasium as gym
 
     import tailsitter  # noqa: F401
-    from tailsitter.envs.viewers.recording import record_rerun
-    from tailsitter.envs.viewers.video import record_video
+    from tailsitter.controllers.recorded_flights import record_rerun, record_video
 
     for record, name in ((record_rerun, "flight.rrd"), (record_video, "flight.mp4")):
         env = gym.make("TailSitter/Hover-v0")

@@ -9,7 +9,8 @@ import pytest
 import tailsitter  # noqa: F401, I001  (first: selects EGL before mujoco is imported, when headless)
 from tailsitter.controllers.registry import make_policy
 from tailsitter.envs.viewers.render import OffscreenRenderer
-from tailsitter.envs.viewers.video import VideoRecorder, real_time_frame_skip, record_video
+from tailsitter.controllers.recorded_flights import record_video
+from tailsitter.envs.viewers.video import VideoRecorder, real_time_frame_skip
 
 imageio = pytest.importorskip("imageio.v2")
 

@@ -2,7 +2,7 @@
 
 :class:`RerunRecorder` wraps any tailsitter env and logs every reset and step through a
 :class:`FlightLogger` (one recording: an ``.rrd`` file, a spawned viewer, a running viewer, or
-several); :func:`record_rerun` flies a policy for some episodes with it. Open the file with
+several); :func:`tailsitter.controllers.recorded_flights.record_rerun` flies a policy with it. Open it with
 ``rerun out/flight.rrd``; it is written as ``flight.incomplete-<pid>.rrd`` and renamed when the
 recorder is closed (:func:`mark_interrupted` first: renamed ``flight.partial.rrd``). It carries its blueprint (:mod:`.rerun_blueprint`: a chase and a
 side-on 3D view framed on the aircraft, the events, the controller's mode, the plots).
@@ -29,10 +29,10 @@ import gymnasium as gym
 from tailsitter.envs.viewers.episode_sink import EpisodeSinkWrapper
 from tailsitter.envs.viewers.rerun_geometry import mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
 from tailsitter.envs.viewers.rerun_logger import FlightLogger
-from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes
+from tailsitter.envs.viewers.policy_modes import has_modes
 
 __all__ = ["FlightLogger", "RerunRecorder", "has_modes", "mark_interrupted", "maybe_record_rerun",
-           "mujoco_to_rerun_quaternion", "pitch_quaternion_wxyz", "record_rerun", "written_outputs"]
+           "mujoco_to_rerun_quaternion", "pitch_quaternion_wxyz", "written_outputs"]
 
 
 def _sinks(env) -> list:
@@ -81,24 +81,3 @@ def maybe_record_rerun(env: gym.Env, path: str | Path | None = None, **kwargs) -
     if path is None and not kwargs.get("spawn") and not kwargs.get("connect"):
         return env
     return RerunRecorder(env, path, **kwargs)
-
-
-def record_rerun(env: gym.Env, policy, path: str | Path | None = None, *, episodes: int = 1,
-                 seed: int | None = 0, **logger_kwargs) -> list[dict]:
-    """Fly ``policy`` (``predict``/``reset``) on ``env`` for ``episodes`` episodes, logging to Rerun.
-
-    Episode ``i`` is reset with seed ``seed + i`` (``None``: unseeded). Returns one dict per
-    episode: ``steps``, ``return``, ``terminated``, ``truncated``, ``is_success``, ``time`` [s].
-    """
-    check_episodes(episodes)
-    if "mode_fn" not in logger_kwargs and has_modes(policy):
-        logger_kwargs["policy"] = policy
-    recorder = RerunRecorder(env, path, **logger_kwargs)
-    try:
-        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
-    except BaseException:  # interrupted or failed: what was recorded is kept under the partial name
-        recorder.logger.mark_interrupted()
-        recorder.logger.close()
-        raise
-    recorder.logger.close()
-    return episodes_flown

@@ -39,7 +39,7 @@ from tailsitter.envs.viewers.rerun_entities import (
 )
 from tailsitter.envs.viewers.rerun_geometry import aircraft_geometry, mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
 from tailsitter.envs.units import unit_labels
-from tailsitter.envs.viewers.viewer_rollout import default_modes, mode_reader
+from tailsitter.envs.viewers.policy_modes import default_modes, mode_reader
 
 DEFAULT_GRPC_PORT = 9876
 POINT_WIDTH = 6.0

@@ -28,7 +28,7 @@ from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, ar
 from tailsitter.envs.tasks.reference import ReferenceGeometry
 from tailsitter.envs.viewers.render import ChaseCamera, OffscreenRenderer, Overlay
 from tailsitter.envs.units import unit_labels
-from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes, mode_reader
+from tailsitter.envs.viewers.policy_modes import mode_reader
 
 
 def real_time_frame_skip(control_dt: float, max_fps: float) -> int:
@@ -199,24 +199,3 @@ class VideoRecorder(EpisodeSinkWrapper):
     def video(self) -> FlightVideo | None:
         """The video writer (None when disabled)."""
         return self.sink
-
-
-def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, seed: int | None = 0,
-                 **video_kwargs) -> dict:
-    """Fly ``policy`` for ``episodes`` episodes (seeds ``seed + i``) and write one MP4.
-
-    Returns ``{"path", "frames", "fps", "steps"}``.
-    """
-    check_episodes(episodes)
-    if "mode_fn" not in video_kwargs and has_modes(policy):
-        video_kwargs["policy"] = policy
-    recorder = VideoRecorder(env, path, **video_kwargs)
-    try:
-        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
-    except BaseException:  # interrupted or failed: what was recorded is kept under the partial name
-        recorder.video.mark_interrupted()
-        recorder.video.close()
-        raise
-    recorder.video.close()
-    return {"path": str(path), "frames": recorder.video.frames, "fps": recorder.video.fps,
-            "steps": sum(e["steps"] for e in episodes_flown)}

@@ -1,6 +1,5 @@
-"""A policy seen by the viewers: a hybrid controller's mode, and the episodes that
-:func:`.recording.record_rerun` and :func:`.video.record_video` fly (on the one rollout loop,
-:mod:`tailsitter.controllers.rollout`)."""
+"""What the viewers read of a policy: a hybrid controller's mode (by duck typing: they import no
+policy; flying a policy while recording is :mod:`tailsitter.controllers.recorded_flights`)."""
 
 from __future__ import annotations
 
@@ -34,24 +33,3 @@ def mode_reader(policy: Any = None, mode_fn: Callable[[], str | None] | None = N
     if policy is not None:
         return lambda: getattr(policy, "mode", None)
     return mode_fn
-
-
-def check_episodes(episodes) -> int:
-    """``episodes`` if it is an integer >= 1, else ``ValueError``."""
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-        raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
-    return episodes
-
-
-def fly_episodes(env, policy, episodes: int, seed: int | None) -> list[dict]:
-    """Fly ``policy`` (``predict``, optional ``reset``) on ``env`` for ``episodes`` episodes
-    through the one rollout loop (:func:`tailsitter.controllers.rollout.fly`); episode ``i`` is
-    reset with seed ``seed + i`` (``None``: unseeded). Returns one dict per episode: ``steps``,
-    ``return``, ``terminated``, ``truncated``, ``is_success``, ``time`` [s]."""
-    from tailsitter.controllers.rollout import EpisodeOutcome, fly
-
-    check_episodes(episodes)
-    outcome = EpisodeOutcome()
-    fly(env, policy, episodes, seed, [outcome])
-    keys = ("steps", "return", "terminated", "truncated", "is_success", "time")
-    return [{k: e[k] for k in keys} for e in outcome.episodes]
