@@ -64,7 +64,7 @@ FLOATS = SimpleNamespace(
     sqrt=math.sqrt, cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot, exp=math.exp,
     log=math.log, floor=math.floor, abs=abs, minimum=_minimum, maximum=_maximum, clip=_clip, where=_where,
     logical_not=operator.not_, wrap_angle=wrap_angle, isfinite=math.isfinite, isnan=math.isnan, all=bool, any=bool,
-    mod=lambda a, b: a % b, index=lambda x, n: min(int(x), n - 1), take=operator.getitem,
+    mod=operator.mod, index=lambda x, n: min(int(x), n - 1), take=operator.getitem,
     pair=lambda a, b: (a, b), where_pair=lambda c, v, pair: (v, v) if c else pair,
     pi=math.pi, nan=math.nan, inf=math.inf,
 )

@@ -68,8 +68,8 @@ class PathFollowingTask(Task):
     of travel) [m], ``path_distance_rate`` [m/s], ``path_progress`` (arc length / length, in
     [0, 1)), ``path_speed`` (ds/dt) [m/s], ``path_tangent_cos``, ``path_tangent_sin`` (unit
     tangent at the closest point). Episode memory: the true state's projection (``s``,
-    ``distance``, ``curvature``, ``tx``, ``tz``, the projected position ``px``, ``pz``) and
-    ``laps``, the signed number of laps travelled since the start.
+    ``distance``, ``curvature``, ``tx``, ``tz``, the projected position ``px``, ``pz``), its
+    ``rate`` and ``path_speed``, and ``laps``, the signed number of laps travelled since the start.
     """
 
     name = "path_following"
@@ -137,48 +137,50 @@ class PathFollowingTask(Task):
         return self.path.closest(xp, x - self.origin[0], z - self.origin[1], s_guess)
 
     @staticmethod
-    def _memory(p, x, z, laps) -> dict:
-        return {"s": p.s, "distance": p.signed_distance, "curvature": p.curvature, "tx": p.tangent[0],
-                "tz": p.tangent[1], "px": x, "pz": z, "laps": laps}
+    def _rates(s, distance, curvature, tx, tz):
+        """``(rate, path_speed)``: the distance's rate v·n [m/s] and ds/dt = v·t / (1 - κ d) of the
+        closest point (Frenet frame, d positive to the left; 0 where 1 - κ d vanishes, at a centre
+        of curvature: the quotient is written so that it stays finite there)."""
+        denom = 1.0 - curvature * distance
+        return s.vx * (-tz) + s.vz * tx, (s.vx * tx + s.vz * tz) * denom / (denom * denom + 1e-18)
+
+    def _memory(self, s, p, laps) -> dict:
+        tx, tz = p.tangent
+        rate, path_speed = self._rates(s, p.signed_distance, p.curvature, tx, tz)
+        return {"s": p.s, "distance": p.signed_distance, "curvature": p.curvature, "tx": tx, "tz": tz,
+                "px": s.x, "pz": s.z, "rate": rate, "path_speed": path_speed, "laps": laps}
 
     def start_episode(self, xp, s):
-        return self._memory(self._project(xp, s.x, s.z, None), s.x, s.z, 0.0 * s.x)  # a global search
+        return self._memory(s, self._project(xp, s.x, s.z, None), 0.0 * s.x)  # a global search
 
     def update_episode(self, xp, t, s, ep):
         p = self._project(xp, s.x, s.z, ep["s"])
         length = self.path.length
         half = 0.5 * length
         ds = xp.mod(p.s - ep["s"] + half, length) - half
-        return self._memory(p, s.x, s.z, ep["laps"] + ds / length)
-
-    def _frenet(self, xp, s, distance, curvature, tx, tz, arc):
-        """The task block from a projection: distance, its rate, progress, ds/dt, tangent."""
-        # ds/dt of the closest point: v·t / (1 - κ d) (Frenet frame, d positive to the left)
-        denom = 1.0 - curvature * distance
-        regular = xp.abs(denom) > 1e-9
-        path_speed = xp.where(regular, (s.vx * tx + s.vz * tz) / xp.where(regular, denom, 1.0), 0.0)
-        return distance, s.vx * (-tz) + s.vz * tx, arc / self.path.length, path_speed, tx, tz
+        return self._memory(s, p, ep["laps"] + ds / length)
 
     # --- every step --------------------------------------------------------------------------------
 
     def observation(self, xp, t, s, ep):
         if xp.all((s.x == ep["px"]) & (s.z == ep["pz"])):  # the true position: its projection is known
-            return self._frenet(xp, s, ep["distance"], ep["curvature"], ep["tx"], ep["tz"], ep["s"])
-        p = self._project(xp, s.x, s.z, ep["s"])  # a measured (noisy) position: its own projection
-        return self._frenet(xp, s, p.signed_distance, p.curvature, p.tangent[0], p.tangent[1], p.s)
+            distance, curvature, tx, tz, arc = ep["distance"], ep["curvature"], ep["tx"], ep["tz"], ep["s"]
+        else:  # a measured (noisy) position: its own projection
+            p = self._project(xp, s.x, s.z, ep["s"])
+            distance, curvature, (tx, tz), arc = p.signed_distance, p.curvature, p.tangent, p.s
+        rate, path_speed = self._rates(s, distance, curvature, tx, tz)  # of the measured velocity
+        return distance, rate, arc / self.path.length, path_speed, tx, tz
 
     def tracking_error(self, xp, t, s, ep):
         return xp.abs(ep["distance"])
 
     def reward_terms(self, xp, t, s, ep, effort):
         w = self.config.weights
-        distance, rate, _, path_speed, _, _ = self._frenet(xp, s, ep["distance"], ep["curvature"], ep["tx"],
-                                                          ep["tz"], ep["s"])
         return {
             "alive": w.alive,
-            "position": -w.position * xp.abs(distance),
-            "velocity": -w.velocity * xp.abs(rate),
-            "progress": progress_reward(xp, self.config, path_speed),
+            "position": -w.position * xp.abs(ep["distance"]),
+            "velocity": -w.velocity * xp.abs(ep["rate"]),
+            "progress": progress_reward(xp, self.config, ep["path_speed"]),
             "effort": -w.effort * effort,
         }
 

@@ -194,8 +194,10 @@ def register_task(task_class: type[Task], *, replace: bool = False) -> type[Task
     # the env's reset runs, so a refused first reset (bad options) left every later step raising
     # TypeError while the simulation advanced (Gymnasium 1.4). Every id passes gymnasium's full
     # check_env instead (tests/test_env.py); gymnasium.make(id, disable_env_checker=False) adds it.
+    # order_enforce: the env itself refuses a step before reset (RuntimeError) and after its
+    # episode ended; without the wrapper a step is one Python call less.
     gymnasium.register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
-                       kwargs={"task": name}, disable_env_checker=True)
+                       kwargs={"task": name}, disable_env_checker=True, order_enforce=False)
     return task_class
 
 
