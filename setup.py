@@ -4,7 +4,14 @@ The plugin is plain C (``envs/physics/native/``) compiled against the headers th
 wheel and linked to that wheel's ``libmujoco.so.<version>``; the version is pinned in
 ``pyproject.toml`` (build and run time), because a plugin sees MuJoCo's structs directly.
 It is loaded with ctypes (:mod:`tailsitter.envs.physics.native_aero`), not imported as a Python module.
+
+The library finds ``libmujoco`` on its own (``ldd`` resolves it; loading it needs no ``import mujoco``
+first) through its RUNPATH: ``$ORIGIN/../../../mujoco`` where a wheel installs it
+(``site-packages/tailsitter/envs/physics/`` beside ``site-packages/mujoco/``) and, for a build in the
+source tree (``pip install -e .``, ``make install``), the ``mujoco`` of the project's ``.venv``.
 """
+
+import sys
 
 from pathlib import Path
 
@@ -24,11 +31,16 @@ class BuildMujocoPlugin(build_ext):
         library = f"libmujoco.so.{mujoco.__version__}"
         if not (root / library).exists():
             raise RuntimeError(f"cannot build tailsitter's MuJoCo plugin: {root / library} not found (Linux only)")
+        # installed: <site-packages>/tailsitter/envs/physics/_aero.so, <site-packages>/mujoco/libmujoco.so
+        runpath = ["$ORIGIN/../../../mujoco"]
+        if self.inplace or getattr(self, "editable_mode", False):
+            # in the source tree: <repo>/envs/physics/_aero.so, the venv's mujoco (make install: <repo>/.venv)
+            version = f"python{sys.version_info.major}.{sys.version_info.minor}"
+            runpath.append(f"$ORIGIN/../../.venv/lib/{version}/site-packages/mujoco")
         for ext in self.extensions:
             ext.include_dirs.append(str(root / "include"))
             ext.library_dirs.append(str(root))
-            # the wheel's libmujoco sits next to tailsitter in site-packages: mujoco/ beside tailsitter/
-            ext.extra_link_args += [f"-l:{library}", "-Wl,-rpath,$ORIGIN/../../mujoco"]
+            ext.extra_link_args += [f"-l:{library}"] + [f"-Wl,-rpath,{path}" for path in runpath]
         super().build_extensions()
 
     def get_export_symbols(self, ext):
@@ -39,13 +51,13 @@ setup(
     ext_modules=[
         Extension(
             "tailsitter.envs.physics._aero",
-            sources=[str(NATIVE / "aero_api.c"), str(NATIVE / "aero_plugin.c")],
-            depends=[str(NATIVE / "aero_model.h"), str(NATIVE / "plugin_state.h")],
+            sources=[str(NATIVE / name) for name in ("aero_api.c", "aero_plugin.c", "plugin_registry.c")],
+            depends=[str(NATIVE / name) for name in ("aero_model.h", "plugin_state.h", "plugin_registry.h")],
             include_dirs=[str(NATIVE)],
             # no -ffast-math (IEEE arithmetic: the same results in the plugin and the ctypes calls);
             # -fno-strict-aliasing: the plugin reads its parsed configuration in place
             extra_compile_args=["-std=c11", "-O2", "-Wall", "-Wextra", "-fno-strict-aliasing"],
-            libraries=["m"],
+            libraries=["m", "pthread"],
         )
     ],
     cmdclass={"build_ext": BuildMujocoPlugin},

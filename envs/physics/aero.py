@@ -1,7 +1,7 @@
 """Lift and drag coefficient models, valid for every angle of attack α in [-π, π).
 
 Each model is a frozen dataclass of its parameters; its formula is compiled, written once in
-``envs/native/aero_model.h`` and shared with the MuJoCo plugin that flies it. Evaluate it on
+``envs/physics/native/aero_model.h`` and shared with the MuJoCo plugin that flies it. Evaluate it on
 floats (``model.coefficients(alpha)``) or arrays (``model.coefficients_array(alpha)``). α is in
 radians, in the convention of :mod:`tailsitter.envs.frames`; coefficients are dimensionless and
 refer to the surface's reference area. Forces follow Pucci et al. (2):
@@ -45,7 +45,7 @@ class _CompiledModel:
 
     @property
     def native(self) -> tuple[int, tuple[float, ...]]:
-        """``(kind, parameters)`` of the compiled formula (``envs/native/aero_model.h``)."""
+        """``(kind, parameters)`` of the compiled formula (``envs/physics/native/aero_model.h``)."""
         return self.KIND, tuple(float(v) for v in astuple(self))
 
     def __post_init__(self) -> None:
@@ -59,7 +59,7 @@ class _CompiledModel:
     @cached_property
     def _scalar_call(self) -> tuple[int, int, ctypes.Array]:
         kind, params = self.native
-        p = (ctypes.c_double * 8)(*params)
+        p = (ctypes.c_double * native_aero.MODEL_NPARAM)(*params)
         return kind, p, (ctypes.c_double * 2)()
 
     def coefficients(self, alpha: float) -> tuple[float, float]:

@@ -27,6 +27,7 @@ from tailsitter.envs.physics import native_aero
 from tailsitter.envs.physics.airframes import Airframe
 from tailsitter.envs.physics.model import build_fleet_model
 from tailsitter.envs.physics.native_aero import Slots
+from tailsitter.envs.physics.wrench import airframe_params
 
 _MAX_VALUE = 1e10
 """|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""
@@ -80,6 +81,7 @@ class Fleet:
         self.frame_skip = int(frame_skip)
         self.physics_dt = float(physics_dt)
         self.model = build_fleet_model([airframe] * self.per, physics_dt, integrator)
+        self._params = airframe_params(airframe)
         self.batch = mujoco.batch.Batch(self.model, nsim=self.nsim, nthread=min(self.nthread, self.nsim))
         self.batch.reset()
         b = self.batch
@@ -121,7 +123,7 @@ class Fleet:
     def outputs(self) -> np.ndarray:
         """``(N, 11)``: wind (wx, wz) [m/s], wrench (F_x, F_z, M) and the main wing's
         (alpha, airspeed, lift_x, lift_z, drag_x, drag_z), as the plugin computed them now."""
-        start, stop = Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6
+        start, stop = Slots.OUT_WIND.start, Slots.OUT_MAIN_SURFACE.stop
         return self._ps[..., start:stop].reshape(self.n, stop - start)
 
     # --- writing -------------------------------------------------------------------------------
@@ -138,15 +140,11 @@ class Fleet:
         self._qpos[s, j] = states[:, :3]
         self._qvel[s, j] = states[:, 3:]
         self._inputs[s, j] = 0.0
-        block = np.array(self._ps[s, j])
-        keep = block[:, Slots.BINDING_START:].copy()  # the model's configuration, parsed at reset
-        block[:] = 0.0
-        block[:, Slots.BINDING_START:] = keep
-        block[:, Slots.AERO_SCALE] = 1.0
-        block[:, Slots.STEP_START] = self._time[s]
+        block = np.empty((len(s), native_aero.STATE_SIZE))
+        native_aero.reset_states(block, self._time[s])  # as the plugin's reset, at its simulation's time
         if plugin_writes is not None:
             plugin_writes(block)
-        native_aero.refresh_outputs(block, states[:, :3], states[:, 3:], np.zeros(len(s)))
+        native_aero.refresh_outputs(self._params, block, states[:, :3], states[:, 3:], np.zeros(len(s)))
         self._ps[s, j] = block
 
     def set_mass(self, ids, mass: np.ndarray, inertia_yy: np.ndarray) -> None:

@@ -1,4 +1,4 @@
-"""The compiled aerodynamics (``envs/native/``): loading, the parameter array, array calls.
+"""The compiled aerodynamics (``envs/physics/native/``): loading, the layout, the parameter array, array calls.
 
 One C implementation of the aerodynamic wrench serves the MuJoCo engine plugin
 ``tailsitter.aero`` (inside every integrator stage of ``mj_step``) and the Python functions of
@@ -6,7 +6,10 @@ One C implementation of the aerodynamic wrench serves the MuJoCo engine plugin
 here). Loading this module registers the plugin with MuJoCo, so a model that uses it compiles.
 
 The library is built at install time (``setup.py``) against the headers and ``libmujoco`` of
-the pinned ``mujoco`` wheel; loading it with another MuJoCo raises ``ImportError``.
+the pinned ``mujoco`` wheel; loading it with another MuJoCo raises ``ImportError``. The layout of the
+parameter array and of the plugin state (sizes, strides, slot offsets, field names) is read from the
+library, not written again here. Every array call checks its arguments (shape, dtype, contiguity
+here; counts, parameters and plugin-state blocks in C) and raises ``ValueError`` with a message.
 
 Units SI, frames of :mod:`tailsitter.envs.frames`.
 """
@@ -49,33 +52,64 @@ LIBRARY_PATH: str = LIBRARY._name
 
 _double_p = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _err_t = ctypes.c_char_p
-LIBRARY.ts_state_slot.argtypes = [ctypes.c_char_p]
-LIBRARY.ts_check_params.argtypes = [_double_p, ctypes.c_int, _err_t, ctypes.c_int]
-LIBRARY.ts_coefficients_array.argtypes = [
-    ctypes.c_int, _double_p, ctypes.c_long, _double_p, _double_p, _double_p, _err_t, ctypes.c_int,
-]
-LIBRARY.ts_wrench_array.argtypes = [
-    _double_p, ctypes.c_int, ctypes.c_long, _double_p, _double_p, _double_p, _double_p, _double_p,
-    ctypes.c_void_p, _err_t, ctypes.c_int,
-]
-LIBRARY.ts_wind_array.argtypes = [_double_p, ctypes.c_long, _double_p, _double_p]
-LIBRARY.ts_wind_array.restype = None
-LIBRARY.ts_refresh_outputs.argtypes = [ctypes.c_long, _double_p, _double_p, _double_p, _double_p]
-LIBRARY.ts_refresh_outputs.restype = None
-LIBRARY.ts_coefficients_one.argtypes = [ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
-LIBRARY.ts_coefficients_one.restype = None
+_c_int, _c_long, _c_double = ctypes.c_int, ctypes.c_long, ctypes.c_double
 
-PARAMS_VERSION: int = LIBRARY.ts_params_version()
-MAX_SURFACES: int = LIBRARY.ts_max_surfaces()
-MAX_GUSTS: int = LIBRARY.ts_max_gusts()
-STATE_SIZE: int = LIBRARY.ts_plugin_nstate()
+
+def _declare(name: str, argtypes: list, restype=ctypes.c_int) -> None:
+    function = getattr(LIBRARY, name)
+    function.argtypes = argtypes
+    function.restype = restype
+
+
+_declare("ts_state_slot", [ctypes.c_char_p])
+_declare("ts_layout", [ctypes.c_char_p])
+_declare("ts_state_tag", [], _c_double)
+_declare("ts_surface_out_field", [_c_int], ctypes.c_char_p)
+_declare("ts_check_params", [_double_p, _c_int, _err_t, _c_int])
+_declare("ts_coefficients_array", [_c_int, _double_p, _c_long, _double_p, _double_p, _double_p, _err_t, _c_int])
+_declare("ts_wrench_array", [_double_p, _c_int, _c_long, _double_p, _double_p, _double_p, _double_p, _double_p,
+                             ctypes.c_void_p, _c_int, _err_t, _c_int])
+_declare("ts_derivative_array", [_double_p, _c_int, _c_double, _c_double, _c_double, _c_long, _double_p, _double_p,
+                                 _double_p, _double_p, _double_p, _err_t, _c_int])
+_declare("ts_reset_states", [_c_long, _double_p, ctypes.c_void_p, _err_t, _c_int])
+_declare("ts_refresh_outputs", [_double_p, _c_int, _c_long, _double_p, _double_p, _double_p, _double_p, _err_t,
+                                _c_int])
+_declare("ts_wind_array", [_double_p, _c_long, _double_p, _double_p, _err_t, _c_int])
+_declare("ts_gust_row", [_c_double, _c_double, _c_double, _c_double, _c_double, _double_p, _err_t, _c_int])
+_declare("ts_gust_at", [ctypes.c_void_p, _c_double, ctypes.c_void_p], None)
+_declare("ts_coefficients_one", [_c_int, ctypes.c_void_p, _c_double, ctypes.c_void_p], None)
+_declare("ts_plugin_live_configs", [], _c_long)
+
+
+def _layout(name: str) -> int:
+    value = LIBRARY.ts_layout(name.encode())
+    if value < 0:  # pragma: no cover - a mismatch between this file and the library
+        raise ImportError(f"tailsitter's compiled aerodynamics do not export the layout value {name!r}")
+    return value
+
+
+PARAMS_VERSION: int = _layout("params_version")
+MAX_SURFACES: int = _layout("max_surfaces")
+MAX_GUSTS: int = _layout("max_gusts")
+STATE_SIZE: int = _layout("state_size")
 """Number of plugin_state slots per aircraft."""
-SURFACE_OUT_FIELDS = ("alpha", "airspeed", "lift_x", "lift_z", "drag_x", "drag_z")
+GUST_STRIDE: int = _layout("gust_stride")
+"""Slots per gust row: amplitude_x, amplitude_z [m/s], start [s], duration [s] (:func:`gust_row`)."""
+SURFACE_OUT_STRIDE: int = _layout("surface_out_stride")
+PARAMS_HEADER: int = _layout("params_header")
+PARAMS_SURFACE_STRIDE: int = _layout("params_surface_stride")
+MODEL_NPARAM: int = _layout("model_nparam")
+"""Parameters per coefficient model in the parameter array (a model's own, then zeros)."""
+STATE_TAG: float = LIBRARY.ts_state_tag()
+"""The value of slot ``tag`` in a block the plugin reset (``mj_resetData``, :func:`reset_states`)."""
+SURFACE_OUT_FIELDS: tuple[str, ...] = tuple(
+    LIBRARY.ts_surface_out_field(i).decode() for i in range(SURFACE_OUT_STRIDE)
+)
 """Per-surface outputs [rad, m/s, N, N, N, N], in this order."""
 
 
 def state_slot(name: str) -> int:
-    """Index of a named slot of the plugin state (see ``envs/native/plugin_state.h``)."""
+    """Index of a named slot of the plugin state (see ``envs/physics/native/plugin_state.h``)."""
     slot = LIBRARY.ts_state_slot(name.encode())
     if slot < 0:
         raise ValueError(f"unknown plugin state slot {name!r}")
@@ -89,8 +123,9 @@ def _slots(name: str, count: int) -> slice:
 
 
 class Slots:
-    """Indices of the plugin_state slots by name (inputs, then outputs)."""
+    """Indices of the plugin_state slots by name (the tag, inputs, then outputs)."""
 
+    TAG = state_slot("tag")
     AERO_SCALE = state_slot("aero_scale")
     LOCAL_TIME = state_slot("local_time")
     STEP_START = state_slot("step_start")
@@ -106,7 +141,19 @@ class Slots:
     OUT_WIND = _slots("out_wind_x", 2)
     OUT_WRENCH = _slots("out_force_x", 3)
     OUT_SURFACE = state_slot("out_surface")
-    BINDING_START = state_slot("binding")  # from here on: the model's configuration, parsed at reset
+    OUT_MAIN_SURFACE = _slots("out_surface", SURFACE_OUT_STRIDE)
+    """The first (main) surface's output row."""
+    BINDING_START = STATE_SIZE
+    """The end of the block. (The model's configuration is no longer kept in plugin_state: a whole
+    block, ``[:BINDING_START]``, is inputs and outputs; kept for code that copies that range.)"""
+
+
+def gust_slots(g: int) -> slice:
+    """The slots of gust row ``g`` (0 .. :data:`MAX_GUSTS` - 1)."""
+    if not 0 <= g < MAX_GUSTS:
+        raise ValueError(f"gust row must be in [0, {MAX_GUSTS}), got {g}")
+    start = Slots.GUST + g * GUST_STRIDE
+    return slice(start, start + GUST_STRIDE)
 
 
 def _error_buffer() -> ctypes.Array:
@@ -117,8 +164,43 @@ def _raise(err: ctypes.Array, what: str) -> None:
     raise ValueError(f"{what}: {err.value.decode()}")
 
 
+def _call(function, *args, what: str) -> None:
+    """Call a compiled function that returns 0 or -1 with a message; ``ValueError`` on -1."""
+    err = _error_buffer()
+    if function(*args, err, len(err)) != 0:
+        _raise(err, what)
+
+
+def _blocks(plugin_state: np.ndarray, what: str = "plugin_state") -> int:
+    """The number of blocks of a C-contiguous float64 ``(n, STATE_SIZE)`` array; ``ValueError`` otherwise."""
+    if (not isinstance(plugin_state, np.ndarray) or plugin_state.dtype != np.float64 or plugin_state.ndim != 2
+            or plugin_state.shape[1] != STATE_SIZE or not plugin_state.flags.c_contiguous
+            or not plugin_state.flags.writeable):
+        shape = getattr(plugin_state, "shape", None)
+        dtype = getattr(plugin_state, "dtype", type(plugin_state).__name__)
+        raise ValueError(f"{what} must be a writeable C-contiguous float64 (n, {STATE_SIZE}) array, got {shape} "
+                         f"{dtype}")
+    return plugin_state.shape[0]
+
+
+def _rows(values, n: int, width: int | None, what: str) -> np.ndarray:
+    """``values`` as a C-contiguous float64 array of shape ``(n, width)`` (or ``(n,)``), exactly."""
+    a = np.ascontiguousarray(values, dtype=np.float64)
+    shape = (n,) if width is None else (n, width)
+    if a.shape != shape:
+        raise ValueError(f"{what} must have shape {shape}, got {a.shape}")
+    return a
+
+
+def _params(params) -> np.ndarray:
+    p = np.ascontiguousarray(params, dtype=np.float64)
+    if p.ndim != 1:
+        raise ValueError(f"the parameter array must be 1-d, got shape {p.shape}")
+    return p
+
+
 def pack_params(airframe: Airframe) -> np.ndarray:
-    """The flat parameter array of ``airframe`` (layout in ``envs/native/aero_model.h``)."""
+    """The flat parameter array of ``airframe`` (layout in ``envs/physics/native/aero_model.h``)."""
     if len(airframe.surfaces) > MAX_SURFACES:
         raise ValueError(f"airframe {airframe.name!r} has {len(airframe.surfaces)} surfaces; at most {MAX_SURFACES}")
     values = [
@@ -131,11 +213,9 @@ def pack_params(airframe: Airframe) -> np.ndarray:
     for surface in airframe.surfaces:
         kind, model_params = native_model(surface.coefficients)
         values += [surface.area, surface.x_ac, surface.slipstream_area, float(kind)]
-        values += list(model_params) + [0.0] * (8 - len(model_params))
+        values += list(model_params) + [0.0] * (MODEL_NPARAM - len(model_params))
     params = np.array(values, dtype=np.float64)
-    err = _error_buffer()
-    if LIBRARY.ts_check_params(params, params.size, err, len(err)) != 0:
-        _raise(err, f"airframe {airframe.name!r}")
+    _call(LIBRARY.ts_check_params, params, params.size, what=f"airframe {airframe.name!r}")
     return params
 
 
@@ -161,12 +241,29 @@ def coefficients(kind: int, model_params, alpha) -> tuple[np.ndarray, np.ndarray
     flat = np.ascontiguousarray(a.reshape(-1))
     cl = np.empty_like(flat)
     cd = np.empty_like(flat)
-    p = np.zeros(8)
+    if len(model_params) > MODEL_NPARAM:
+        raise ValueError(f"a coefficient model has at most {MODEL_NPARAM} parameters, got {len(model_params)}")
+    p = np.zeros(MODEL_NPARAM)
     p[: len(model_params)] = model_params
-    err = _error_buffer()
-    if LIBRARY.ts_coefficients_array(kind, p, flat.size, flat, cl, cd, err, len(err)) != 0:
-        _raise(err, "coefficient model")
+    _call(LIBRARY.ts_coefficients_array, int(kind), p, flat.size, flat, cl, cd, what="coefficient model")
     return cl.reshape(a.shape), cd.reshape(a.shape)
+
+
+def _broadcast(states, wind, *per_state) -> tuple[tuple[int, ...], np.ndarray, np.ndarray, list[np.ndarray]]:
+    """States ``(..., 6)``, wind ``(..., 2)`` and per-state scalars broadcast to one leading shape,
+    flattened and C-contiguous."""
+    s = np.asarray(states, dtype=np.float64)
+    if s.ndim == 0 or s.shape[-1] != 6:
+        raise ValueError(f"states must have shape (..., 6) = (x, z, theta, vx, vz, q), got {s.shape}")
+    w = np.asarray(wind, dtype=np.float64)
+    if w.ndim == 0 or w.shape[-1] != 2:
+        raise ValueError(f"wind must have shape (..., 2) = (wx, wz), got {w.shape}")
+    scalars = [np.asarray(v, dtype=np.float64) for v in per_state]
+    shape = np.broadcast_shapes(s.shape[:-1], w.shape[:-1], *(v.shape for v in scalars))
+    s = np.ascontiguousarray(np.broadcast_to(s, shape + (6,))).reshape(-1, 6)
+    w = np.ascontiguousarray(np.broadcast_to(w, shape + (2,))).reshape(-1, 2)
+    flat = [np.ascontiguousarray(np.broadcast_to(v, shape)).reshape(-1) for v in scalars]
+    return shape, s, w, flat
 
 
 def wrench(params: np.ndarray, states, wind=(0.0, 0.0), thrust=0.0, scale=1.0, surfaces: bool = False):
@@ -176,41 +273,58 @@ def wrench(params: np.ndarray, states, wind=(0.0, 0.0), thrust=0.0, scale=1.0, s
     leading shape. With ``surfaces=True`` also returns ``(..., S, 6)`` per-surface outputs
     (:data:`SURFACE_OUT_FIELDS`).
     """
-    s = np.asarray(states, dtype=np.float64)
-    if s.ndim == 0 or s.shape[-1] != 6:
-        raise ValueError(f"states must have shape (..., 6) = (x, z, theta, vx, vz, q), got {s.shape}")
-    w = np.asarray(wind, dtype=np.float64)
-    if w.ndim == 0 or w.shape[-1] != 2:
-        raise ValueError(f"wind must have shape (..., 2) = (wx, wz), got {w.shape}")
-    shape = np.broadcast_shapes(s.shape[:-1], w.shape[:-1], np.shape(thrust), np.shape(scale))
-    s = np.ascontiguousarray(np.broadcast_to(s, shape + (6,))).reshape(-1, 6)
-    w = np.ascontiguousarray(np.broadcast_to(w, shape + (2,))).reshape(-1, 2)
-    t = np.ascontiguousarray(np.broadcast_to(np.asarray(thrust, dtype=np.float64), shape)).reshape(-1)
-    k = np.ascontiguousarray(np.broadcast_to(np.asarray(scale, dtype=np.float64), shape)).reshape(-1)
+    params = _params(params)
+    shape, s, w, (t, k) = _broadcast(states, wind, thrust, scale)
     n = s.shape[0]
     out = np.empty((n, 3))
-    nsurface = int(params[4])
-    per_surface = np.empty((n, nsurface, 6)) if surfaces else None
-    err = _error_buffer()
+    # room for the surfaces the array says it has; the compiled code checks the array first
+    count = float(params[PARAMS_HEADER - 1]) if params.size >= PARAMS_HEADER else -1.0
+    nsurface = int(count) if 0 <= count <= MAX_SURFACES and count == int(count) else 0
+    per_surface = np.empty((n, nsurface, SURFACE_OUT_STRIDE)) if surfaces else None
     address = per_surface.ctypes.data if per_surface is not None and per_surface.size else None
-    if LIBRARY.ts_wrench_array(params, params.size, n, s, w, t, k, out, address, err, len(err)) != 0:
-        _raise(err, "aerodynamic wrench")
+    _call(LIBRARY.ts_wrench_array, params, params.size, n, s, w, t, k, out, address, nsurface,
+          what="aerodynamic wrench")
     if surfaces:
-        return out.reshape(shape + (3,)), per_surface.reshape(shape + (nsurface, 6))
+        return out.reshape(shape + (3,)), per_surface.reshape(shape + (nsurface, SURFACE_OUT_STRIDE))
     return out.reshape(shape + (3,))
 
 
-def refresh_outputs(plugin_state: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, thrust: np.ndarray) -> None:
-    """Recompute, in place, the outputs of n aircraft (plugin_state ``(n, STATE_SIZE)``, C-contiguous)
-    at their state (``qpos``, ``qvel`` ``(n, 3)``) and ``thrust`` ``(n,)`` [N], at their own clocks;
-    the same compiled code as the plugin's, for aircraft reset outside ``mj_resetData``."""
-    if plugin_state.ndim != 2 or plugin_state.shape[1] != STATE_SIZE or not plugin_state.flags.c_contiguous:
-        raise ValueError(f"plugin_state must be a C-contiguous (n, {STATE_SIZE}) array, got {plugin_state.shape}")
-    n = plugin_state.shape[0]
-    q = np.ascontiguousarray(qpos, dtype=np.float64).reshape(n, 3)
-    v = np.ascontiguousarray(qvel, dtype=np.float64).reshape(n, 3)
-    t = np.ascontiguousarray(thrust, dtype=np.float64).reshape(n)
-    LIBRARY.ts_refresh_outputs(n, plugin_state, q, v, t)
+def state_derivative(params: np.ndarray, mass: float, inertia_yy: float, gravity: float, states, thrust, torque,
+                     wind=(0.0, 0.0)) -> np.ndarray:
+    """d/dt ``(..., 6)`` of states ``(..., 6)`` = (x, z, theta, vx, vz, q) under ``thrust`` [N],
+    ``torque`` [N·m] and ``wind`` ``(..., 2)`` [m/s] (broadcast): the plugin's generalized force
+    (aerodynamics, thrust along the nose, torque, Hauser's coupling) over ``mass`` [kg] and
+    ``inertia_yy`` [kg·m²], gravity [m/s²] along -z."""
+    params = _params(params)
+    shape, s, w, (t, q) = _broadcast(states, wind, thrust, torque)
+    out = np.empty((s.shape[0], 6))
+    _call(LIBRARY.ts_derivative_array, params, params.size, float(mass), float(inertia_yy), float(gravity),
+          s.shape[0], s, w, t, q, out, what="state derivative")
+    return out.reshape(shape + (6,))
+
+
+def reset_states(plugin_state: np.ndarray, step_start=None) -> None:
+    """Reset, in place, n plugin_state blocks ``(n, STATE_SIZE)`` as the plugin's own reset does
+    (zeros, aero_scale 1, the tag), with ``step_start`` ``(n,)`` [s] (the ``mjData.time`` of each
+    aircraft's simulation; default 0): for aircraft reset outside ``mj_resetData``."""
+    n = _blocks(plugin_state)
+    start = None if step_start is None else _rows(step_start, n, None, "step_start")
+    _call(LIBRARY.ts_reset_states, n, plugin_state, None if start is None else start.ctypes.data,
+          what="reset_states")
+
+
+def refresh_outputs(params: np.ndarray, plugin_state: np.ndarray, qpos, qvel, thrust) -> None:
+    """Recompute, in place, the outputs of n aircraft of the airframe ``params`` (plugin_state
+    ``(n, STATE_SIZE)``, C-contiguous float64) at their state (``qpos``, ``qvel`` ``(n, 3)``) and
+    ``thrust`` ``(n,)`` [N], at their own clocks; the same compiled code as the plugin's, for
+    aircraft reset outside ``mj_resetData``. ``ValueError`` (nothing written) for a block that
+    was not reset (:func:`reset_states`) or holds a gust count outside [0, MAX_GUSTS]."""
+    params = _params(params)
+    n = _blocks(plugin_state)
+    q = _rows(qpos, n, 3, "qpos")
+    v = _rows(qvel, n, 3, "qvel")
+    t = _rows(thrust, n, None, "thrust")
+    _call(LIBRARY.ts_refresh_outputs, params, params.size, n, plugin_state, q, v, t, what="refresh_outputs")
 
 
 def wind_at(plugin_state: np.ndarray, times) -> np.ndarray:
@@ -220,5 +334,20 @@ def wind_at(plugin_state: np.ndarray, times) -> np.ndarray:
         raise ValueError(f"plugin_state must have shape ({STATE_SIZE},), got {st.shape}")
     t = np.asarray(times, dtype=np.float64)
     out = np.empty(t.shape + (2,))
-    LIBRARY.ts_wind_array(st, t.size, np.ascontiguousarray(t.reshape(-1)), out.reshape(-1, 2))
+    _call(LIBRARY.ts_wind_array, st, t.size, np.ascontiguousarray(t.reshape(-1)), out.reshape(-1, 2), what="wind_at")
     return out
+
+
+def gust_row(amplitude: float, direction: tuple[float, float], start: float, duration: float) -> np.ndarray:
+    """The row of :data:`GUST_STRIDE` slots the plugin reads for a one-cosine gust of peak
+    ``amplitude`` [m/s] along the unit vector ``direction`` (dx, dz), from ``start`` [s] for
+    ``duration`` [s] (> 0)."""
+    row = np.empty(GUST_STRIDE)
+    _call(LIBRARY.ts_gust_row, float(amplitude), float(direction[0]), float(direction[1]), float(start),
+          float(duration), row, what="one-cosine gust")
+    return row
+
+
+def live_configs() -> int:
+    """Per-(MjData, aircraft) configurations the plugin holds (freed with their MjData)."""
+    return LIBRARY.ts_plugin_live_configs()

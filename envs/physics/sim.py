@@ -1,7 +1,7 @@
 """The MuJoCo adapter: one aircraft, its wind, and ``mj_step`` over a control period.
 
 The aerodynamics run compiled inside MuJoCo's step (the engine plugin ``tailsitter.aero``,
-``envs/native/``), at every integrator stage: one ``mujoco.mj_step(model, data, frame_skip)``
+``envs/physics/native/``), at every integrator stage: one ``mujoco.mj_step(model, data, frame_skip)``
 per control step, no Python per substep. Python writes the inputs between control steps (thrust
 and torque into ``userdata``; the wind into the plugin's state) and reads the outputs after (state,
 the peak CoM speed in ground contact, and the aerodynamic state the plugin computed at the
@@ -87,7 +87,7 @@ class Simulator:
         self._bind_views()
         self._plugin_wind: PluginWind = wind.plugin_wind().limit_gusts(native_aero.MAX_GUSTS)
         self._next_sample = (0.0, 0.0)
-        self._outputs = slice(Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6)
+        self._outputs = slice(Slots.OUT_WIND.start, Slots.OUT_MAIN_SURFACE.stop)
         self._has_surfaces = bool(airframe.surfaces)
         self._thrust = 0.0
         self._torque = 0.0
@@ -172,9 +172,7 @@ class Simulator:
         ps[Slots.WIND] = wind.constant
         ps[Slots.NGUST] = len(wind.gusts)
         for g, gust in enumerate(wind.gusts):
-            base = Slots.GUST + 4 * g
-            ps[base : base + 4] = (gust.amplitude * gust.direction[0], gust.amplitude * gust.direction[1],
-                                   gust.start, gust.duration)
+            ps[native_aero.gust_slots(g)] = gust.plugin_row
         self._sample_window(first=True)
 
     def _sampled_wind(self, t: float) -> tuple[float, float]:
@@ -276,15 +274,16 @@ class Simulator:
         """Lift and drag of each surface (or of the first ``count``) at the current state, as the
         plugin computed them at the end of the last step (or at reset)."""
         n = len(self.airframe.surfaces) if count is None else min(count, len(self.airframe.surfaces))
+        stride = native_aero.SURFACE_OUT_STRIDE
         start = Slots.OUT_SURFACE
-        per_surface = self._ps[start : start + 6 * n].reshape(n, 6)
+        per_surface = self._ps[start : start + stride * n].reshape(n, stride)
         return surface_states(self.airframe, self.state_tuple(), per_surface)
 
     def wing(self) -> tuple[float, float, float, float]:
         """Main wing now: ``(alpha [rad], airspeed [m/s], |lift| [N], |drag| [N])`` (zeros without surfaces)."""
         if not self.airframe.surfaces:
             return 0.0, 0.0, 0.0, 0.0
-        alpha, speed, lx, lz, dx, dz = self._ps[Slots.OUT_SURFACE : Slots.OUT_SURFACE + 6].tolist()
+        alpha, speed, lx, lz, dx, dz = self._ps[Slots.OUT_MAIN_SURFACE].tolist()
         return alpha, speed, math.hypot(lx, lz), math.hypot(dx, dz)
 
     @property

@@ -1,6 +1,6 @@
 """The aerodynamic wrench and the planar equations of motion, on floats and arrays.
 
-The wrench is the compiled one (``envs/native/aero_model.h``) that the MuJoCo plugin applies at
+The wrench is the compiled one (``envs/physics/native/aero_model.h``) that the MuJoCo plugin applies at
 every integrator stage: every surface's lift and drag at its aerodynamic centre with the
 air-relative velocity of that point (wind subtracted), their moment ``r × F`` about the centre
 of mass, and the slipstream drag of Casau (4)–(5). For controllers, planners, plots and tests.
@@ -89,17 +89,11 @@ def surface_forces(airframe: Airframe, state, wind=(0.0, 0.0), thrust: float = 0
 def state_derivative(airframe: Airframe, states, thrust, torque, wind=(0.0, 0.0)):
     """d/dt of ``(x, z, theta, vx, vz, q)`` for arrays of states, thrust [N] and torque [N·m].
 
-    Thrust acts along the nose on a line through the CoM; the torque also pushes with
-    ``ε τ`` along ``-b`` (Hauser's coupling, zero for real airframes); gravity is ``-g ẑ``.
+    The compiled generalized force that the plugin applies (``ts_applied_wrench``: the aerodynamic
+    wrench, thrust along the nose on a line through the CoM, the torque, which also pushes with
+    ``ε τ`` along ``-b``, Hauser's coupling, zero for real airframes) over the airframe's mass and
+    pitch inertia; gravity is ``-g ẑ``. ``thrust``, ``torque`` and ``wind`` ``(..., 2)`` broadcast
+    against the states' leading shape.
     """
-    s = np.asarray(states, dtype=float)
-    fx, fz, moment = aerodynamic_wrench(airframe, s, wind, thrust)
-    th = s[..., 2]
-    c, sn = np.cos(th), np.sin(th)
-    thrust = np.asarray(thrust, dtype=float)
-    torque = np.asarray(torque, dtype=float)
-    eps = airframe.torque_force_coupling
-    ax = (fx + thrust * c + eps * torque * sn) / airframe.mass
-    az = (fz + thrust * sn - eps * torque * c) / airframe.mass - airframe.gravity
-    qdot = (moment + torque) / airframe.inertia_yy
-    return np.stack(np.broadcast_arrays(s[..., 3], s[..., 4], s[..., 5], ax, az, qdot), axis=-1)
+    return native_aero.state_derivative(airframe_params(airframe), airframe.mass, airframe.inertia_yy,
+                                        airframe.gravity, states, thrust, torque, wind)

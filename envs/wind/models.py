@@ -24,13 +24,17 @@ Models compose with ``+`` (:class:`SumWind`). :func:`make_wind` builds a model f
 
 from __future__ import annotations
 
+import ctypes
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, ClassVar
 
 import numpy as np
+
+from tailsitter.envs.physics import native_aero
 
 _ZERO: tuple[float, float] = (0.0, 0.0)
 
@@ -131,7 +135,9 @@ class OneCosineGust(WindModel):
 
     ``v(t) = amplitude/2 · (1 − cos(2π (t − start)/duration))`` for ``start ≤ t ≤ start + duration``,
     else 0, along the unit vector ``direction``. The peak, ``amplitude``, is reached at
-    ``t = start + duration/2``.
+    ``t = start + duration/2``. :meth:`velocity` is the compiled formula that the plugin evaluates
+    at every integrator stage (``ts_gust_add``, ``envs/physics/native/plugin_state.h``), on the
+    row :attr:`plugin_row` that the simulator writes into the plugin state.
 
     Attributes:
         amplitude: peak gust speed [m/s] (a negative value blows against ``direction``).
@@ -145,9 +151,9 @@ class OneCosineGust(WindModel):
     direction: float | tuple[float, float]
     start: float
     duration: float
-    _half_amp_x: float = field(init=False, repr=False, compare=False)
-    _half_amp_z: float = field(init=False, repr=False, compare=False)
-    _omega: float = field(init=False, repr=False, compare=False)
+    plugin_row: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    """The gust as the plugin reads it: :data:`native_aero.GUST_STRIDE` slots (amplitude_x,
+    amplitude_z [m/s], start [s], duration [s]), packed by the compiled code."""
 
     def __post_init__(self) -> None:
         amplitude = _finite("OneCosineGust.amplitude [m/s]", self.amplitude)
@@ -156,16 +162,21 @@ class OneCosineGust(WindModel):
         dx, dz = _unit_direction(self.direction)
         for name, value in (("amplitude", amplitude), ("direction", (dx, dz)), ("start", start), ("duration", duration)):
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "_half_amp_x", 0.5 * amplitude * dx)
-        object.__setattr__(self, "_half_amp_z", 0.5 * amplitude * dz)
-        object.__setattr__(self, "_omega", 2.0 * math.pi / duration)
+        row = native_aero.gust_row(amplitude, (dx, dz), start, duration)
+        object.__setattr__(self, "plugin_row", tuple(row.tolist()))
+
+    def __getstate__(self) -> dict:
+        """Pickle and copy without the cached ctypes buffers (rebuilt on first use)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_compiled_call"}
+
+    @cached_property
+    def _compiled_call(self) -> tuple[ctypes.Array, ctypes.Array]:
+        return (ctypes.c_double * len(self.plugin_row))(*self.plugin_row), (ctypes.c_double * 2)()
 
     def velocity(self, t: float, x: float, z: float) -> tuple[float, float]:
-        s = t - self.start
-        if s < 0.0 or s > self.duration:
-            return _ZERO
-        c = 1.0 - math.cos(self._omega * s)
-        return self._half_amp_x * c, self._half_amp_z * c
+        row, out = self._compiled_call
+        native_aero.LIBRARY.ts_gust_at(row, float(t), out)
+        return out[0], out[1]
 
     def plugin_wind(self) -> PluginWind:
         return PluginWind(gusts=(self,))
@@ -217,7 +228,7 @@ class SumWind(WindModel):
 
 @dataclass(frozen=True)
 class PluginWind:
-    """A wind model as the compiled aerodynamics see it (``envs/native/plugin_state.h``).
+    """A wind model as the compiled aerodynamics see it (``envs/physics/native/plugin_state.h``).
 
     Attributes:
         constant: steady part ``(wx, wz)`` [m/s].

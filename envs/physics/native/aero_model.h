@@ -47,10 +47,9 @@ enum {
   TS_MODEL_SMALL_ANGLE = 4,
 };
 
-/* The parsed parameters are plain doubles only (kinds and counts too), so that the plugin can
- * keep them in MuJoCo's plugin_state, which is copied, pickled and batched by value. */
+/* The parsed parameters (the plugin keeps them per instance, out of plugin_state: plugin_registry.h). */
 typedef struct {
-  double kind;
+  int kind;
   double p[TS_MODEL_NPARAM];
   double norm_lift, norm_drag; /* blended NACA: 1 + tanh(k alpha_bar^2) of (21) */
 } ts_coefficient_model;
@@ -63,14 +62,11 @@ typedef struct {
 } ts_surface;
 
 typedef struct {
-  double nsurface;
+  int nsurface;
   double slip_drag_per_thrust; /* Casau (4)-(5): sum A_p,hs c_D(0) / (2 A_p) [-] */
   double coupling;             /* Hauser's epsilon [1/m] */
   ts_surface surface[TS_MAX_SURFACES];
 } ts_airframe;
-
-#define TS_AIRFRAME_DOUBLES ((int)(sizeof(ts_airframe) / sizeof(double)))
-_Static_assert(sizeof(ts_airframe) % sizeof(double) == 0, "ts_airframe must be made of doubles only");
 
 /* Aerodynamic state of one surface (world frame). */
 typedef struct {
@@ -88,6 +84,12 @@ static inline double ts_wrap(double a) {
   double r = fmod(a + TS_PI, TS_TWO_PI);
   if (r < 0) r += TS_TWO_PI;
   return r - TS_PI;
+}
+
+/* 1 if v is an integer in [lo, hi] (no conversion before the check: (int) of an out-of-range or NaN
+ * double is undefined behaviour). */
+static inline int ts_is_int_in(double v, int lo, int hi) {
+  return v >= lo && v <= hi && v == floor(v);
 }
 
 static inline int ts_model_nparam(int kind) {
@@ -136,7 +138,7 @@ static inline void ts_coefficients_sc(const ts_coefficient_model* model, double 
                                       double* cd) {
   const double* p = model->p;
   double s2 = s * s, sin2a = 2.0 * s * c;
-  switch ((int)model->kind) {
+  switch (model->kind) {
     case TS_MODEL_BLENDED_NACA: {
       double c0 = p[0], c1 = p[1], c2 = p[2], c3 = p[3], ab = p[4], kl = p[5], kd = p[6];
       double d = (c2 - c3) * c * c + c3;
@@ -195,7 +197,6 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
     return -1;
   }
   double rho = p[1], disk = p[2], coupling = p[3];
-  int ns = (int)p[4];
   if (!(isfinite(rho) && rho >= 0)) {
     snprintf(err, errsz, "air density must be finite and >= 0 kg/m^3, got %g", rho);
     return -1;
@@ -208,10 +209,11 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
     snprintf(err, errsz, "torque-force coupling must be finite, got %g", coupling);
     return -1;
   }
-  if (p[4] != (double)ns || ns < 0 || ns > TS_MAX_SURFACES) {
+  if (!ts_is_int_in(p[4], 0, TS_MAX_SURFACES)) {
     snprintf(err, errsz, "number of surfaces must be an integer in [0, %d], got %g", TS_MAX_SURFACES, p[4]);
     return -1;
   }
+  int ns = (int)p[4];
   if (n != TS_HEADER + ns * TS_SURFACE_STRIDE) {
     snprintf(err, errsz, "parameter array has %d entries, expected %d for %d surfaces", n,
              TS_HEADER + ns * TS_SURFACE_STRIDE, ns);
@@ -224,7 +226,6 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
   for (int i = 0; i < ns; i++) {
     const double* q = p + TS_HEADER + i * TS_SURFACE_STRIDE;
     double area = q[0], x_ac = q[1], slip_area = q[2];
-    int kind = (int)q[3];
     if (!(isfinite(area) && area > 0)) {
       snprintf(err, errsz, "surface %d: area must be a positive finite number of m^2, got %g", i, area);
       return -1;
@@ -237,12 +238,17 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
       snprintf(err, errsz, "surface %d: slipstream area must be in [0, area], got %g", i, slip_area);
       return -1;
     }
-    if (q[3] != (double)kind || ts_model_init(&af->surface[i].model, kind, q + 4, err, errsz) != 0) {
-      if (q[3] != (double)kind) snprintf(err, errsz, "surface %d: model kind must be an integer, got %g", i, q[3]);
+    if (!ts_is_int_in(q[3], 1, 4)) {
+      snprintf(err, errsz, "surface %d: model kind must be an integer in [1, 4] (1 blended NACA, 2 Beard-McLain, 3 flat plate, 4 small angle), got %g", i, q[3]);
       return -1;
     }
+    if (ts_model_init(&af->surface[i].model, (int)q[3], q + 4, err, errsz) != 0) return -1;
     af->surface[i].area = area;
     af->surface[i].half_rho_area = 0.5 * rho * area;
+    if (!isfinite(af->surface[i].half_rho_area)) {
+      snprintf(err, errsz, "surface %d: 0.5 rho area overflows (rho = %g, area = %g)", i, rho, area);
+      return -1;
+    }
     af->surface[i].x_ac = x_ac;
     if (slip_area > 0) {
       if (!(disk > 0)) {
@@ -252,6 +258,10 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
       double cl0, cd0;
       ts_coefficients(&af->surface[i].model, 0.0, &cl0, &cd0);
       af->slip_drag_per_thrust += slip_area * cd0 / (2.0 * disk);
+      if (!isfinite(af->slip_drag_per_thrust)) {
+        snprintf(err, errsz, "surface %d: the slipstream drag per thrust is not finite", i);
+        return -1;
+      }
     }
   }
   return 0;
@@ -273,7 +283,7 @@ static inline void ts_wrench(const ts_airframe* af, double theta, double vx, dou
   double c = cos(theta), s = sin(theta);
   double slip = af->slip_drag_per_thrust * thrust * scale;
   double fx = -slip * c, fz = -slip * s, moment = 0.0;
-  int nsurface = (int)af->nsurface;
+  int nsurface = af->nsurface;
   for (int i = 0; i < nsurface; i++) {
     const ts_surface* sf = af->surface + i;
     double x_ac = sf->x_ac;
@@ -310,6 +320,19 @@ static inline void ts_wrench(const ts_airframe* af, double theta, double vx, dou
   out[0] = fx;
   out[1] = fz;
   out[2] = moment;
+}
+
+/* The whole generalized force on the aircraft's (x, z, pitch) joints: the aerodynamic wrench aero
+ * (ts_wrench), thrust [N] along the nose n = (cos theta, sin theta) through the CoM, the pitch
+ * torque [N m] nose-up, and Hauser's torque-force coupling: the torque also pushes with
+ * epsilon * torque along -b = (sin theta, -cos theta). out = (F_x [N], F_z [N], M [N m]). The plugin
+ * adds this to qfrc_passive; the state derivative (aero_api.c) divides it by mass and inertia. */
+static inline void ts_applied_wrench(const ts_airframe* af, double theta, double thrust, double torque,
+                                     const double aero[3], double out[3]) {
+  double c = cos(theta), s = sin(theta), eps = af->coupling;
+  out[0] = aero[0] + thrust * c + eps * torque * s;
+  out[1] = aero[1] + thrust * s - eps * torque * c;
+  out[2] = aero[2] + torque;
 }
 
 #endif  /* TAILSITTER_AERO_MODEL_H_ */

@@ -1,11 +1,21 @@
 /* The per-aircraft state of the aerodynamics plugin (MuJoCo's plugin_state) and the wind it holds.
  *
- * Everything that varies per simulation lives here, not in module globals or plugin_data, so
- * that mujoco.batch.Batch (which saves plugin_state with each simulation's state row) and
- * several envs in one process each fly their own aircraft. Python writes the inputs between
- * steps; the plugin writes the outputs. Slot names: ts_state_slot() in aero_api.c. (Thrust and
- * torque are not here: they are the aircraft's two entries of mjData.userdata, MuJoCo's own
- * user input, which mujoco.rollout and mujoco.batch.Batch set per step and per simulation.)
+ * Everything that varies per simulation lives here, not in module globals, so that
+ * mujoco.batch.Batch (which saves plugin_state with each simulation's state row) and several envs
+ * in one process each fly their own aircraft. Python writes the inputs between steps; the plugin
+ * writes the outputs. Slot names: ts_state_slot() in aero_api.c. (Thrust and torque are not here:
+ * they are the aircraft's two entries of mjData.userdata, MuJoCo's own user input, which
+ * mujoco.rollout and mujoco.batch.Batch set per step and per simulation.)
+ *
+ * No index and no parameter of the model is kept here: plugin_state is ordinary user-writable state
+ * (data.plugin_state, mj_setState, rollout's initial states), so the plugin takes what it indexes
+ * with and the parsed airframe from the model (plugin_registry.h). Whatever these slots hold, the
+ * plugin reads only numbers from them, never an index, and clamps the one count (ngust).
+ *
+ * Slot TS_S_TAG holds TS_STATE_TAG after the plugin's reset (mj_resetData, ts_reset_states). A block
+ * without it (all zeros, as in a state built by hand, garbage, or the layout of another version) is
+ * not one the plugin reset: at its next evaluation the plugin resets it (so it flies as after
+ * mj_resetData) and, unless it was all zeros, says so with mju_warning.
  *
  * Each aircraft keeps its own clock t [s] (local_time, 0 at its reset, advanced by the timestep
  * after every step exactly as MuJoCo advances mjData.time, and at the RK4 stages offset exactly
@@ -21,6 +31,7 @@
 #define TAILSITTER_PLUGIN_STATE_H_
 
 #include <math.h>
+#include <string.h>
 
 #include "aero_model.h"
 
@@ -28,9 +39,13 @@
 #define TS_GUST_STRIDE 4      /* amplitude_x, amplitude_z [m/s], start [s], duration [s] */
 #define TS_SURFACE_OUT_STRIDE 6 /* alpha [rad], airspeed [m/s], lift_x, lift_z, drag_x, drag_z [N] */
 
+/* The value of slot TS_S_TAG in a block the plugin reset; a new one for every new layout. */
+#define TS_STATE_TAG 0x1.5a7e2c3d9b1f4p+17 /* 177404.3... (layout 2) */
+
 enum {
+  TS_S_TAG = 0,         /* TS_STATE_TAG: this block was reset by the plugin (read-only for Python) */
   /* inputs, written by Python */
-  TS_S_AERO_SCALE = 0,  /* [-]    multiplier of every aerodynamic force; 1 after reset */
+  TS_S_AERO_SCALE,      /* [-]    multiplier of every aerodynamic force; 1 after reset */
   TS_S_LOCAL_TIME,      /* [s]    the aircraft's clock at the start of the current step */
   TS_S_STEP_START,      /* [s]    mjData.time at the start of the current step */
   TS_S_OUTPUTS_AT,      /* [s]    after a step, the outputs are refreshed only from this clock time
@@ -43,8 +58,8 @@ enum {
   TS_S_TURB_Z0,
   TS_S_TURB_X1,
   TS_S_TURB_Z1,
-  TS_S_NGUST,
-  TS_S_GUST,
+  TS_S_NGUST,           /* gusts in use, 0..TS_MAX_GUSTS (other values are clamped) */
+  TS_S_GUST,            /* TS_MAX_GUSTS rows of TS_GUST_STRIDE */
   /* outputs, written by the plugin */
   TS_S_CONTACT_SPEED = TS_S_GUST + TS_MAX_GUSTS * TS_GUST_STRIDE, /* peak CoM speed in ground contact [m/s] */
   TS_S_OUT_TIME,        /* time of the outputs below [s] */
@@ -53,22 +68,36 @@ enum {
   TS_S_OUT_FORCE_X,     /* aerodynamic force [N] (world) */
   TS_S_OUT_FORCE_Z,
   TS_S_OUT_MOMENT,      /* aerodynamic moment about the CoM, nose-up [N m] */
-  TS_S_OUT_SURFACE,
-  /* the model's configuration, written by the plugin at every reset (read-only for Python) */
-  TS_S_BINDING = TS_S_OUT_SURFACE + TS_MAX_SURFACES * TS_SURFACE_OUT_STRIDE, /* see ts_binding */
-  TS_S_AIRFRAME = TS_S_BINDING + 8,  /* the parsed ts_airframe */
-  TS_NSTATE = TS_S_AIRFRAME + TS_AIRFRAME_DOUBLES
+  TS_S_OUT_SURFACE,     /* TS_MAX_SURFACES rows of TS_SURFACE_OUT_STRIDE */
+  TS_NSTATE = TS_S_OUT_SURFACE + TS_MAX_SURFACES * TS_SURFACE_OUT_STRIDE
 };
 
-/* Where the aircraft is in the model: body id, qpos and dof addresses of its x, z and pitch
- * joints, and the index of its (thrust [N], torque [N m]) in mjData.userdata. */
-typedef struct {
-  double body;
-  double qadr[3];
-  double dadr[3];
-  double userdata;
-} ts_binding;
-_Static_assert(sizeof(ts_binding) == 8 * sizeof(double), "ts_binding is 8 doubles");
+/* The block as the plugin's reset leaves it: zeros, aero_scale 1, the tag. */
+static inline void ts_state_reset(double* st) {
+  memset(st, 0, sizeof(double) * TS_NSTATE);
+  st[TS_S_TAG] = TS_STATE_TAG;
+  st[TS_S_AERO_SCALE] = 1.0;
+}
+
+/* 1 if the block was reset by the plugin (it carries the tag). */
+static inline int ts_state_is_reset(const double* st) { return st[TS_S_TAG] == TS_STATE_TAG; }
+
+/* 1 if every slot is +0 or -0 (a state built from zeros). */
+static inline int ts_state_is_zero(const double* st) {
+  for (int i = 0; i < TS_NSTATE; i++) {
+    if (st[i] != 0.0) return 0;
+  }
+  return 1;
+}
+
+/* The number of gusts in use: slot TS_S_NGUST clamped to [0, TS_MAX_GUSTS] (NaN: 0), without
+ * converting an out-of-range double to int. */
+static inline int ts_state_ngust(const double* st) {
+  double n = st[TS_S_NGUST];
+  if (!(n >= 1.0)) return 0;
+  if (n >= TS_MAX_GUSTS) return TS_MAX_GUSTS;
+  return (int)n;
+}
 
 /* The aircraft's time [s] at this force evaluation: its clock plus the stage offset c h, with c
  * = 0 (Euler, implicit, RK4 stage 1), 1/2 or 1 (RK4 stages 2-4) read off mjData.time. */
@@ -77,20 +106,23 @@ static inline double ts_local_time(const double* st, double model_time, double t
   return c == 0.0 ? st[TS_S_LOCAL_TIME] : st[TS_S_LOCAL_TIME] + c * timestep;
 }
 
+/* Add one one-cosine gust (a row of TS_GUST_STRIDE: amplitude_x, amplitude_z [m/s], start [s],
+ * duration [s]) at time t [s] to (x, z) [m/s]: a/2 (1 - cos(2 pi (t - start)/duration)) on
+ * [start, start + duration], nothing outside it or for a duration that is not > 0. */
+static inline void ts_gust_add(const double* gust, double t, double* x, double* z) {
+  double s = t - gust[2], duration = gust[3];
+  if (s >= 0.0 && s <= duration && duration > 0.0) {
+    double f = 0.5 * (1.0 - cos(TS_TWO_PI * s / duration));
+    *x += gust[0] * f;
+    *z += gust[1] * f;
+  }
+}
+
 /* Wind (wx, wz) [m/s] at time t [s] from the state slots. */
 static inline void ts_wind_at(const double* st, double t, double* wx, double* wz) {
   double x = st[TS_S_WIND_X], z = st[TS_S_WIND_Z];
-  int ngust = (int)st[TS_S_NGUST];
-  if (ngust > TS_MAX_GUSTS) ngust = TS_MAX_GUSTS;
-  for (int g = 0; g < ngust; g++) {
-    const double* gust = st + TS_S_GUST + g * TS_GUST_STRIDE;
-    double s = t - gust[2], duration = gust[3];
-    if (s >= 0.0 && s <= duration && duration > 0.0) {
-      double f = 0.5 * (1.0 - cos(TS_TWO_PI * s / duration));
-      x += gust[0] * f;
-      z += gust[1] * f;
-    }
-  }
+  int ngust = ts_state_ngust(st);
+  for (int g = 0; g < ngust; g++) ts_gust_add(st + TS_S_GUST + g * TS_GUST_STRIDE, t, &x, &z);
   double t0 = st[TS_S_TURB_T0], t1 = st[TS_S_TURB_T1];
   double f = 0.0;
   if (t1 > t0) {
@@ -126,6 +158,18 @@ static inline void ts_write_outputs(double* st, double t, double wx, double wz, 
   st[TS_S_OUT_FORCE_Z] = wrench[1];
   st[TS_S_OUT_MOMENT] = wrench[2];
   ts_store_surfaces(st + TS_S_OUT_SURFACE, surfaces, nsurface);
+}
+
+/* The aerodynamic wrench [N, N, N m] and the outputs of one aircraft at time t [s], state
+ * (theta, vx, vz, q) and thrust [N]: the evaluation the plugin makes at every force evaluation and
+ * the ctypes refresh makes for an aircraft reset outside mj_resetData. */
+static inline void ts_evaluate_block(const ts_airframe* af, double* st, double t, double theta, double vx,
+                                     double vz, double q, double thrust, double wrench[3]) {
+  double wx, wz;
+  ts_wind_at(st, t, &wx, &wz);
+  ts_surface_state surfaces[TS_MAX_SURFACES];
+  ts_wrench(af, theta, vx, vz, q, wx, wz, thrust, st[TS_S_AERO_SCALE], wrench, surfaces);
+  ts_write_outputs(st, t, wx, wz, wrench, surfaces, af->nsurface);
 }
 
 #endif  /* TAILSITTER_PLUGIN_STATE_H_ */
