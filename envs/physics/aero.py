@@ -50,7 +50,7 @@ class _CompiledModel:
 
     def __post_init__(self) -> None:
         kind, params = self.native
-        native_aero.coefficients(kind, params, 0.0)  # ValueError naming the bad parameter
+        native_aero.check_model(kind, params)  # ValueError naming the bad parameter
 
     def __getstate__(self) -> dict:
         """Pickle and copy without the cached ctypes buffers (rebuilt on first use)."""

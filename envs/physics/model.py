@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from importlib import resources
 
 import mujoco
+import numpy as np
 
 from tailsitter.envs.physics import native_aero
 from tailsitter.envs.physics.airframes import Airframe
@@ -57,7 +58,11 @@ def attach_aerodynamics(spec: mujoco.MjSpec, body: mujoco.MjsBody, airframe: Air
 
     The aircraft's thrust [N] and pitch torque [N·m] are ``data.userdata[userdata]`` and
     ``data.userdata[userdata + 1]``; the plugin applies them with the aerodynamic wrench.
+    ``ValueError`` for a ``userdata`` that is not a non-negative integer; that both entries fit in
+    ``nuserdata`` is checked by the plugin when the model compiles (README: the plugin's attributes).
     """
+    if isinstance(userdata, bool) or not isinstance(userdata, (int, np.integer)) or not 0 <= userdata < 2**31 - 2:
+        raise ValueError(f"userdata must be a non-negative integer index into data.userdata, got {userdata!r}")
     spec.activate_plugin(native_aero.PLUGIN_NAME)  # idempotent
     plugin = spec.add_plugin(name=f"aero_{body.name}", plugin_name=native_aero.PLUGIN_NAME, active=True)
     plugin.config = {

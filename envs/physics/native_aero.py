@@ -66,6 +66,7 @@ _declare("ts_layout", [ctypes.c_char_p])
 _declare("ts_state_tag", [], _c_double)
 _declare("ts_surface_out_field", [_c_int], ctypes.c_char_p)
 _declare("ts_check_params", [_double_p, _c_int, _err_t, _c_int])
+_declare("ts_check_model", [_c_int, _double_p, _err_t, _c_int])
 _declare("ts_coefficients_array", [_c_int, _double_p, _c_long, _double_p, _double_p, _double_p, _err_t, _c_int])
 _declare("ts_wrench_array", [_double_p, _c_int, _c_long, _double_p, _double_p, _double_p, _double_p, _double_p,
                              ctypes.c_void_p, _c_int, _err_t, _c_int])
@@ -235,17 +236,28 @@ def native_model(model) -> tuple[int, tuple[float, ...]]:
         ) from None
 
 
+def _model_params(model_params) -> np.ndarray:
+    if len(model_params) > MODEL_NPARAM:
+        raise ValueError(f"a coefficient model has at most {MODEL_NPARAM} parameters, got {len(model_params)}")
+    p = np.zeros(MODEL_NPARAM)
+    p[: len(model_params)] = model_params
+    return p
+
+
+def check_model(kind: int, model_params) -> None:
+    """``ValueError`` unless ``(kind, model_params)`` is a compiled coefficient model whose
+    coefficients are finite for every angle of attack."""
+    _call(LIBRARY.ts_check_model, int(kind), _model_params(model_params), what="coefficient model")
+
+
 def coefficients(kind: int, model_params, alpha) -> tuple[np.ndarray, np.ndarray]:
     """(c_L, c_D) of a compiled model at angles of attack ``alpha`` [rad] (any shape)."""
     a = np.asarray(alpha, dtype=np.float64)  # (ascontiguousarray would make a 0-d array 1-d)
     flat = np.ascontiguousarray(a.reshape(-1))
     cl = np.empty_like(flat)
     cd = np.empty_like(flat)
-    if len(model_params) > MODEL_NPARAM:
-        raise ValueError(f"a coefficient model has at most {MODEL_NPARAM} parameters, got {len(model_params)}")
-    p = np.zeros(MODEL_NPARAM)
-    p[: len(model_params)] = model_params
-    _call(LIBRARY.ts_coefficients_array, int(kind), p, flat.size, flat, cl, cd, what="coefficient model")
+    _call(LIBRARY.ts_coefficients_array, int(kind), _model_params(model_params), flat.size, flat, cl, cd,
+          what="coefficient model")
     return cl.reshape(a.shape), cd.reshape(a.shape)
 
 

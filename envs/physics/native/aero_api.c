@@ -107,6 +107,14 @@ int ts_check_params(const double* params, int nparams, char* err, int errsz) {
   return ts_airframe_of(&af, params, nparams, err, errsz);
 }
 
+/* 0 if kind and its TS_MODEL_NPARAM parameters make a model with finite coefficients for every alpha. */
+int ts_check_model(int kind, const double* model_params, char* err, int errsz) {
+  ts_coefficient_model model;
+  if (!model_params) TS_ERROR("no parameters");
+  if (ts_model_init(&model, kind, model_params, err, errsz) != 0) return -1;
+  return ts_model_check_range(&model, err, errsz);
+}
+
 int ts_coefficients_array(int kind, const double* model_params, long n, const double* alpha, double* cl,
                           double* cd, char* err, int errsz) {
   ts_coefficient_model model;

@@ -186,6 +186,21 @@ static inline void ts_coefficients(const ts_coefficient_model* model, double alp
   ts_coefficients_sc(model, a, sin(a), cos(a), cl, cd);
 }
 
+/* 0 if the model's (c_L, c_D) are finite over the whole range of alpha (checked every half degree
+ * on [-pi, pi]), -1 with a message otherwise: finite parameters can still overflow (exp, tanh). */
+static inline int ts_model_check_range(const ts_coefficient_model* model, char* err, int errsz) {
+  for (int i = 0; i <= 720; i++) {
+    double a = -TS_PI + i * (TS_TWO_PI / 720.0), cl, cd;
+    ts_coefficients(model, a, &cl, &cd);
+    if (!(isfinite(cl) && isfinite(cd))) {
+      snprintf(err, errsz, "coefficient model kind %d gives non-finite coefficients at alpha = %.4g rad", model->kind,
+               a);
+      return -1;
+    }
+  }
+  return 0;
+}
+
 /* Parse the flat parameter array into an airframe; 0 on success, -1 with a message otherwise. */
 static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char* err, int errsz) {
   if (n < TS_HEADER) {
@@ -242,7 +257,13 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
       snprintf(err, errsz, "surface %d: model kind must be an integer in [1, 4] (1 blended NACA, 2 Beard-McLain, 3 flat plate, 4 small angle), got %g", i, q[3]);
       return -1;
     }
-    if (ts_model_init(&af->surface[i].model, (int)q[3], q + 4, err, errsz) != 0) return -1;
+    if (ts_model_init(&af->surface[i].model, (int)q[3], q + 4, err, errsz) != 0 ||
+        ts_model_check_range(&af->surface[i].model, err, errsz) != 0) {
+      char why[200];
+      snprintf(why, sizeof(why), "%s", err);
+      snprintf(err, errsz, "surface %d: %s", i, why);
+      return -1;
+    }
     af->surface[i].area = area;
     af->surface[i].half_rho_area = 0.5 * rho * area;
     if (!isfinite(af->surface[i].half_rho_area)) {

@@ -52,6 +52,30 @@ static int ts_nstate(const mjModel* m, int instance) {
 
 static int ts_is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
 
+/* An excerpt of a user's text for a message: at most 32 characters, printable ASCII as is, any
+ * other byte as \xNN (so the message stays valid UTF-8 however the text was cut), "..." if cut. */
+static const char* ts_quote(const char* text, char* out, int outsz) {
+  static const char hex[] = "0123456789abcdef";
+  int n = 0, shown = 0;
+  for (const unsigned char* c = (const unsigned char*)(text ? text : ""); *c; c++, shown++) {
+    if (shown == 32 || n > outsz - 8) {
+      memcpy(out + n, "...", 3);
+      n += 3;
+      break;
+    }
+    if (*c >= 0x20 && *c < 0x7f) {
+      out[n++] = (char)*c;
+    } else {
+      out[n++] = '\\';
+      out[n++] = 'x';
+      out[n++] = hex[*c >> 4];
+      out[n++] = hex[*c & 15];
+    }
+  }
+  out[n] = 0;
+  return out;
+}
+
 /* Parse the flat parameter array from the "params" attribute. */
 static int ts_parse_params(const mjModel* m, int instance, ts_airframe* af, char* err, int errsz) {
   const char* text = mj_getPluginConfig(m, instance, "params");
@@ -72,7 +96,9 @@ static int ts_parse_params(const mjModel* m, int instance, ts_airframe* af, char
     char* end;
     double v = strtod(cursor, &end);
     if (end == cursor || (*end && !ts_is_space(*end))) {
-      snprintf(err, errsz, "'params' must be numbers separated by white space, got '%.40s'", cursor);
+      char excerpt[160];
+      snprintf(err, errsz, "'params' must be numbers separated by white space, got '%s'",
+               ts_quote(cursor, excerpt, sizeof(excerpt)));
       return -1;
     }
     values[n++] = v;
@@ -182,10 +208,11 @@ static int ts_bind(const mjModel* m, int instance, ts_config* config, char* err,
   long adr, max = (long)m->nuserdata - 2;
   if (max > INT_MAX - 2) max = INT_MAX - 2; /* kept as an int */
   if (ts_parse_index(text, max, &adr) != 0) {
+    char excerpt[160];
     snprintf(err, errsz,
              "'userdata' must be the index of this aircraft's (thrust, torque) in mjData.userdata: a decimal "
-             "integer (digits only) in [0, nuserdata - 2] with nuserdata = %lld, got '%.40s'",
-             (long long)m->nuserdata, text ? text : "");
+             "integer (digits only) in [0, nuserdata - 2] with nuserdata = %lld, got '%s'",
+             (long long)m->nuserdata, ts_quote(text, excerpt, sizeof(excerpt)));
     return -1;
   }
   config->userdata = (int)adr;
