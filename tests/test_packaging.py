@@ -1,4 +1,5 @@
-"""The built wheel installs as ``tailsitter`` in a clean venv, finds its MJCF, and makes an env."""
+"""The built wheel installs as ``tailsitter`` in a clean venv, finds its MJCF, makes an env, and its
+compiled plugin loads on its own (``ldd`` resolves ``libmujoco``)."""
 
 from __future__ import annotations
 
@@ -37,6 +38,11 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
     # only the wheel can provide `tailsitter`.
     site = Path(subprocess.check_output([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], text=True).strip())
     (site / "deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    # ... except mujoco, which a real install puts beside tailsitter, where the compiled plugin's
+    # RUNPATH looks for its libmujoco: linked in so that the venv has that layout
+    import mujoco
+
+    (site / "mujoco").symlink_to(Path(mujoco.__file__).resolve().parent, target_is_directory=True)
     subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", str(wheel)], check=True)
     script = textwrap.dedent(
         """
@@ -69,6 +75,18 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
     )
     result = subprocess.run([str(python), "-c", script], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+    # the compiled plugin finds the mujoco wheel's libmujoco on its own (its RUNPATH): ldd resolves
+    # it, and an interpreter that imports nothing else loads the library
+    find = "import importlib.util; print(importlib.util.find_spec('tailsitter.envs.physics._aero').origin)"
+    library = subprocess.check_output([str(python), "-c", find], cwd=tmp_path, text=True).strip()
+    assert Path(library).resolve().is_relative_to(venv.resolve()), library
+    ldd = subprocess.run(["ldd", library], capture_output=True, text=True, check=True).stdout
+    (line,) = [entry for entry in ldd.splitlines() if "libmujoco" in entry]
+    assert "not found" not in line and "/mujoco/libmujoco.so" in line, line
+    alone = ("import ctypes, sys; lib = ctypes.CDLL(sys.argv[1]); assert 'mujoco' not in sys.modules; "
+             "print(lib.ts_mujoco_header_version())")
+    loaded = subprocess.run([str(python), "-I", "-c", alone, library], cwd=tmp_path, capture_output=True, text=True)
+    assert loaded.returncode == 0 and loaded.stdout.strip().isdigit(), loaded.stderr
     assert result.stdout.startswith("OK (12,)")
     assert "AGENT" in result.stdout or "no stable-baselines3" in result.stdout
     help_run = subprocess.run([str(venv / "bin" / "tailsitter-record"), "--help"], cwd=tmp_path, capture_output=True,
