@@ -102,9 +102,12 @@ static int ts_airframe_of(ts_airframe* af, const double* params, int nparams, ch
   return ts_airframe_init(af, params, nparams, err, errsz);
 }
 
+/* The full check of a parameter array (what the plugin's init accepts). The array functions below
+ * parse and check its structure only: Python gives them arrays that passed this check. */
 int ts_check_params(const double* params, int nparams, char* err, int errsz) {
   ts_airframe af;
-  return ts_airframe_of(&af, params, nparams, err, errsz);
+  if (ts_airframe_of(&af, params, nparams, err, errsz) != 0) return -1;
+  return ts_airframe_check_range(&af, err, errsz);
 }
 
 /* 0 if kind and its TS_MODEL_NPARAM parameters make a model with finite coefficients for every alpha. */

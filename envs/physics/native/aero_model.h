@@ -257,8 +257,7 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
       snprintf(err, errsz, "surface %d: model kind must be an integer in [1, 4] (1 blended NACA, 2 Beard-McLain, 3 flat plate, 4 small angle), got %g", i, q[3]);
       return -1;
     }
-    if (ts_model_init(&af->surface[i].model, (int)q[3], q + 4, err, errsz) != 0 ||
-        ts_model_check_range(&af->surface[i].model, err, errsz) != 0) {
+    if (ts_model_init(&af->surface[i].model, (int)q[3], q + 4, err, errsz) != 0) {
       char why[200];
       snprintf(why, sizeof(why), "%s", err);
       snprintf(err, errsz, "surface %d: %s", i, why);
@@ -283,6 +282,21 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
         snprintf(err, errsz, "surface %d: the slipstream drag per thrust is not finite", i);
         return -1;
       }
+    }
+  }
+  return 0;
+}
+
+/* 0 if every surface's coefficients are finite over the whole range of alpha, -1 with a message:
+ * the check of an accepted configuration (the plugin's init, ts_check_params), too slow (1442
+ * coefficient evaluations per surface) for every parse of the array. */
+static inline int ts_airframe_check_range(const ts_airframe* af, char* err, int errsz) {
+  for (int i = 0; i < af->nsurface; i++) {
+    if (ts_model_check_range(&af->surface[i].model, err, errsz) != 0) {
+      char why[200];
+      snprintf(why, sizeof(why), "%s", err);
+      snprintf(err, errsz, "surface %d: %s", i, why);
+      return -1;
     }
   }
   return 0;

@@ -104,7 +104,8 @@ static int ts_parse_params(const mjModel* m, int instance, ts_airframe* af, char
     values[n++] = v;
     cursor = end;
   }
-  return ts_airframe_init(af, values, n, err, errsz);
+  if (ts_airframe_init(af, values, n, err, errsz) != 0) return -1;
+  return ts_airframe_check_range(af, err, errsz);
 }
 
 /* A decimal integer of digits only, in [0, max] (max >= 0), without overflow; 0 on success. */
@@ -251,7 +252,8 @@ static void ts_reset(const mjModel* m, mjtNum* plugin_state, void* plugin_data, 
   ts_state_reset(plugin_state);
 }
 
-/* 1 if what config indexes with fits the model m (it was derived from this data's model). */
+/* 1 if what config indexes with fits the model m (it was derived from this data's model; m may be
+ * another with the same sizes, as Batch's per-simulation models are). */
 static int ts_fits(const mjModel* m, const ts_config* c, int instance) {
   int qmax = c->qadr[0] > c->qadr[1] ? c->qadr[0] : c->qadr[1];
   int dmax = c->dadr[0] > c->dadr[1] ? c->dadr[0] : c->dadr[1];
@@ -261,36 +263,50 @@ static int ts_fits(const mjModel* m, const ts_config* c, int instance) {
          dmax < m->nv && c->userdata <= m->nuserdata - 2 && c->stateadr <= m->npluginstate - TS_NSTATE;
 }
 
-/* This data's configuration of the instance: its entry if the handle names it and it fits the
- * model, else derived from the model again (NULL, with a warning, if the model no longer binds). */
-static const ts_config* ts_config_of(const mjModel* m, mjData* d, int instance) {
-  const ts_config* c = ts_registry_find(d->plugin_data[instance], d, instance);
-  if (c && ts_fits(m, c, instance)) return c;
+/* The configuration derived from the model again and stored as this data's entry (NULL, with a
+ * warning, if the model no longer binds): the rare path of ts_config_of, out of line. */
+static __attribute__((noinline)) const ts_config* ts_rebind(const mjModel* m, mjData* d, int instance) {
   ts_config fresh;
   char err[TS_ERRSZ];
   if (ts_bind(m, instance, &fresh, err, sizeof(err)) != 0) {
     mju_warning("tailsitter.aero plugin instance %d: %s; no aerodynamic force applied", instance, err);
     return NULL;
   }
+  fresh.fits = m;
   uintptr_t handle = ts_registry_bind(d, instance, &fresh);
   d->plugin_data[instance] = handle;
-  c = handle ? ts_registry_find(handle, d, instance) : NULL;
+  const ts_config* c = handle ? ts_registry_find(handle, d, instance) : NULL;
   if (!c) mju_warning("tailsitter.aero plugin instance %d: out of memory; no aerodynamic force applied", instance);
   return c;
 }
 
-/* The instance's plugin_state block; one the plugin did not reset is reset now (plugin_state.h). */
-static double* ts_block(mjData* d, const ts_config* c, int instance) {
-  double* st = d->plugin_state + c->stateadr;
-  if (!ts_state_is_reset(st)) {
-    if (!ts_state_is_zero(st)) {
-      mju_warning("tailsitter.aero plugin instance %d: its plugin_state block was not written by the plugin's "
-                  "reset (slot 0 is %g, not the tag %.17g), so it is reset to mj_resetData's values; build states "
-                  "from mj_getState after mj_resetData",
-                  instance, st[TS_S_TAG], TS_STATE_TAG);
-    }
-    ts_state_reset(st);
+/* This data's configuration of the instance: its entry if the handle names it and it fits the
+ * model, else derived from the model again. */
+static inline const ts_config* ts_config_of(const mjModel* m, mjData* d, int instance) {
+  ts_config* c = ts_registry_find(d->plugin_data[instance], d, instance);
+  if (c && c->fits == m) return c;
+  if (c && ts_fits(m, c, instance)) {
+    c->fits = m;
+    return c;
   }
+  return ts_rebind(m, d, instance);
+}
+
+/* Reset a block the plugin did not reset (plugin_state.h), saying so unless it was all zeros. */
+static __attribute__((noinline)) void ts_adopt(double* st, int instance) {
+  if (!ts_state_is_zero(st)) {
+    mju_warning("tailsitter.aero plugin instance %d: its plugin_state block was not written by the plugin's "
+                "reset (slot 0 is %g, not the tag %.17g), so it is reset to mj_resetData's values; build states "
+                "from mj_getState after mj_resetData",
+                instance, st[TS_S_TAG], TS_STATE_TAG);
+  }
+  ts_state_reset(st);
+}
+
+/* The instance's plugin_state block; one the plugin did not reset is reset now. */
+static inline double* ts_block(mjData* d, const ts_config* c, int instance) {
+  double* st = d->plugin_state + c->stateadr;
+  if (!ts_state_is_reset(st)) ts_adopt(st, instance);
   return st;
 }
 

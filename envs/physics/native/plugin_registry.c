@@ -1,23 +1,11 @@
-/* The table of plugin_registry.h: entries in pages of TS_PAGE_SIZE, found by handle without a lock. */
+/* The table of plugin_registry.h: entries in pages of TS_PAGE_SIZE, found by handle without a lock
+ * (ts_registry_find, inline in the header); made, re-bound and freed under one mutex. */
 #include "plugin_registry.h"
 
 #include <pthread.h>
-#include <stdatomic.h>
 #include <stdlib.h>
 
-#define TS_PAGE_BITS 8
-#define TS_PAGE_SIZE (1 << TS_PAGE_BITS)
-#define TS_MAX_PAGES 65536 /* 16.7 M entries: one per aircraft per live mjData */
-
-typedef struct {
-  _Atomic uintptr_t owner; /* the mjData's address (0: free); published last, with release */
-  int instance;
-  uint32_t generation;
-  int next_free;
-  ts_config config;
-} ts_entry;
-
-static _Atomic(ts_entry*) ts_pages[TS_MAX_PAGES];
+__attribute__((visibility("hidden"))) _Atomic(ts_entry*) ts_registry_pages[TS_MAX_PAGES];
 static pthread_mutex_t ts_lock = PTHREAD_MUTEX_INITIALIZER;
 static int ts_used;          /* slots handed out so far (free or not); under ts_lock */
 static int ts_free = -1;     /* head of the free list; under ts_lock */
@@ -25,22 +13,12 @@ static uint32_t ts_generation; /* under ts_lock */
 static _Atomic long ts_nlive;
 
 static ts_entry* ts_slot(int slot) {
-  ts_entry* page = atomic_load_explicit(&ts_pages[slot >> TS_PAGE_BITS], memory_order_acquire);
+  ts_entry* page = atomic_load_explicit(&ts_registry_pages[slot >> TS_PAGE_BITS], memory_order_acquire);
   return page ? page + (slot & (TS_PAGE_SIZE - 1)) : NULL;
 }
 
 static uintptr_t ts_handle(int slot, const ts_entry* e) {
   return ((uintptr_t)e->generation << 32) | (uintptr_t)(uint32_t)(slot + 1);
-}
-
-const ts_config* ts_registry_find(uintptr_t handle, const void* d, int instance) {
-  uint32_t low = (uint32_t)(handle & 0xffffffffu);
-  if (low == 0 || low > (uint32_t)TS_MAX_PAGES * TS_PAGE_SIZE) return NULL;
-  ts_entry* e = ts_slot((int)(low - 1));
-  if (!e || atomic_load_explicit(&e->owner, memory_order_acquire) != (uintptr_t)d) return NULL;
-  /* owned by d: written by d's own init or re-bind, which happened before this call */
-  if (e->instance != instance || e->generation != (uint32_t)(handle >> 32)) return NULL;
-  return &e->config;
 }
 
 /* The slot of (d, instance), or -1; under ts_lock. */
@@ -63,10 +41,10 @@ static int ts_take(void) {
   }
   if (ts_used >= TS_MAX_PAGES * TS_PAGE_SIZE) return -1;
   int page = ts_used >> TS_PAGE_BITS;
-  if (!atomic_load_explicit(&ts_pages[page], memory_order_relaxed)) {
+  if (!atomic_load_explicit(&ts_registry_pages[page], memory_order_relaxed)) {
     ts_entry* fresh = calloc(TS_PAGE_SIZE, sizeof(ts_entry));
     if (!fresh) return -1;
-    atomic_store_explicit(&ts_pages[page], fresh, memory_order_release);
+    atomic_store_explicit(&ts_registry_pages[page], fresh, memory_order_release);
   }
   return ts_used++;
 }
