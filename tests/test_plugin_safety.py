@@ -566,7 +566,7 @@ def _api_case(draw):
         "raw_check_params": lambda: {"nparams": draw(st.integers(-(2**31), 2**31 - 1))},
         "raw_counts": lambda: {"n": draw(st.integers(-(2**63), -1))},
     }[call]()
-    if call == "wind_at" and isinstance(args["plugin_state"], dict) and args["plugin_state"]["shape"][0] == 1:
+    if call == "wind_at" and isinstance(args["plugin_state"], dict) and args["plugin_state"]["shape"][:1] == [1]:
         args["plugin_state"]["shape"] = [n]
     return {"kind": "api", "call": call, "args": args}
 
