@@ -60,10 +60,19 @@ from tailsitter.envs.flight_rules import FlightRules
 from tailsitter.envs.frames import State
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import Simulator
+from tailsitter.envs.randomization import randomization_rng
+from tailsitter.envs.tasks.base import STATE_KEYS
 from tailsitter.envs.xp import FLOATS
 
 _OUTPUTS = slice(Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6)
 """The plugin's outputs in its state: wind (2), wrench (3), the main wing's (alpha, airspeed, lift, drag)."""
+
+
+def _restored(saved: tuple) -> np.random.Generator:
+    """A generator put back to the state it had (``(generator, bit-generator state)``)."""
+    rng, state = saved
+    rng.bit_generator.state = state
+    return rng
 
 
 def make_env(**kwargs) -> TailSitterEnv:
@@ -138,6 +147,8 @@ class TailSitterEnv(gym.Env):
         self._renderer = None
         self._hover_normalised = self.rules.hover_normalised(FLOATS, config.airframe.mass)
         self._noise_rng = np.random.default_rng()
+        self._random_rng: np.random.Generator | None = None
+        self._randomized = config.randomization.active
         self._episode: dict[str, Any] = {}
         self._start: State | None = None
         self._steps = 0
@@ -189,20 +200,27 @@ class TailSitterEnv(gym.Env):
         # everything is checked before anything changes: a failed reset leaves the env as it was
         config = self.config
         given = config.initial_state(options)
-        saved = None if self._np_random is None else self._np_random.bit_generator.state
+        saved = [None if g is None else (g, g.bit_generator.state) for g in (self._np_random, self._random_rng)]
         super().reset(seed=seed)
         try:
+            if seed is not None or self._random_rng is None:
+                self._random_rng = randomization_rng(seed)
             wind_seed, noise_seed = self.np_random.integers(0, 2**63 - 1, size=2)
-            state = given if given is not None else self.task.sample_initial_state(self.np_random)
-            if given is None:
+            state = dict(given) if given is not None else self.task.sample_initial_state(self.np_random)
+            drawn = self.randomization.draw(self._random_rng) if self._randomized else None
+            if drawn is not None:  # the start offsets, as sub-env i of the vector env adds them
+                for key in STATE_KEYS:
+                    state[key] = float(state[key]) + drawn[f"start_{key}"]
+            if given is None or drawn is not None:
                 config.check_start(state)
         except Exception:
-            if saved is None:
-                self._np_random = None
-            else:
-                self._np_random.bit_generator.state = saved
+            self._np_random, self._random_rng = (None if g is None else _restored(g) for g in saved)
             raise
-        sim = self.sim
+        sim, af = self.sim, self.airframe
+        if drawn is not None:
+            mass = af.mass * drawn["mass"]
+            sim.vary(mass, af.inertia_yy * drawn["inertia"], drawn["aero_scale"], (drawn["wind_x"], drawn["wind_z"]))
+            self._hover_normalised = self.rules.hover_normalised(FLOATS, mass)
         sim.reset(state, np.random.default_rng(int(wind_seed)))
         self._noise_rng = np.random.default_rng(int(noise_seed))
         s = sim.state_tuple()
@@ -217,6 +235,8 @@ class TailSitterEnv(gym.Env):
         zero = (0.0, 0.0)
         info = self.rules.info(FLOATS, sim.data.time, s, self._episode, zero, zero, False, self._outputs(),
                                self.rules.at_reset(False))
+        if drawn is not None:
+            info["randomization"] = dict(drawn)
         return np.array(values), info
 
     def step(self, action):

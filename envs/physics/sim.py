@@ -91,6 +91,8 @@ class Simulator:
         self._has_surfaces = bool(airframe.surfaces)
         self._thrust = 0.0
         self._torque = 0.0
+        self._aero_scale = 1.0
+        self._wind_offset = (0.0, 0.0)
 
     _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings")
 
@@ -148,8 +150,24 @@ class Simulator:
             raise ValueError(f"initial state must be finite, got {dict(zip(STATE_KEYS, values))}")
         return tuple(values)
 
+    def vary(self, mass: float, inertia_yy: float, aero_scale: float = 1.0,
+             wind_offset: tuple[float, float] = (0.0, 0.0)) -> None:
+        """The aircraft of the next episodes: mass [kg], pitch inertia [kg·m²] (MuJoCo's constants
+        follow, as :meth:`tailsitter.envs.physics.fleet.Fleet.set_mass` does for a fleet's
+        aircraft), a factor on every aerodynamic force and a steady wind [m/s] added to the wind
+        model's (per-aircraft randomisation, :mod:`tailsitter.envs.randomization`). Applied at
+        :meth:`reset`."""
+        body = self.model.body("aircraft").id
+        if self.model.body_mass[body] != mass or self.model.body_inertia[body][1] != inertia_yy:
+            self.model.body_mass[body] = mass
+            self.model.body_inertia[body] = inertia_yy
+            mujoco.mj_setConst(self.model, self.data)
+        self._aero_scale = float(aero_scale)
+        self._wind_offset = (float(wind_offset[0]), float(wind_offset[1]))
+
     def reset(self, state: dict[str, float], rng: np.random.Generator) -> None:
-        """Start from exactly ``state`` at t = 0, with the wind reset from ``rng``."""
+        """Start from exactly ``state`` at t = 0, with the wind reset from ``rng`` (and the
+        aircraft :meth:`vary` set, nominal by default)."""
         x, z, th, vx, vz, q = self.check_state(state)
         model, data = self.model, self.data
         mujoco.mj_resetData(model, data)
@@ -163,13 +181,14 @@ class Simulator:
         self._thrust = self._torque = 0.0
         self._inputs[:] = 0.0
         self._write_wind()
+        self._ps[Slots.AERO_SCALE] = self._aero_scale
         mujoco.mj_forward(model, data)  # the plugin's outputs at the initial state
         self._ps[Slots.CONTACT_SPEED] = 0.0
 
     def _write_wind(self) -> None:
         """The wind's constant part, gusts and first sampled window into the plugin state."""
         ps, wind = self._ps, self._plugin_wind
-        ps[Slots.WIND] = wind.constant
+        ps[Slots.WIND] = (wind.constant[0] + self._wind_offset[0], wind.constant[1] + self._wind_offset[1])
         ps[Slots.NGUST] = len(wind.gusts)
         for g, gust in enumerate(wind.gusts):
             ps[native_aero.gust_slots(g)] = gust.plugin_row
