@@ -51,7 +51,8 @@ setup(
     ext_modules=[
         Extension(
             "tailsitter.envs.physics._aero",
-            sources=[str(NATIVE / name) for name in ("aero_api.c", "aero_plugin.c", "plugin_registry.c")],
+            sources=[str(NATIVE / name) for name in ("aero_api.c", "aero_plugin.c", "plugin_registry.c",
+                                                      "quiet_warnings.c")],
             depends=[str(NATIVE / name) for name in ("aero_model.h", "plugin_state.h", "plugin_registry.h")],
             include_dirs=[str(NATIVE)],
             # no -ffast-math (IEEE arithmetic: the same results in the plugin and the ctypes calls);

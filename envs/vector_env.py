@@ -23,6 +23,7 @@ the usable CPUs).
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import mujoco
@@ -113,6 +114,7 @@ class TailSitterVectorEnv(VectorEnv):
         self._high = np.array(config.action_high)
         self._held = config.turbulence == "hold"
         self._render_sim: Simulator | None = None
+        self._renderer = None
         # per sub-env: generators (as the single env's), episode parameters, noise draws
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._random_rngs: list[np.random.Generator | None] = [None] * n
@@ -208,6 +210,10 @@ class TailSitterVectorEnv(VectorEnv):
         if bad.any():
             rules.mark_diverged(ARRAYS, values, bad)
             obs[bad] = self._obs[bad]
+            rows = np.flatnonzero(bad)
+            warnings.warn(f"tailsitter: sub-envs {rows.tolist()[:10]} diverged (non-finite state or observation; "
+                          f"MuJoCo: {self.fleet.divergence_message or 'no warning'}); their episodes end with "
+                          "info['diverged'] = True", RuntimeWarning, stacklevel=2)
         info = self._batched(values)
         if bad.any():  # their only reward term is the crash penalty
             for key in terms:
@@ -253,6 +259,13 @@ class TailSitterVectorEnv(VectorEnv):
         sim.plugin_state[: Slots.BINDING_START] = self.fleet.plugin_state([i])[0, : Slots.BINDING_START]
         mujoco.mj_kinematics(sim.model, sim.data)
         return self._renderer.render(sim.data)
+
+    def __getstate__(self) -> dict:
+        """Pickle and deepcopy fly on bit for bit (the fleet's batch is rebuilt from its state); a
+        renderer's GL context is not copied: a copy renders with its own."""
+        state = self.__dict__.copy()
+        state["_render_sim"] = state["_renderer"] = None
+        return state
 
     def close_extras(self, **kwargs):
         if self._render_sim is not None:

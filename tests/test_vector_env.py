@@ -233,3 +233,46 @@ def test_fleet_layout_keeps_at_least_8_aircraft_per_simulation(n, nthread, layou
     from tailsitter.envs.physics.fleet import fleet_layout
 
     assert fleet_layout(n, nthread) == layout
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"randomization": {"mass": (0.8, 1.2)}, "sensor_noise": "casau"}])
+def test_a_copied_or_pickled_vector_env_flies_on_bit_for_bit(kwargs):
+    import copy
+    import pickle
+
+    venv = make_vec("TailSitter/Hover-v0", 4, **kwargs)
+    venv.reset(seed=1)
+    action = np.tile([16.0, 0.04], (4, 1))
+    for _ in range(30):
+        venv.step(action)
+    copies = [copy.deepcopy(venv), pickle.loads(pickle.dumps(venv))]
+    ended = 0
+    for _ in range(600):  # 12 s: every sub-env ends its 10 s episode and restarts
+        obs, rewards, terminated, truncated, _ = venv.step(action)
+        ended += int((terminated | truncated).sum())
+        for other in copies:
+            o, r, *_ = other.step(action)
+            np.testing.assert_array_equal(o, obs)
+            np.testing.assert_array_equal(r, rewards)
+    assert ended >= 4  # the premise: the copies' resets (wind, noise, randomisation) were compared too
+
+
+def test_a_divergence_in_the_vector_env_warns_through_python_and_writes_no_log(tmp_path, monkeypatch, capfd):
+    import ctypes
+
+    import mujoco
+
+    monkeypatch.chdir(tmp_path)
+    venv = make_vec("TailSitter/Hover-v0", 2, wind="calm")
+    venv.reset(seed=0)
+    handler = ctypes.c_void_p.in_dll(ctypes.CDLL(mujoco.__file__.replace("__init__.py", "") +
+                                                 f"libmujoco.so.{mujoco.__version__}"), "mju_user_warning")
+    before = handler.value
+    venv.unwrapped.fleet._qvel[0, 0, 2] = 1e12  # aircraft 0 spins at 1e12 rad/s
+    with pytest.warns(RuntimeWarning, match=r"sub-envs \[0\] diverged .*MuJoCo: Nan, Inf or huge value"):
+        obs, _, terminated, _, info = venv.step(np.tile([16.0, 0.0], (2, 1)))
+    assert terminated.tolist() == [True, False] and info["diverged"].tolist() == [True, False]
+    assert np.all(np.isfinite(obs))
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert "WARNING" not in capfd.readouterr().out
+    assert handler.value == before  # MuJoCo's warning handler is the one it was

@@ -82,6 +82,16 @@ class Fleet:
         self.physics_dt = float(physics_dt)
         self.model = build_fleet_model([airframe] * self.per, physics_dt, integrator)
         self._params = airframe_params(airframe)
+        self._bodies = np.array([self.model.body(f"aircraft_{j}").id for j in range(self.per)])
+        self.divergence_message = ""
+        """MuJoCo's last divergence warning of the last :meth:`step` ('' when none)."""
+        self._make_batch()
+        self._states = self.states()
+
+    _BATCH = ("batch", "_qpos", "_qvel", "_inputs", "_ps", "_time", "_mass", "_inertia")
+    """What :meth:`__getstate__` leaves out: the batch (it cannot be pickled) and views into it."""
+
+    def _make_batch(self) -> None:
         self.batch = mujoco.batch.Batch(self.model, nsim=self.nsim, nthread=min(self.nthread, self.nsim))
         self.batch.reset()
         b = self.batch
@@ -90,10 +100,30 @@ class Fleet:
         self._inputs = b.bind("userdata").reshape(self.nsim, self.per, 2)
         self._ps = b.bind("plugin_state").reshape(self.nsim, self.per, native_aero.STATE_SIZE)
         self._time = b.bind("time")
-        self._bodies = np.array([self.model.body(f"aircraft_{j}").id for j in range(self.per)])
         self._mass = None  # per-simulation body masses and inertias, expanded on first change
         self._inertia = None
-        self._states = self.states()
+
+    def __getstate__(self) -> dict:
+        """Pickle and deepcopy: everything but the batch, and its state (positions, velocities,
+        inputs, plugin states, clocks, per-aircraft masses and inertias) by value; the copy
+        builds a batch of its own and flies on bit for bit."""
+        state = {k: v for k, v in self.__dict__.items() if k not in self._BATCH}
+        state["_batch_state"] = {"qpos": self._qpos.copy(), "qvel": self._qvel.copy(), "inputs": self._inputs.copy(),
+                                 "plugin_state": self._ps.copy(), "time": self._time.copy(),
+                                 "mass": None if self._mass is None else self._mass.copy(),
+                                 "inertia": None if self._inertia is None else self._inertia.copy()}
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        saved = state.pop("_batch_state")
+        self.__dict__.update(state)
+        self._make_batch()
+        self._qpos[...], self._qvel[...], self._inputs[...] = saved["qpos"], saved["qvel"], saved["inputs"]
+        self._ps[...], self._time[...] = saved["plugin_state"], saved["time"]
+        if saved["mass"] is not None:
+            self._mass, self._inertia = self.batch.expand("body_mass"), self.batch.expand("body_inertia")
+            self._mass[...], self._inertia[...] = saved["mass"], saved["inertia"]
+            self.batch.set_const(np.arange(self.nsim))
 
     # --- indexing ------------------------------------------------------------------------------
 
@@ -166,7 +196,9 @@ class Fleet:
         ps = self._ps
         ps[..., Slots.CONTACT_SPEED] = 0.0
         ps[..., Slots.OUTPUTS_AT] = ps[..., Slots.LOCAL_TIME] + self.frame_skip * self.physics_dt
-        self.batch.step(nstep=self.frame_skip)
+        with native_aero.QuietDivergence() as quiet:  # no MUJOCO_LOG.TXT, no print: reported by the env
+            self.batch.step(nstep=self.frame_skip)
+        self.divergence_message = quiet.message
         self._states = self.states()
         # NaN fails every comparison: one test for non-finite and huge values
         return ~(np.abs(self._states) <= _MAX_VALUE).all(axis=1)

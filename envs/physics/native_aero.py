@@ -80,6 +80,8 @@ _declare("ts_gust_row", [_c_double, _c_double, _c_double, _c_double, _c_double, 
 _declare("ts_gust_at", [ctypes.c_void_p, _c_double, ctypes.c_void_p], None)
 _declare("ts_coefficients_one", [_c_int, ctypes.c_void_p, _c_double, ctypes.c_void_p], None)
 _declare("ts_plugin_live_configs", [], _c_long)
+_declare("ts_quiet_begin", [])
+_declare("ts_quiet_end", [_err_t, _c_int])
 
 
 def _layout(name: str) -> int:
@@ -363,3 +365,22 @@ def gust_row(amplitude: float, direction: tuple[float, float], start: float, dur
 def live_configs() -> int:
     """Per-(MjData, aircraft) configurations the plugin holds (freed with their MjData)."""
     return LIBRARY.ts_plugin_live_configs()
+
+
+class QuietDivergence:
+    """A context in which MuJoCo's divergence warnings (non-finite or huge qpos, qvel, qacc) are
+    neither printed nor appended to ``MUJOCO_LOG.TXT`` but counted (``count``, the last one in
+    ``message``), for the caller to report through Python's warnings; any other MuJoCo warning
+    goes to the handler installed before (``native/quiet_warnings.c``). For a fleet's
+    ``Batch.step``, whose per-thread data Python cannot prime as a single ``MjData``'s counters."""
+
+    def __enter__(self) -> QuietDivergence:
+        self.count, self.message = 0, ""
+        self._active = LIBRARY.ts_quiet_begin() == 0  # nested: the outer context counts
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._active:
+            buffer = _error_buffer()
+            self.count = LIBRARY.ts_quiet_end(buffer, len(buffer))
+            self.message = buffer.value.decode(errors="replace")

@@ -95,15 +95,21 @@ class FleetWind:
     def __init__(self, model: WindModel, n: int):
         self.n = n
         self.plugin_wind: PluginWind = model.plugin_wind().limit_gusts(native_aero.MAX_GUSTS)
-        # the components that draw from the wind generator, in reset order
-        self._reset_order: list[WindModel] = list(model.components) if hasattr(model, "components") else [model]
-        self._banks: dict[int, DrydenBank] = {}
-        self._others: list[tuple[int, list[WindModel]]] = []
-        for c in self.plugin_wind.sampled:
-            if isinstance(c, DrydenTurbulence):
-                self._banks[id(c)] = DrydenBank(c, n)
+        sampled = self.plugin_wind.sampled
+        self._banks: list[DrydenBank] = []
+        self._others: list[list[WindModel]] = []  # user models: a copy per aircraft
+        # every component in the order model.reset(rng) resets them, with what resets it here
+        # (resolved once: no lookup by id(), which a deepcopy or pickle of this object would break)
+        self._reset_order: list[tuple[str, object]] = []
+        for c in (list(model.components) if hasattr(model, "components") else [model]):
+            if any(c is m for m in sampled) and isinstance(c, DrydenTurbulence):
+                self._banks.append(DrydenBank(c, n))
+                self._reset_order.append(("bank", self._banks[-1]))
+            elif any(c is m for m in sampled):
+                self._others.append([copy.deepcopy(c) for _ in range(n)])
+                self._reset_order.append(("copies", self._others[-1]))
             else:
-                self._others.append((id(c), [copy.deepcopy(c) for _ in range(n)]))
+                self._reset_order.append(("shared", c))  # deterministic: constant wind, gusts
         self._next = np.zeros((n, 2))
 
     @property
@@ -112,14 +118,13 @@ class FleetWind:
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
         """Aircraft ``i``'s new episode: every component reset in order from ``rng``, as ``model.reset(rng)``."""
-        others = dict(self._others)
-        for c in self._reset_order:
-            if id(c) in self._banks:
-                self._banks[id(c)].reset(i, rng)
-            elif id(c) in others:
-                others[id(c)][i].reset(rng)
+        for kind, handler in self._reset_order:
+            if kind == "bank":
+                handler.reset(i, rng)
+            elif kind == "copies":
+                handler[i].reset(rng)
             else:
-                c.reset(rng)  # deterministic: constant wind, gusts
+                handler.reset(rng)
 
     def sampled(self, times: np.ndarray, positions: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
         """``(N, 2)``: the sampled part at each aircraft's time [s] and position ``(N, 2)`` [m].
@@ -127,14 +132,13 @@ class FleetWind:
         Only the aircraft ``ids`` (default: all) are evaluated and their Dryden filters move on to
         their ``times``; the other rows are not meaningful.
         """
-        banks = list(self._banks.values())
-        if len(banks) == 1 and not self._others:
-            return banks[0].velocity(times, ids)
+        if len(self._banks) == 1 and not self._others:
+            return self._banks[0].velocity(times, ids)
         out = np.zeros((self.n, 2))
-        for bank in banks:
+        for bank in self._banks:
             out += bank.velocity(times, ids)
         rows = range(self.n) if ids is None else np.asarray(ids).tolist()
-        for _, copies in self._others:
+        for copies in self._others:
             for i in rows:
                 out[i] += copies[i].velocity(float(times[i]), float(positions[i, 0]), float(positions[i, 1]))
         return out
@@ -146,6 +150,4 @@ class FleetWind:
         block[:, Slots.WIND.start + 1] = w.constant[1]
         block[:, Slots.NGUST] = len(w.gusts)
         for g, gust in enumerate(w.gusts):
-            base = Slots.GUST + 4 * g
-            block[:, base : base + 4] = (gust.amplitude * gust.direction[0], gust.amplitude * gust.direction[1],
-                                         gust.start, gust.duration)
+            block[:, native_aero.gust_slots(g)] = gust.plugin_row
