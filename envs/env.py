@@ -257,7 +257,9 @@ class TailSitterEnv(gym.Env):
         if not finite:
             s = self._start  # finite numbers for the task; the episode ends as diverged
         t = sim.data.time
-        ep = self._episode = task.update_episode(FLOATS, t, s, self._episode)
+        ep = self._episode
+        if rules.updates_episode:
+            ep = self._episode = task.update_episode(FLOATS, t, s, ep)
         outcome = rules.judge(FLOATS, t, s, ep, sim.contact_speed, thrust, torque, self._hover_normalised)
         values = rules.observation(FLOATS, t, s if self.sensor_noise is None else self._measure(s), ep)
         wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = sim.plugin_state[_OUTPUTS].tolist()

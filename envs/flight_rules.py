@@ -22,6 +22,7 @@ from typing import Any, NamedTuple
 
 from tailsitter.envs.env_config import EnvConfig
 from tailsitter.envs.frames import State
+from tailsitter.envs.tasks.base import Task
 
 OUTPUT_FIELDS = ("wind_x", "wind_z", "alpha", "airspeed", "lift_x", "lift_z", "drag_x", "drag_z")
 """What the compiled aerodynamics report after a step, in this order: the wind at the aircraft
@@ -55,6 +56,9 @@ class FlightRules:
         self._thrust_half = 0.5 * (a.thrust_max - a.thrust_min)
         self._gravity = a.gravity
         self.normalized = config.action_mode == "normalized"
+        # the base class's no-op hooks are not called (a Python call each per step)
+        self.updates_episode = type(self.task).update_episode is not Task.update_episode
+        self._finishes = type(self.task).is_finished is not Task.is_finished
         self._offset, self._scale = config.action_offset, config.action_scale
 
     def command(self, xp, a0, a1):
@@ -96,7 +100,7 @@ class FlightRules:
         crashed = contact_speed > self.touchdown_speed
         out = self.envelope.contains(s.x, s.z, s.vx, s.vz, s.q) ^ True  # ^ True: not, on bools and arrays
         failed = crashed | out
-        finished = self.task.is_finished(xp, t, s, ep) & (failed ^ True)
+        finished = (self.task.is_finished(xp, t, s, ep) & (failed ^ True)) if self._finishes else failed & False
         u0 = (thrust - self._thrust_mid) / self._thrust_half - hover_normalised
         u1 = torque / self.torque_max
         terms = self.task.reward_terms(xp, t, s, ep, u0 * u0 + u1 * u1)
