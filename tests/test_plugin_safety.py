@@ -119,7 +119,7 @@ def _case_api(case, cache):
             code = native_aero.LIBRARY.ts_check_params(params, args["nparams"], err, len(err))
             return {"ok": code == 0, "code": code}
         if call == "raw_counts":  # negative counts reach the C checks
-            p = native_aero.pack_params(_casau())
+            p = _casau().native_params()
             one = np.zeros((1, native_aero.STATE_SIZE))
             err = native_aero._error_buffer()
             lib, n = native_aero.LIBRARY, args["n"]
@@ -357,7 +357,7 @@ def test_refresh_outputs_refuses_a_block_that_was_not_reset(tmp_path):
     """It gave a bus error on a garbage block."""
     native = _native()
     n = native.STATE_SIZE
-    params = native.pack_params(_casau()).tolist()
+    params = _casau().native_params().tolist()
     cases = [{"kind": "api", "call": "refresh_outputs",
               "args": {"params": params, "plugin_state": {"shape": [2, n], "fill": fill}, "qpos": [[0, 0, 0]] * 2,
                        "qvel": [[0, 0, 0]] * 2, "thrust": [0, 0]}} for fill in (1e9, 0.0, float("nan"))]
@@ -428,7 +428,7 @@ def _params_strings(draw):
     """The casau parameter array as text with tokens replaced, dropped, repeated or appended, or any text."""
     from tailsitter.envs.physics import native_aero
 
-    tokens = native_aero.params_text(native_aero.pack_params(_casau())).split()
+    tokens = native_aero.params_text(_casau().native_params()).split()
     how = draw(st.sampled_from(["replace", "replace", "drop", "append", "repeat", "text", "spaces"]))
     if how == "replace":
         for _ in range(draw(st.integers(1, 3))):
@@ -531,7 +531,7 @@ def _array_spec(width=None):
 def _api_case(draw):
     from tailsitter.envs.physics import native_aero
 
-    good = native_aero.pack_params(_casau()).tolist()
+    good = _casau().native_params().tolist()
     params = draw(st.one_of(st.just(good), st.lists(_numbers, max_size=70),
                             st.builds(lambda i, v: good[:i] + [v] + good[i + 1:], st.integers(0, len(good) - 1),
                                       _numbers)))

@@ -110,7 +110,7 @@ def test_bad_shapes_are_rejected():
 
 
 def test_bad_parameter_arrays_are_refused_by_the_compiled_code():
-    params = native_aero.pack_params(AIRFRAMES["casau"]).copy()
+    params = AIRFRAMES["casau"].native_params().copy()
     bad = params.copy()
     bad[0] = 99.0
     with pytest.raises(ValueError, match="version"):

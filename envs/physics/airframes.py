@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from tailsitter.envs.checks import positive
 from tailsitter.envs.physics import native_aero
 from tailsitter.envs.physics.aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
@@ -171,7 +173,14 @@ class Airframe:
             raise ValueError(f"airframe {self.name!r}: torque_force_coupling must be finite")
         if not isinstance(self.envelope, FlightEnvelope):
             raise ValueError(f"airframe {self.name!r}: envelope must be a FlightEnvelope, got {self.envelope!r}")
-        native_aero.pack_params(self)  # the compiled aerodynamics accept it (ValueError otherwise)
+        self.native_params()  # the compiled aerodynamics accept it (ValueError otherwise)
+
+    def native_params(self) -> np.ndarray:
+        """The compiled aerodynamics' parameter array of this airframe (``native_aero.pack_params``)."""
+        return native_aero.pack_params(
+            self.air_density, self.propeller_disk_area or 0.0, self.torque_force_coupling,
+            [(s.area, s.x_ac, s.slipstream_area, native_aero.native_model(s.coefficients)) for s in self.surfaces],
+            what=f"airframe {self.name!r}")
 
     @property
     def weight(self) -> float:

@@ -66,7 +66,7 @@ def attach_aerodynamics(spec: mujoco.MjSpec, body: mujoco.MjsBody, airframe: Air
     spec.activate_plugin(native_aero.PLUGIN_NAME)  # idempotent
     plugin = spec.add_plugin(name=f"aero_{body.name}", plugin_name=native_aero.PLUGIN_NAME, active=True)
     plugin.config = {
-        "params": native_aero.params_text(native_aero.pack_params(airframe)),
+        "params": native_aero.params_text(airframe.native_params()),
         "userdata": str(int(userdata)),
     }
     body.plugin = plugin

@@ -18,13 +18,10 @@ from __future__ import annotations
 
 import ctypes
 import importlib.util
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-if TYPE_CHECKING:  # pragma: no cover
-    from tailsitter.envs.physics.airframes import Airframe
 
 PLUGIN_NAME = "tailsitter.aero"
 """Name of the MuJoCo engine plugin (a passive-force plugin attached to the aircraft body)."""
@@ -202,23 +199,22 @@ def _params(params) -> np.ndarray:
     return p
 
 
-def pack_params(airframe: Airframe) -> np.ndarray:
-    """The flat parameter array of ``airframe`` (layout in ``envs/physics/native/aero_model.h``)."""
-    if len(airframe.surfaces) > MAX_SURFACES:
-        raise ValueError(f"airframe {airframe.name!r} has {len(airframe.surfaces)} surfaces; at most {MAX_SURFACES}")
-    values = [
-        float(PARAMS_VERSION),
-        airframe.air_density,
-        airframe.propeller_disk_area or 0.0,
-        airframe.torque_force_coupling,
-        float(len(airframe.surfaces)),
-    ]
-    for surface in airframe.surfaces:
-        kind, model_params = native_model(surface.coefficients)
-        values += [surface.area, surface.x_ac, surface.slipstream_area, float(kind)]
+def pack_params(air_density: float, propeller_disk_area: float, torque_force_coupling: float, surfaces,
+                what: str = "airframe") -> np.ndarray:
+    """The flat parameter array of an airframe (layout in ``envs/physics/native/aero_model.h``),
+    checked by the compiled code (``ValueError`` naming ``what``): air density [kg/m³], propeller
+    disk area [m²], Hauser's torque-force coupling [1/m], and ``surfaces`` as ``(area [m²], x_ac
+    [m], slipstream area [m²], (kind, model parameters))`` (:func:`native_model`). An
+    :class:`~tailsitter.envs.physics.airframes.Airframe`'s is its ``native_params()``."""
+    surfaces = list(surfaces)
+    if len(surfaces) > MAX_SURFACES:
+        raise ValueError(f"{what} has {len(surfaces)} surfaces; at most {MAX_SURFACES}")
+    values = [float(PARAMS_VERSION), air_density, propeller_disk_area, torque_force_coupling, float(len(surfaces))]
+    for area, x_ac, slipstream_area, (kind, model_params) in surfaces:
+        values += [area, x_ac, slipstream_area, float(kind)]
         values += list(model_params) + [0.0] * (MODEL_NPARAM - len(model_params))
     params = np.array(values, dtype=np.float64)
-    _call(LIBRARY.ts_check_params, params, params.size, what=f"airframe {airframe.name!r}")
+    _call(LIBRARY.ts_check_params, params, params.size, what=what)
     return params
 
 

@@ -23,7 +23,7 @@ from tailsitter.envs.physics.airframes import Airframe
 @lru_cache(maxsize=64)
 def airframe_params(airframe: Airframe) -> np.ndarray:
     """The compiled parameter array of ``airframe`` (cached; airframes are frozen)."""
-    params = native_aero.pack_params(airframe)
+    params = airframe.native_params()
     params.flags.writeable = False
     return params
 
