@@ -58,14 +58,10 @@ import numpy as np
 from tailsitter.envs.env_config import EnvConfig, make_env_config
 from tailsitter.envs.flight_rules import FlightRules
 from tailsitter.envs.frames import State
-from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import Simulator
 from tailsitter.envs.randomization import randomization_rng
 from tailsitter.envs.tasks.base import STATE_KEYS
 from tailsitter.envs.xp import FLOATS
-
-_OUTPUTS = slice(Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6)
-"""The plugin's outputs in its state: wind (2), wrench (3), the main wing's (alpha, airspeed, lift, drag)."""
 
 
 def _restored(saved: tuple) -> np.random.Generator:
@@ -253,7 +249,7 @@ class TailSitterEnv(gym.Env):
         ok = sim.step(thrust, torque)
         self._steps += 1
         s = sim.state_tuple()
-        finite = ok and math.isfinite(sum(s))
+        finite = ok  # Simulator.step checked the state (finite, within 1e10)
         if not finite:
             s = self._start  # finite numbers for the task; the episode ends as diverged
         t = sim.data.time
@@ -262,7 +258,7 @@ class TailSitterEnv(gym.Env):
             ep = self._episode = task.update_episode(FLOATS, t, s, ep)
         outcome = rules.judge(FLOATS, t, s, ep, sim.contact_speed, thrust, torque, self._hover_normalised)
         values = rules.observation(FLOATS, t, s if self.sensor_noise is None else self._measure(s), ep)
-        wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = sim.plugin_state[_OUTPUTS].tolist()
+        wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = sim.raw_outputs()
         info = rules.info(FLOATS, t, s, ep, command, (thrust, torque), clipped,
                           (wx, wz, alpha, speed, lx, lz, dx, dz), outcome)
         if finite and math.isfinite(sum(values)):
@@ -308,7 +304,7 @@ class TailSitterEnv(gym.Env):
 
     def _outputs(self) -> tuple[float, ...]:
         """The plugin's outputs now: wind (x, z), the main wing's alpha, airspeed, lift (x, z), drag (x, z)."""
-        wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = self.sim.plugin_state[_OUTPUTS].tolist()
+        wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = self.sim.raw_outputs()
         return wx, wz, alpha, speed, lx, lz, dx, dz
 
     @staticmethod

@@ -43,6 +43,10 @@ _BAD_WARNINGS = (
 
 SurfaceForces = SurfaceState  # the name the viewers use
 
+_MAX_VALUE = 1e10
+"""|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""
+_CONTACT_SPEED, _OUTPUTS_AT = Slots.CONTACT_SPEED, Slots.OUTPUTS_AT  # ints: the per-step slots
+
 
 def frame_skip_for(control_dt: float, physics_dt: float) -> int:
     """Substeps per control step; ``ValueError`` unless control_dt is an integer multiple of physics_dt."""
@@ -86,6 +90,7 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self._bind_views()
         self._plugin_wind: PluginWind = wind.plugin_wind().limit_gusts(native_aero.MAX_GUSTS)
+        self._sampled = bool(self._plugin_wind.sampled)
         self._next_sample = (0.0, 0.0)
         self._outputs = slice(Slots.OUT_WIND.start, Slots.OUT_MAIN_SURFACE.stop)
         self._has_surfaces = bool(airframe.surfaces)
@@ -94,7 +99,7 @@ class Simulator:
         self._aero_scale = 1.0
         self._wind_offset = (0.0, 0.0)
 
-    _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings")
+    _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings", "_ps_mv", "_inputs_mv", "_qpos_mv", "_qvel_mv")
 
     def __getstate__(self) -> dict:
         """Pickle and deepcopy without the cached views (rebuilt on the copy's own MjData)."""
@@ -113,6 +118,10 @@ class Simulator:
         self._qvel = data.qvel
         self._inputs = data.userdata  # (thrust [N], pitch torque [N·m]), applied by the plugin
         self._warnings = tuple(data.warning[w] for w in _BAD_WARNINGS)
+        # the same memory as memoryviews: a float read or written through one costs a tenth of a
+        # numpy scalar access (the per-step path)
+        self._ps_mv, self._inputs_mv = memoryview(self._ps), memoryview(self._inputs)
+        self._qpos_mv, self._qvel_mv = memoryview(self._qpos), memoryview(self._qvel)
 
     # --- state -----------------------------------------------------------------------------
 
@@ -128,8 +137,8 @@ class Simulator:
 
     def state_tuple(self) -> State:
         """The true :class:`State`, θ wrapped to [-π, π)."""
-        x, z, th = self._qpos.tolist()
-        vx, vz, q = self._qvel.tolist()
+        x, z, th = self._qpos_mv.tolist()
+        vx, vz, q = self._qvel_mv.tolist()
         return State(x, z, wrap_angle(th), vx, vz, q)
 
     @property
@@ -232,26 +241,28 @@ class Simulator:
     def step(self, thrust: float, torque: float) -> bool:
         """Advance one control period with ``thrust`` [N] and ``torque`` [N·m] held.
 
-        Returns False when MuJoCo reported a non-finite or huge state or acceleration (the
-        simulation diverged, reported as a Python ``RuntimeWarning`` with MuJoCo's message); the
+        Returns False when the state diverged: a non-finite ``qpos``/``qvel`` or one beyond 1e10
+        (MuJoCo's mjMAXVAL; the rule of :meth:`tailsitter.envs.physics.fleet.Fleet.step`),
+        reported as a Python ``RuntimeWarning`` with MuJoCo's own message when it gave one. The
         state is then not meaningful (MuJoCo's auto-reset is disabled, so time keeps running and
-        the state is whatever diverged). ``data.warning[...].number`` of those three warnings
-        counts from 1 after a reset.
+        the state is whatever diverged). MuJoCo's warning counters count from 1 after a reset, so
+        it prints nothing and writes no ``MUJOCO_LOG.TXT``.
         """
         self._thrust, self._torque = thrust, torque
-        inputs = self._inputs
+        inputs, ps = self._inputs_mv, self._ps_mv
         inputs[0] = thrust
         inputs[1] = torque
-        ps = self._ps
-        ps[Slots.CONTACT_SPEED] = 0.0
-        ps[Slots.OUTPUTS_AT] = self.data.time + self.control_dt  # the plugin's outputs: at the end
-        w_pos, w_vel, w_acc = self._warnings
-        before = w_pos.number + w_vel.number + w_acc.number
+        ps[_CONTACT_SPEED] = 0.0
+        ps[_OUTPUTS_AT] = self.data.time + self.control_dt  # the plugin's outputs: at the end
         mujoco.mj_step(self.model, self.data, self.frame_skip)
-        if w_pos.number + w_vel.number + w_acc.number != before:
+        x, z, th = self._qpos_mv.tolist()
+        vx, vz, q = self._qvel_mv.tolist()
+        if not (abs(x) <= _MAX_VALUE and abs(z) <= _MAX_VALUE and abs(th) <= _MAX_VALUE and abs(vx) <= _MAX_VALUE
+                and abs(vz) <= _MAX_VALUE and abs(q) <= _MAX_VALUE):  # NaN fails every comparison
             self._warn_divergence()
             return False
-        self._sample_window()
+        if self._sampled:
+            self._sample_window()
         return True
 
     def _warn_divergence(self) -> None:
@@ -263,13 +274,21 @@ class Simulator:
                     stacklevel=3,
                 )
                 return
+        warnings.warn(f"tailsitter: the state diverged (non-finite or beyond {_MAX_VALUE:g}) at t = "
+                      f"{self.data.time:.4f} s", RuntimeWarning, stacklevel=3)
 
     # --- what the last step computed -------------------------------------------------------
 
     @property
     def contact_speed(self) -> float:
         """Highest CoM speed [m/s] at any force evaluation in ground contact during the last step (0: none)."""
-        return float(self._ps[Slots.CONTACT_SPEED])
+        return self._ps_mv[_CONTACT_SPEED]
+
+    def raw_outputs(self) -> list[float]:
+        """What the plugin computed at the current state, as floats: wind (wx, wz) [m/s], the
+        aerodynamic wrench (F_x, F_z [N], M [N·m]) and the main wing's (alpha [rad], airspeed
+        [m/s], lift (x, z), drag (x, z) [N]) (zeros without surfaces)."""
+        return self._ps_mv[self._outputs].tolist()
 
     def wind_velocity(self) -> tuple[float, float]:
         """Wind at the aircraft now [m/s] (world), as the aerodynamics see it."""
