@@ -130,7 +130,10 @@ def test_every_env_id_has_ppo_and_sac_configs():
             env = gym.make(env_id)
             names = env.unwrapped.observation_layout.names
             assert set(config.drop_observations) <= set(names)
-    assert len(CONFIGS) == 2 * len(ENV_IDS)
+    # a user's task (a test file may have registered one) flies the generic configs
+    package_ids = [env_id for env_id in ENV_IDS if env_id.startswith("TailSitter/")]
+    assert {key[0] for key in CONFIGS} == set(package_ids)
+    assert len(CONFIGS) == 2 * len(package_ids)
     with pytest.raises(ValueError, match="unknown env"):
         get_config("cruise", "ppo")
     with pytest.raises(ValueError, match="unknown algorithm"):

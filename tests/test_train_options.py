@@ -134,7 +134,7 @@ def test_randomization_specs_merge():
     (["--train-env-kwarg", "sensor_noise=loud"], "--train-env-kwarg:"),
     (["--train-env-kwarg", "weights={'speed': 1}"], "unknown reward terms"),
     (["--randomization", "mass=0.8"], "takes a range LO,HI"),
-    (["--randomization", "mass=-1,2"], "must be > 0"),
+    (["--randomization", "mass=-1,2"], "must be in (0, 100]"),
     (["--randomization", "mass=a,b"], "expected numbers"),
     (["--randomization", "{bad"], "not a JSON object"),
     (["--randomization", '{"gravity": [1, 2]}'], "unknown randomization keys"),
