@@ -1,7 +1,7 @@
 """The MuJoCo adapter: one aircraft, its wind, and ``mj_step`` over a control period.
 
 The aerodynamics run compiled inside MuJoCo's step (the engine plugin ``tailsitter.aero``,
-``envs/native/``), at every integrator stage: one ``mujoco.mj_step(model, data, frame_skip)``
+``envs/physics/native/``), at every integrator stage: one ``mujoco.mj_step(model, data, frame_skip)``
 per control step, no Python per substep. Python writes the inputs between control steps (thrust
 and torque into ``userdata``; the wind into the plugin's state) and reads the outputs after (state,
 the peak CoM speed in ground contact, and the aerodynamic state the plugin computed at the
@@ -42,6 +42,10 @@ _BAD_WARNINGS = (
 )
 
 SurfaceForces = SurfaceState  # the name the viewers use
+
+_MAX_VALUE = 1e10
+"""|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""
+_CONTACT_SPEED, _OUTPUTS_AT = Slots.CONTACT_SPEED, Slots.OUTPUTS_AT  # ints: the per-step slots
 
 
 def frame_skip_for(control_dt: float, physics_dt: float) -> int:
@@ -86,13 +90,16 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self._bind_views()
         self._plugin_wind: PluginWind = wind.plugin_wind().limit_gusts(native_aero.MAX_GUSTS)
+        self._sampled = bool(self._plugin_wind.sampled)
         self._next_sample = (0.0, 0.0)
-        self._outputs = slice(Slots.OUT_WIND.start, Slots.OUT_SURFACE + 6)
+        self._outputs = slice(Slots.OUT_WIND.start, Slots.OUT_MAIN_SURFACE.stop)
         self._has_surfaces = bool(airframe.surfaces)
         self._thrust = 0.0
         self._torque = 0.0
+        self._aero_scale = 1.0
+        self._wind_offset = (0.0, 0.0)
 
-    _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings")
+    _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings", "_ps_mv", "_inputs_mv", "_qpos_mv", "_qvel_mv")
 
     def __getstate__(self) -> dict:
         """Pickle and deepcopy without the cached views (rebuilt on the copy's own MjData)."""
@@ -111,6 +118,10 @@ class Simulator:
         self._qvel = data.qvel
         self._inputs = data.userdata  # (thrust [N], pitch torque [N·m]), applied by the plugin
         self._warnings = tuple(data.warning[w] for w in _BAD_WARNINGS)
+        # the same memory as memoryviews: a float read or written through one costs a tenth of a
+        # numpy scalar access (the per-step path)
+        self._ps_mv, self._inputs_mv = memoryview(self._ps), memoryview(self._inputs)
+        self._qpos_mv, self._qvel_mv = memoryview(self._qpos), memoryview(self._qvel)
 
     # --- state -----------------------------------------------------------------------------
 
@@ -126,8 +137,8 @@ class Simulator:
 
     def state_tuple(self) -> State:
         """The true :class:`State`, θ wrapped to [-π, π)."""
-        x, z, th = self._qpos.tolist()
-        vx, vz, q = self._qvel.tolist()
+        x, z, th = self._qpos_mv.tolist()
+        vx, vz, q = self._qvel_mv.tolist()
         return State(x, z, wrap_angle(th), vx, vz, q)
 
     @property
@@ -148,8 +159,24 @@ class Simulator:
             raise ValueError(f"initial state must be finite, got {dict(zip(STATE_KEYS, values))}")
         return tuple(values)
 
+    def vary(self, mass: float, inertia_yy: float, aero_scale: float = 1.0,
+             wind_offset: tuple[float, float] = (0.0, 0.0)) -> None:
+        """The aircraft of the next episodes: mass [kg], pitch inertia [kg·m²] (MuJoCo's constants
+        follow, as :meth:`tailsitter.envs.physics.fleet.Fleet.set_mass` does for a fleet's
+        aircraft), a factor on every aerodynamic force and a steady wind [m/s] added to the wind
+        model's (per-aircraft randomisation, :mod:`tailsitter.envs.randomization`). Applied at
+        :meth:`reset`."""
+        body = self.model.body("aircraft").id
+        if self.model.body_mass[body] != mass or self.model.body_inertia[body][1] != inertia_yy:
+            self.model.body_mass[body] = mass
+            self.model.body_inertia[body] = inertia_yy
+            mujoco.mj_setConst(self.model, self.data)
+        self._aero_scale = float(aero_scale)
+        self._wind_offset = (float(wind_offset[0]), float(wind_offset[1]))
+
     def reset(self, state: dict[str, float], rng: np.random.Generator) -> None:
-        """Start from exactly ``state`` at t = 0, with the wind reset from ``rng``."""
+        """Start from exactly ``state`` at t = 0, with the wind reset from ``rng`` (and the
+        aircraft :meth:`vary` set, nominal by default)."""
         x, z, th, vx, vz, q = self.check_state(state)
         model, data = self.model, self.data
         mujoco.mj_resetData(model, data)
@@ -163,18 +190,17 @@ class Simulator:
         self._thrust = self._torque = 0.0
         self._inputs[:] = 0.0
         self._write_wind()
+        self._ps[Slots.AERO_SCALE] = self._aero_scale
         mujoco.mj_forward(model, data)  # the plugin's outputs at the initial state
         self._ps[Slots.CONTACT_SPEED] = 0.0
 
     def _write_wind(self) -> None:
         """The wind's constant part, gusts and first sampled window into the plugin state."""
         ps, wind = self._ps, self._plugin_wind
-        ps[Slots.WIND] = wind.constant
+        ps[Slots.WIND] = (wind.constant[0] + self._wind_offset[0], wind.constant[1] + self._wind_offset[1])
         ps[Slots.NGUST] = len(wind.gusts)
         for g, gust in enumerate(wind.gusts):
-            base = Slots.GUST + 4 * g
-            ps[base : base + 4] = (gust.amplitude * gust.direction[0], gust.amplitude * gust.direction[1],
-                                   gust.start, gust.duration)
+            ps[native_aero.gust_slots(g)] = gust.plugin_row
         self._sample_window(first=True)
 
     def _sampled_wind(self, t: float) -> tuple[float, float]:
@@ -215,26 +241,28 @@ class Simulator:
     def step(self, thrust: float, torque: float) -> bool:
         """Advance one control period with ``thrust`` [N] and ``torque`` [N·m] held.
 
-        Returns False when MuJoCo reported a non-finite or huge state or acceleration (the
-        simulation diverged, reported as a Python ``RuntimeWarning`` with MuJoCo's message); the
+        Returns False when the state diverged: a non-finite ``qpos``/``qvel`` or one beyond 1e10
+        (MuJoCo's mjMAXVAL; the rule of :meth:`tailsitter.envs.physics.fleet.Fleet.step`),
+        reported as a Python ``RuntimeWarning`` with MuJoCo's own message when it gave one. The
         state is then not meaningful (MuJoCo's auto-reset is disabled, so time keeps running and
-        the state is whatever diverged). ``data.warning[...].number`` of those three warnings
-        counts from 1 after a reset.
+        the state is whatever diverged). MuJoCo's warning counters count from 1 after a reset, so
+        it prints nothing and writes no ``MUJOCO_LOG.TXT``.
         """
         self._thrust, self._torque = thrust, torque
-        inputs = self._inputs
+        inputs, ps = self._inputs_mv, self._ps_mv
         inputs[0] = thrust
         inputs[1] = torque
-        ps = self._ps
-        ps[Slots.CONTACT_SPEED] = 0.0
-        ps[Slots.OUTPUTS_AT] = self.data.time + self.control_dt  # the plugin's outputs: at the end
-        w_pos, w_vel, w_acc = self._warnings
-        before = w_pos.number + w_vel.number + w_acc.number
+        ps[_CONTACT_SPEED] = 0.0
+        ps[_OUTPUTS_AT] = self.data.time + self.control_dt  # the plugin's outputs: at the end
         mujoco.mj_step(self.model, self.data, self.frame_skip)
-        if w_pos.number + w_vel.number + w_acc.number != before:
+        x, z, th = self._qpos_mv.tolist()
+        vx, vz, q = self._qvel_mv.tolist()
+        if not (abs(x) <= _MAX_VALUE and abs(z) <= _MAX_VALUE and abs(th) <= _MAX_VALUE and abs(vx) <= _MAX_VALUE
+                and abs(vz) <= _MAX_VALUE and abs(q) <= _MAX_VALUE):  # NaN fails every comparison
             self._warn_divergence()
             return False
-        self._sample_window()
+        if self._sampled:
+            self._sample_window()
         return True
 
     def _warn_divergence(self) -> None:
@@ -246,13 +274,21 @@ class Simulator:
                     stacklevel=3,
                 )
                 return
+        warnings.warn(f"tailsitter: the state diverged (non-finite or beyond {_MAX_VALUE:g}) at t = "
+                      f"{self.data.time:.4f} s", RuntimeWarning, stacklevel=3)
 
     # --- what the last step computed -------------------------------------------------------
 
     @property
     def contact_speed(self) -> float:
         """Highest CoM speed [m/s] at any force evaluation in ground contact during the last step (0: none)."""
-        return float(self._ps[Slots.CONTACT_SPEED])
+        return self._ps_mv[_CONTACT_SPEED]
+
+    def raw_outputs(self) -> list[float]:
+        """What the plugin computed at the current state, as floats: wind (wx, wz) [m/s], the
+        aerodynamic wrench (F_x, F_z [N], M [N·m]) and the main wing's (alpha [rad], airspeed
+        [m/s], lift (x, z), drag (x, z) [N]) (zeros without surfaces)."""
+        return self._ps_mv[self._outputs].tolist()
 
     def wind_velocity(self) -> tuple[float, float]:
         """Wind at the aircraft now [m/s] (world), as the aerodynamics see it."""
@@ -276,15 +312,16 @@ class Simulator:
         """Lift and drag of each surface (or of the first ``count``) at the current state, as the
         plugin computed them at the end of the last step (or at reset)."""
         n = len(self.airframe.surfaces) if count is None else min(count, len(self.airframe.surfaces))
+        stride = native_aero.SURFACE_OUT_STRIDE
         start = Slots.OUT_SURFACE
-        per_surface = self._ps[start : start + 6 * n].reshape(n, 6)
+        per_surface = self._ps[start : start + stride * n].reshape(n, stride)
         return surface_states(self.airframe, self.state_tuple(), per_surface)
 
     def wing(self) -> tuple[float, float, float, float]:
         """Main wing now: ``(alpha [rad], airspeed [m/s], |lift| [N], |drag| [N])`` (zeros without surfaces)."""
         if not self.airframe.surfaces:
             return 0.0, 0.0, 0.0, 0.0
-        alpha, speed, lx, lz, dx, dz = self._ps[Slots.OUT_SURFACE : Slots.OUT_SURFACE + 6].tolist()
+        alpha, speed, lx, lz, dx, dz = self._ps[Slots.OUT_MAIN_SURFACE].tolist()
         return alpha, speed, math.hypot(lx, lz), math.hypot(dx, dz)
 
     @property
