@@ -79,12 +79,13 @@ def test_path_following_agent_stays_within_the_success_distance_all_the_way_roun
 
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
-def test_shipped_agent_acts_as_its_pickled_original(name):
-    """The data files fly exactly as the pickled model.zip + vecnormalize.pkl they were converted
-    from: ``tests/data/<name>_actions.npz`` holds every 5th observation of benchmark seeds 0 and 1
-    flown by the pickled agent, and its actions there, one by one and in one batched call
-    (``python -m tailsitter.scripts.convert_agent ... --check-every 5 --save-check``, before the
-    pickles were removed)."""
+def test_shipped_agent_acts_as_when_it_was_shipped(name):
+    """The data files fly exactly as the agent did when it was shipped: ``tests/data/<name>_actions.npz``
+    holds every 5th observation of benchmark seeds 0 and 1 and the agent's actions there, one by
+    one and in one batched call: from the pickled model.zip + vecnormalize.pkl for the agents
+    converted from pickles (``python -m tailsitter.scripts.convert_agent ... --check-every 5
+    --save-check``), from the chosen run itself for the agents shipped by ``python -m
+    tailsitter.scripts.train_seeds NAME --ship models/NAME --save-check ...``."""
     from pathlib import Path
 
     from tailsitter.controllers.sb3_policy import load_sb3_policy

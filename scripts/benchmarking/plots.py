@@ -167,7 +167,7 @@ def seeds_figure(task: str, seed_rows: list[dict], rows: list[dict]):
     if families:
         ax.legend(fontsize=8, loc="lower right")
     n = families[0]["episodes_per_run"] if families else (others[0]["episodes"] if others else 0)
-    ax.set_title(f"{TASK_IDS[task]}: {n} evaluation episodes per policy and seed (95 %: bootstrap over training "
-                 "seeds and episodes; baselines: Wilson)", fontsize=9)
+    ax.set_title(f"{TASK_IDS[task]}: {n} evaluation episodes per policy and seed\n(95 %: bootstrap over training "
+                 "seeds and episodes; single agents and baselines: Wilson)", fontsize=9)
     fig.tight_layout()
     return fig
