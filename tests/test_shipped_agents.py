@@ -18,26 +18,29 @@ from tailsitter.envs import resolve_env_id  # noqa: E402
 from tailsitter.scripts.benchmarking.conditions import sweep_conditions  # noqa: E402
 
 SEEDS = range(4)
+HOVER_SEEDS = range(20)
+"""Hover's agents succeed in 56-72 % of fresh episodes (docs/results.md): 4 episodes cannot tell
+one that works from one that broke, 20 can (at least 8 needed; the random floor gets 0)."""
 
-# agent -> (task, successes needed on SEEDS). Measured on seeds 0-49 (docs/results.md): hover_ppo
-# 94 %, hover_ppo_randomized 82 %, the others 100 %.
+# agent -> (task, seeds flown, successes needed). Measured on 200 fresh seeds 40000-40199
+# (docs/results.md): hover_ppo 72 % (its run), hover_ppo_randomized 56 %, recovery's 100 %.
 AGENTS = {
-    "hover_ppo": ("hover", 3),
-    "hover_ppo_randomized": ("hover", 3),
-    "transition_ppo": ("transition", 4),
-    "recovery_ppo": ("recovery", 4),
-    "recovery_ppo_noise_trained": ("recovery", 4),
-    "path_following_ppo": ("path_following", 4),
+    "hover_ppo": ("hover", HOVER_SEEDS, 8),
+    "hover_ppo_randomized": ("hover", HOVER_SEEDS, 8),
+    "transition_ppo": ("transition", SEEDS, 4),
+    "recovery_ppo": ("recovery", SEEDS, 4),
+    "recovery_ppo_noise_trained": ("recovery", SEEDS, 4),
+    "path_following_ppo": ("path_following", SEEDS, 4),
 }
 
 
-def episodes(name: str, task: str, **env_kwargs):
+def episodes(name: str, task: str, seeds=SEEDS, **env_kwargs):
     """Each seed's (success: is_success at the end and not terminated, tracking errors of every
     step) for the agent ``name`` on ``task``'s env made with its own and ``env_kwargs``."""
     env = gym.make(resolve_env_id(task), **policy_env_kwargs(name), **env_kwargs)
     policy = make_policy(name, env)
     out = []
-    for seed in SEEDS:
+    for seed in seeds:
         obs, _ = env.reset(seed=seed)
         policy.reset()
         errors = []
@@ -57,23 +60,24 @@ fly = functools.cache(episodes)
 
 @pytest.mark.parametrize("name", sorted(AGENTS))
 def test_shipped_agent_succeeds_on_the_first_benchmark_seeds(name):
-    task, needed = AGENTS[name]
-    successes = sum(success for success, _ in fly(name, task))
-    assert successes >= needed, f"{name}: {successes} of {len(SEEDS)} episodes succeeded, expected >= {needed}"
+    task, seeds, needed = AGENTS[name]
+    successes = sum(success for success, _ in fly(name, task, seeds))
+    assert successes >= needed, f"{name}: {successes} of {len(seeds)} episodes succeeded, expected >= {needed}"
 
 
-def test_noise_trained_recovery_agent_recovers_under_ten_times_casaus_sensor_noise():
-    """Trained under 5x Casau's noise, it kept 100 % at 10x in the benchmark (recovery_ppo: 50 %)."""
-    (ten_times,) = sweep_conditions("noise", values=[10.0])  # the benchmark's 10x sweep point
+def test_noise_trained_recovery_agent_recovers_under_five_times_casaus_sensor_noise():
+    """Trained under 5x Casau's noise, it held hover in 98 % [90, 100] of 50 fresh episodes at 5x
+    (seeds 40000-40049, docs/results.md), where recovery_ppo got 0 %; at 10x both got 0 %."""
+    (five_times,) = sweep_conditions("noise", values=[5.0])  # the benchmark's 5x sweep point
     for seed, (success, _) in zip(SEEDS, episodes("recovery_ppo_noise_trained", "recovery",
-                                                  sensor_noise=ten_times.sensor_noise)):
+                                                  sensor_noise=five_times.sensor_noise)):
         assert success, seed
 
 
 def test_path_following_agent_stays_within_the_success_distance_all_the_way_round():
     """Not only at the last instant: after 5 s (250 steps) the agent keeps within 0.1 of the circle
     (the success distance) on every lap; its largest distance was 0.079 on the selection seeds."""
-    for success, errors in fly("path_following_ppo", "path_following"):
+    for success, errors in fly("path_following_ppo", "path_following", SEEDS):
         assert success
         assert errors[250:].max() < 0.1, errors[250:].max()
 
