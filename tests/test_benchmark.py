@@ -171,7 +171,9 @@ def test_same_seeds_give_the_same_records_and_a_batch_of_more_aircraft_extends_i
     spec = _spec("hover", "casau")
     first = fly_group(Group(0, "hover", spec, Condition(), 2, 5)).records
     again = fly_group(Group(0, "hover", spec, Condition(), 3, 5)).records
-    strip = [{k: v for k, v in r.items() if k not in TIMING_METRICS} for r in first + again]
+    # NaN (a metric the episode does not define: no settling time) as None, which compares equal
+    strip = [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()
+              if k not in TIMING_METRICS} for r in first + again]
     assert strip[:2] == strip[2:4]  # seeds 5, 6 alike in a batch of 2 and of 3
     assert strip[4]["seed"] == 7 and strip[4] != {**strip[3], "seed": 7}
 
