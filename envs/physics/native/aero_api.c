@@ -2,8 +2,9 @@
  *
  * Functions that can fail return 0 on success, or -1 and write a message to err (errsz bytes).
  * Arrays are C-ordered float64: states (n, 6) = (x, z, theta, vx, vz, q), wind (n, 2), thrust (n),
- * scale (n), outputs (n, 3) = (F_x, F_z, M) and (n, S, 6) = per surface (alpha, airspeed, lift_x,
- * lift_z, drag_x, drag_z); plugin_state blocks (n, TS_NSTATE). Units SI, project frame (see
+ * deflection (n) (of a surface elevator [rad]), scale (n), outputs (n, 3) = (F_x, F_z, M) and
+ * (n, S, 6) = per surface (alpha, airspeed, lift_x, lift_z, drag_x, drag_z), elevator moments (n);
+ * plugin_state blocks (n, TS_NSTATE). Units SI, project frame (see
  * aero_model.h). The counts and sizes passed are checked here; that each array holds what its
  * count says is checked by the Python side (tailsitter/envs/physics/native_aero.py), which also
  * broadcasts and documents. The layout (sizes, strides, slot offsets, field names) is exported
@@ -11,6 +12,7 @@
  */
 #include <string.h>
 
+#include "actuators.h"
 #include "aero_model.h"
 #include "plugin_state.h"
 
@@ -23,6 +25,7 @@
 int ts_params_version(void) { return TS_PARAMS_VERSION; }
 int ts_max_surfaces(void) { return TS_MAX_SURFACES; }
 int ts_max_gusts(void) { return TS_MAX_GUSTS; }
+int ts_max_delay(void) { return TS_MAX_DELAY; }
 int ts_plugin_nstate(void) { return TS_NSTATE; }
 double ts_state_tag(void) { return TS_STATE_TAG; }
 
@@ -42,6 +45,7 @@ int ts_layout(const char* name) {
       {"params_surface_stride", TS_SURFACE_STRIDE},
       {"params_max", TS_MAX_PARAMS},
       {"model_nparam", TS_MODEL_NPARAM},
+      {"max_delay", TS_MAX_DELAY},
   };
   if (!name) return -1;
   for (size_t i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) {
@@ -78,8 +82,20 @@ int ts_state_slot(const char* name) {
       {"turbulence_z1", TS_S_TURB_Z1},
       {"ngust", TS_S_NGUST},
       {"gust", TS_S_GUST},
+      {"actuator_delay", TS_S_ACT_DELAY},
+      {"thrust_lag", TS_S_ACT_LAG},
+      {"pitch_lag", TS_S_ACT_LAG + 1},
+      {"thrust_rate", TS_S_ACT_RATE},
+      {"pitch_rate", TS_S_ACT_RATE + 1},
+      {"actuator_primed", TS_S_ACT_PRIMED},
+      {"actuator_value", TS_S_ACT_VALUE},
+      {"actuator_head", TS_S_ACT_HEAD},
+      {"actuator_queue", TS_S_ACT_QUEUE},
       {"contact_speed", TS_S_CONTACT_SPEED},
       {"out_time", TS_S_OUT_TIME},
+      {"out_thrust", TS_S_OUT_THRUST},
+      {"out_pitch", TS_S_OUT_PITCH},
+      {"out_elevator_moment", TS_S_OUT_ELEVATOR_MOMENT},
       {"out_wind_x", TS_S_OUT_WIND_X},
       {"out_wind_z", TS_S_OUT_WIND_Z},
       {"out_force_x", TS_S_OUT_FORCE_X},
@@ -127,44 +143,52 @@ int ts_coefficients_array(int kind, const double* model_params, long n, const do
   return 0;
 }
 
-/* surfaces: NULL, or room for n rows of nsurface_out surfaces, which must be the airframe's number. */
+/* surfaces: NULL, or room for n rows of nsurface_out surfaces, which must be the airframe's number.
+ * deflection: the elevator's [rad] (used by an airframe with a surface elevator). elevator_moment:
+ * NULL, or room for n elevator moments [N m]. */
 int ts_wrench_array(const double* params, int nparams, long n, const double* states, const double* wind,
-                    const double* thrust, const double* scale, double* wrench, double* surfaces, int nsurface_out,
-                    char* err, int errsz) {
+                    const double* thrust, const double* deflection, const double* scale, double* wrench,
+                    double* surfaces, int nsurface_out, double* elevator_moment, char* err, int errsz) {
   ts_airframe af;
   if (ts_airframe_of(&af, params, nparams, err, errsz) != 0) return -1;
-  if (n < 0 || (n > 0 && (!states || !wind || !thrust || !scale || !wrench))) TS_ERROR("bad arrays (n = %ld)", n);
+  if (n < 0 || (n > 0 && (!states || !wind || !thrust || !deflection || !scale || !wrench))) {
+    TS_ERROR("bad arrays (n = %ld)", n);
+  }
   if (surfaces && nsurface_out != af.nsurface) {
     TS_ERROR("the per-surface output has room for %d surfaces, the airframe has %d", nsurface_out, af.nsurface);
   }
   ts_surface_state out[TS_MAX_SURFACES];
   for (long i = 0; i < n; i++) {
     const double* s = states + 6 * i;
-    ts_wrench(&af, s[2], s[3], s[4], s[5], wind[2 * i], wind[2 * i + 1], thrust[i], scale[i], wrench + 3 * i,
-              surfaces ? out : NULL);
+    ts_wrench(&af, s[2], s[3], s[4], s[5], wind[2 * i], wind[2 * i + 1], thrust[i], deflection[i], scale[i],
+              wrench + 3 * i, surfaces ? out : NULL, elevator_moment ? elevator_moment + i : NULL);
     if (surfaces) ts_store_surfaces(surfaces + i * af.nsurface * TS_SURFACE_OUT_STRIDE, out, af.nsurface);
   }
   return 0;
 }
 
-/* d/dt (x, z, theta, vx, vz, q) (n, 6) of n states (n, 6) under thrust (n) [N], torque (n) [N m] and
- * wind (n, 2) [m/s]: the generalized force the plugin applies (ts_applied_wrench) over mass [kg]
- * and pitch inertia [kg m^2], gravity g [m/s^2] along -z. */
+/* d/dt (x, z, theta, vx, vz, q) (n, 6) of n states (n, 6) under thrust (n) [N], torque (n) [N m],
+ * elevator deflection (n) [rad] (an airframe with a surface elevator) and wind (n, 2) [m/s]: the
+ * generalized force the plugin applies (ts_applied_wrench) over mass [kg] and pitch inertia
+ * [kg m^2], gravity g [m/s^2] along -z. */
 int ts_derivative_array(const double* params, int nparams, double mass, double inertia, double gravity, long n,
                         const double* states, const double* wind, const double* thrust, const double* torque,
-                        double* out, char* err, int errsz) {
+                        const double* deflection, double* out, char* err, int errsz) {
   ts_airframe af;
   if (ts_airframe_of(&af, params, nparams, err, errsz) != 0) return -1;
   if (!(isfinite(mass) && mass > 0 && isfinite(inertia) && inertia > 0 && isfinite(gravity))) {
     TS_ERROR("mass (%g kg) and inertia (%g kg m^2) must be positive and finite, gravity (%g) finite", mass,
              inertia, gravity);
   }
-  if (n < 0 || (n > 0 && (!states || !wind || !thrust || !torque || !out))) TS_ERROR("bad arrays (n = %ld)", n);
+  if (n < 0 || (n > 0 && (!states || !wind || !thrust || !torque || !deflection || !out))) {
+    TS_ERROR("bad arrays (n = %ld)", n);
+  }
   for (long i = 0; i < n; i++) {
     const double* s = states + 6 * i;
     double* o = out + 6 * i;
     double aero[3], total[3];
-    ts_wrench(&af, s[2], s[3], s[4], s[5], wind[2 * i], wind[2 * i + 1], thrust[i], 1.0, aero, NULL);
+    ts_wrench(&af, s[2], s[3], s[4], s[5], wind[2 * i], wind[2 * i + 1], thrust[i], deflection[i], 1.0, aero, NULL,
+              NULL);
     ts_applied_wrench(&af, s[2], thrust[i], torque[i], aero, total);
     o[0] = s[3];
     o[1] = s[4];
@@ -204,8 +228,9 @@ static int ts_check_block(const double* st, long i, char* err, int errsz) {
 
 /* The outputs of n aircraft of the airframe params at their current state, as the plugin writes
  * them after a step: plugin_state (n, TS_NSTATE) blocks, qpos and qvel (n, 3) = (x, z, theta),
- * (vx, vz, q), thrust (n), at the aircraft's own clock. For an aircraft reset outside mj_resetData.
- * Every block is checked before any is written. */
+ * (vx, vz, q), thrust command (n) (the pitch command 0), through each block's actuators, at the
+ * aircraft's own clock. For an aircraft reset outside mj_resetData. Every block is checked before
+ * any is written. */
 int ts_refresh_outputs(const double* params, int nparams, long n, double* plugin_state, const double* qpos,
                        const double* qvel, const double* thrust, char* err, int errsz) {
   ts_airframe af;
@@ -218,8 +243,9 @@ int ts_refresh_outputs(const double* params, int nparams, long n, double* plugin
     double* st = plugin_state + i * TS_NSTATE;
     const double* q = qpos + 3 * i;
     const double* v = qvel + 3 * i;
-    double wrench[3];
-    ts_evaluate_block(&af, st, st[TS_S_LOCAL_TIME], q[2], v[0], v[1], v[2], thrust[i], wrench);
+    double wrench[3], inputs[2], command[2] = {thrust[i], 0.0};
+    ts_actuator_outputs(st, command, 0.0, inputs);
+    ts_evaluate_block(&af, st, st[TS_S_LOCAL_TIME], q[2], v[0], v[1], v[2], inputs, 1, wrench);
   }
   return 0;
 }

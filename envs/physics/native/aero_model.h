@@ -22,8 +22,22 @@
  *   [0] version  [1] air density rho [kg/m^3]  [2] propeller disk area A_p [m^2] (0: none)
  *   [3] torque-force coupling epsilon [1/m] (used when the plugin applies the inputs itself)
  *   [4] number of surfaces S (0..TS_MAX_SURFACES)
+ *   [5] elevator surface: -1 (the pitch input is a torque [N m]) or the index of the surface
+ *       whose elevator the pitch input deflects [rad] (Casau (4))
+ *   [6] elevator effectiveness tau_e = d alpha / d delta_e [-] (> 0 with an elevator, else 0)
  *   then per surface, TS_SURFACE_STRIDE doubles: area [m^2], x_ac [m] (from the CoM along the
  *   nose), slipstream area [m^2] (Casau (4)), model kind, TS_MODEL_NPARAM model parameters.
+ *
+ * The surface elevator (Casau (4)-(5)): a deflection delta [rad], positive nose-up (trailing edge
+ * up: the sign of the torque input), shifts the elevator surface's angle of attack by -tau_e delta
+ * in the free stream (alpha' = alpha - tau_e delta at the surface's own local flow, v + q x r -
+ * wind), and the part of the surface in the propeller's slipstream, A_p,hs, meets the slipstream
+ * u_p^2 = T / (rho A_p) along the body axis at -tau_e delta: lift (1/2) rho u_p^2 A_p,hs
+ * c_L(-tau_e delta) along the body normal b = (-sin theta, cos theta), drag
+ * (1/2) rho u_p^2 A_p,hs c_D(-tau_e delta) along -n. Its moment x_ac (n x F) follows; it vanishes
+ * with the air (no free stream, no thrust). Without an elevator the slipstream meets the washed
+ * areas at alpha = 0 (drag A_p,hs c_D(0) T / (2 A_p) along -n, no lift) and the pitch input is a
+ * pure torque.
  */
 #ifndef TAILSITTER_AERO_MODEL_H_
 #define TAILSITTER_AERO_MODEL_H_
@@ -32,10 +46,10 @@
 #include <stdio.h>
 #include <string.h>
 
-#define TS_PARAMS_VERSION 1
+#define TS_PARAMS_VERSION 2
 #define TS_MAX_SURFACES 4
 #define TS_MODEL_NPARAM 8
-#define TS_HEADER 5
+#define TS_HEADER 7
 #define TS_SURFACE_STRIDE (4 + TS_MODEL_NPARAM)
 #define TS_MAX_PARAMS (TS_HEADER + TS_MAX_SURFACES * TS_SURFACE_STRIDE)
 #define TS_MIN_AIRSPEED 1e-12 /* below this [m/s] a surface makes no force */
@@ -63,8 +77,12 @@ typedef struct {
 
 typedef struct {
   int nsurface;
-  double slip_drag_per_thrust; /* Casau (4)-(5): sum A_p,hs c_D(0) / (2 A_p) [-] */
+  double slip_drag_per_thrust; /* Casau (4)-(5): sum A_p,hs c_D(0) / (2 A_p) [-] (not the elevator's) */
   double coupling;             /* Hauser's epsilon [1/m] */
+  int elevator;                /* the surface the pitch input deflects, or -1 (a torque input) */
+  double elevator_effectiveness; /* tau_e [-] */
+  double elevator_slip_per_thrust; /* its A_p,hs / (2 A_p) [-]: (1/2) rho u_p^2 A_p,hs = T times this */
+  double elevator_slip_cl0;    /* c_L(0) of its section (the slipstream's lift without deflection) */
   ts_surface surface[TS_MAX_SURFACES];
 } ts_airframe;
 
@@ -229,6 +247,20 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
     return -1;
   }
   int ns = (int)p[4];
+  if (!ts_is_int_in(p[5], -1, ns - 1)) {
+    snprintf(err, errsz, "elevator surface must be -1 (a torque input) or a surface index in [0, %d], got %g",
+             ns - 1, p[5]);
+    return -1;
+  }
+  int elevator = (int)p[5];
+  double effectiveness = p[6];
+  if (elevator >= 0 ? !(isfinite(effectiveness) && effectiveness > 0) : effectiveness != 0.0) {
+    snprintf(err, errsz,
+             elevator >= 0 ? "elevator effectiveness must be a positive finite number, got %g"
+                           : "elevator effectiveness must be 0 without an elevator surface, got %g",
+             effectiveness);
+    return -1;
+  }
   if (n != TS_HEADER + ns * TS_SURFACE_STRIDE) {
     snprintf(err, errsz, "parameter array has %d entries, expected %d for %d surfaces", n,
              TS_HEADER + ns * TS_SURFACE_STRIDE, ns);
@@ -238,6 +270,10 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
   af->nsurface = ns;
   af->coupling = coupling;
   af->slip_drag_per_thrust = 0.0;
+  af->elevator = elevator;
+  af->elevator_effectiveness = effectiveness;
+  af->elevator_slip_per_thrust = 0.0;
+  af->elevator_slip_cl0 = 0.0;
   for (int i = 0; i < ns; i++) {
     const double* q = p + TS_HEADER + i * TS_SURFACE_STRIDE;
     double area = q[0], x_ac = q[1], slip_area = q[2];
@@ -277,8 +313,13 @@ static inline int ts_airframe_init(ts_airframe* af, const double* p, int n, char
       }
       double cl0, cd0;
       ts_coefficients(&af->surface[i].model, 0.0, &cl0, &cd0);
-      af->slip_drag_per_thrust += slip_area * cd0 / (2.0 * disk);
-      if (!isfinite(af->slip_drag_per_thrust)) {
+      if (i == elevator) {
+        af->elevator_slip_per_thrust = slip_area / (2.0 * disk);
+        af->elevator_slip_cl0 = cl0;
+      } else {
+        af->slip_drag_per_thrust += slip_area * cd0 / (2.0 * disk);
+      }
+      if (!(isfinite(af->slip_drag_per_thrust) && isfinite(af->elevator_slip_per_thrust))) {
         snprintf(err, errsz, "surface %d: the slipstream drag per thrust is not finite", i);
         return -1;
       }
@@ -302,23 +343,44 @@ static inline int ts_airframe_check_range(const ts_airframe* af, char* err, int 
   return 0;
 }
 
+/* The force (world) of a surface with coefficients (cl, cd) in the air-relative velocity (ax, az)
+ * [m/s], k = (1/2) rho A |v_air| scale: lift along v_air turned +90 deg, drag along -v_air. */
+static inline void ts_surface_force(double k, double cl, double cd, double ax, double az, double* lx, double* lz,
+                                    double* dx, double* dz) {
+  *lx = -k * cl * az;
+  *lz = k * cl * ax;
+  *dx = -k * cd * ax;
+  *dz = -k * cd * az;
+}
+
 /* Aerodynamic force (world) and nose-up moment about the CoM, for one state.
  *
  * theta [rad], (vx, vz) world CoM velocity [m/s], q pitch rate [rad/s], (wx, wz) wind [m/s],
- * thrust [N] (for the slipstream drag), scale: multiplier of every aerodynamic force [-].
- * out = (F_x, F_z, M) [N, N, N m]. surfaces: per-surface state, or NULL.
+ * thrust [N] (for the slipstream), deflection [rad] of the elevator (surface elevator only; else
+ * unused), scale: multiplier of every aerodynamic force [-]. out = (F_x, F_z, M) [N, N, N m].
+ * surfaces: per-surface state, or NULL. elevator_moment: NULL, or where to write the elevator's
+ * moment [N m]: the elevator surface's moment at this deflection minus at zero deflection (0
+ * without an elevator).
  *
  * Each surface's force acts at its aerodynamic centre r = x_ac n, with the air-relative
  * velocity of that point v + q x r - wind; its moment r x F is added. The slipstream drag of
- * Casau (4)-(5) acts along -n on the thrust line through the CoM.
+ * Casau (4)-(5) acts along -n on the thrust line through the CoM; on the elevator surface the
+ * slipstream's lift and drag at the deflection act at its aerodynamic centre (and are part of its
+ * per-surface lift and drag).
  */
 static inline void ts_wrench(const ts_airframe* af, double theta, double vx, double vz, double q,
-                             double wx, double wz, double thrust, double scale, double out[3],
-                             ts_surface_state* surfaces) {
+                             double wx, double wz, double thrust, double deflection, double scale, double out[3],
+                             ts_surface_state* surfaces, double* elevator_moment) {
   double c = cos(theta), s = sin(theta);
   double slip = af->slip_drag_per_thrust * thrust * scale;
-  double fx = -slip * c, fz = -slip * s, moment = 0.0;
-  int nsurface = af->nsurface;
+  double fx = -slip * c, fz = -slip * s, moment = 0.0, elevator_delta = 0.0;
+  int nsurface = af->nsurface, elevator = af->elevator;
+  double shift = 0.0, shift_s = 0.0, shift_c = 1.0;
+  if (elevator >= 0) { /* the deflected section's angle of attack is alpha - tau_e delta */
+    shift = ts_wrap(-af->elevator_effectiveness * deflection);
+    shift_s = sin(shift);
+    shift_c = cos(shift);
+  }
   for (int i = 0; i < nsurface; i++) {
     const ts_surface* sf = af->surface + i;
     double x_ac = sf->x_ac;
@@ -332,16 +394,36 @@ static inline void ts_wrench(const ts_airframe* af, double theta, double vx, dou
       /* sin and cos of alpha = theta - gamma from those of theta and of the air's direction */
       double inv = 1.0 / speed;
       double sa = (s * ax - c * az) * inv, ca = (c * ax + s * az) * inv;
-      ts_coefficients_sc(&sf->model, alpha, sa, ca, &cl, &cd);
       double k = sf->half_rho_area * speed * scale;
-      lx = -k * cl * az;
-      lz = k * cl * ax;
-      dx = -k * cd * ax;
-      dz = -k * cd * az;
-      double sfx = lx + dx, sfz = lz + dz;
+      if (i != elevator) {
+        ts_coefficients_sc(&sf->model, alpha, sa, ca, &cl, &cd);
+      } else {
+        double a2 = ts_wrap(alpha + shift);
+        ts_coefficients_sc(&sf->model, a2, sa * shift_c + ca * shift_s, ca * shift_c - sa * shift_s, &cl, &cd);
+        if (elevator_moment) { /* minus the undeflected section's moment */
+          double cl0, cd0, l0x, l0z, d0x, d0z;
+          ts_coefficients_sc(&sf->model, alpha, sa, ca, &cl0, &cd0);
+          ts_surface_force(k, cl0, cd0, ax, az, &l0x, &l0z, &d0x, &d0z);
+          elevator_delta -= x_ac * (c * (l0z + d0z) - s * (l0x + d0x));
+        }
+      }
+      ts_surface_force(k, cl, cd, ax, az, &lx, &lz, &dx, &dz);
+    }
+    if (i == elevator) { /* the slipstream on the deflected section: (1/2) rho u_p^2 A_p,hs = T A_p,hs / (2 A_p) */
+      double ks = af->elevator_slip_per_thrust * thrust * scale, cls, cds;
+      ts_coefficients_sc(&sf->model, shift, shift_s, shift_c, &cls, &cds);
+      lx -= ks * cls * s;
+      lz += ks * cls * c;
+      dx -= ks * cds * c;
+      dz -= ks * cds * s;
+      elevator_delta -= x_ac * ks * af->elevator_slip_cl0;
+    }
+    if (speed > TS_MIN_AIRSPEED || i == elevator) {
+      double sfx = lx + dx, sfz = lz + dz, m = x_ac * (c * sfz - s * sfx);
       fx += sfx;
       fz += sfz;
-      moment += x_ac * (c * sfz - s * sfx);
+      moment += m;
+      if (i == elevator) elevator_delta += m;
     }
     if (surfaces) {
       surfaces[i].alpha = alpha;
@@ -355,6 +437,7 @@ static inline void ts_wrench(const ts_airframe* af, double theta, double vx, dou
   out[0] = fx;
   out[1] = fz;
   out[2] = moment;
+  if (elevator_moment) *elevator_moment = elevator_delta;
 }
 
 /* The whole generalized force on the aircraft's (x, z, pitch) joints: the aerodynamic wrench aero

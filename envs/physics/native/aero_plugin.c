@@ -5,8 +5,12 @@
  * under mj_forward, mujoco.rollout and mujoco.batch.Batch. It reads the body's planar state from
  * qpos/qvel, the wind from plugin_state (plugin_state.h) and the thrust and pitch torque from the
  * aircraft's two entries of mjData.userdata (MuJoCo's user input: rollout and Batch set it per
- * step and per simulation), and adds to qfrc_passive the whole wrench: thrust along the nose,
- * the torque (with Hauser's torque-force coupling), the aerodynamic forces and their moments.
+ * step and per simulation), passes them through the aircraft's actuators (actuators.h: lag, rate
+ * limit, delay, in closed form at this stage's time; ideal unless Python set them), and adds to
+ * qfrc_passive the whole wrench: thrust along the nose, the torque (with Hauser's torque-force
+ * coupling) or, for a surface elevator, its deflection through the aerodynamics (aero_model.h),
+ * the aerodynamic forces and their moments. After each step (advance) the actuators' state moves
+ * to the step's end.
  * (No actuators: with one site actuator pair per aircraft, a model of many aircraft ran 2-5x
  * slower, the actuator moment matrix growing with the square of their number.)
  *
@@ -317,12 +321,14 @@ static void ts_compute(const mjModel* m, mjData* d, int instance, int capability
   double* st = ts_block(d, c, instance);
   const ts_airframe* af = &c->airframe;
   double theta = d->qpos[c->qadr[2]];
-  const mjtNum* input = d->userdata + c->userdata;
-  double thrust = input[0], torque = input[1], aero[3], total[3];
+  double inputs[2], aero[3], total[3];
   int dx = c->dadr[0], dz = c->dadr[1];
-  double t = ts_local_time(st, d->time, m->opt.timestep);
-  ts_evaluate_block(af, st, t, theta, d->qvel[dx], d->qvel[dz], d->qvel[c->dadr[2]], thrust, aero);
-  ts_applied_wrench(af, theta, thrust, torque, aero, total);
+  double offset = ts_stage_offset(st, d->time, m->opt.timestep);
+  double t = offset == 0.0 ? st[TS_S_LOCAL_TIME] : st[TS_S_LOCAL_TIME] + offset;
+  ts_actuator_outputs(st, d->userdata + c->userdata, offset, inputs); /* what the actuators apply now */
+  ts_evaluate_block(af, st, t, theta, d->qvel[dx], d->qvel[dz], d->qvel[c->dadr[2]], inputs, 0, aero);
+  /* a surface elevator's deflection acts through the aerodynamics; a torque input directly */
+  ts_applied_wrench(af, theta, inputs[0], af->elevator >= 0 ? 0.0 : inputs[1], aero, total);
   d->qfrc_passive[dx] += total[0];
   d->qfrc_passive[dz] += total[1];
   d->qfrc_passive[c->dadr[2]] += total[2];
@@ -349,12 +355,15 @@ static void ts_advance(const mjModel* m, mjData* d, int instance) {
   if (!c) return;
   double* st = ts_block(d, c, instance);
   double h = m->opt.timestep;
+  const mjtNum* command = d->userdata + c->userdata;
+  ts_actuators_advance(st, command, h);
   st[TS_S_LOCAL_TIME] += h;
   st[TS_S_STEP_START] = d->time;
   if (st[TS_S_LOCAL_TIME] < st[TS_S_OUTPUTS_AT] - 0.5 * h) return;
-  double wrench[3];
+  double wrench[3], inputs[2];
+  ts_actuator_outputs(st, command, 0.0, inputs);
   ts_evaluate_block(&c->airframe, st, ts_local_time(st, d->time, h), d->qpos[c->qadr[2]], d->qvel[c->dadr[0]],
-                    d->qvel[c->dadr[1]], d->qvel[c->dadr[2]], d->userdata[c->userdata], wrench);
+                    d->qvel[c->dadr[1]], d->qvel[c->dadr[2]], inputs, 1, wrench);
 }
 
 mjPLUGIN_LIB_INIT(tailsitter_aero) {
