@@ -28,7 +28,9 @@ key                 meaning                                                     
 time                simulation time                                                       s
 thrust_cmd          commanded thrust (before clipping)                                    N
 torque_cmd          commanded pitch torque (before clipping)                              N·m
-thrust, torque      applied thrust and torque                                             N, N·m
+thrust, torque      the command within the bounds: the actuators' input                   N, N·m
+thrust_actuator     thrust the actuator applies at the end of the step (lag, rate, delay)   N
+torque_actuator     pitch torque the actuator applies at the end of the step              N·m
 action_clipped      the command was outside the bounds                                    bool
 wind                wind at the aircraft (wx, wz), world frame                            m/s
 alpha               main wing's angle of attack                                           rad
@@ -108,6 +110,9 @@ class TailSitterEnv(gym.Env):
         action_space: ``"physical"`` (default: [thrust N, torque N·m], the airframe's bounds) or
             ``"normalized"`` (a [-1, 1]² box, 0 = hover thrust and no torque; ``info`` keeps the
             physical command and applied values).
+        actuators: ``None`` (the airframe's: ideal for every preset), ``"ideal"``, ``"typical"``
+            (the preset's typical lag and rate limits), a dict or an
+            :class:`~tailsitter.envs.physics.actuators.Actuators` (:mod:`.physics.actuators`).
         **task_options: fields of the task's config dataclass (e.g. ``target_speed``, ``path``).
     """
 
@@ -215,7 +220,8 @@ class TailSitterEnv(gym.Env):
         sim, af = self.sim, self.airframe
         if drawn is not None:
             mass = af.mass * drawn["mass"]
-            sim.vary(mass, af.inertia_yy * drawn["inertia"], drawn["aero_scale"], (drawn["wind_x"], drawn["wind_z"]))
+            sim.vary(mass, af.inertia_yy * drawn["inertia"], drawn["aero_scale"], (drawn["wind_x"], drawn["wind_z"]),
+                     self.randomization.actuators(af.actuators, drawn))
             self._hover_normalised = self.rules.hover_normalised(FLOATS, mass)
         sim.reset(state, np.random.default_rng(int(wind_seed)))
         self._noise_rng = np.random.default_rng(int(noise_seed))
@@ -230,7 +236,7 @@ class TailSitterEnv(gym.Env):
         self._last_obs = values
         zero = (0.0, 0.0)
         info = self.rules.info(FLOATS, sim.data.time, s, self._episode, zero, zero, False, self._outputs(),
-                               self.rules.at_reset(False))
+                               self.rules.at_reset(False), sim.actuator_outputs())
         if drawn is not None:
             info["randomization"] = dict(drawn)
         return np.array(values), info
@@ -260,7 +266,7 @@ class TailSitterEnv(gym.Env):
         values = rules.observation(FLOATS, t, s if self.sensor_noise is None else self._measure(s), ep)
         wx, wz, _, _, _, alpha, speed, lx, lz, dx, dz = sim.raw_outputs()
         info = rules.info(FLOATS, t, s, ep, command, (thrust, torque), clipped,
-                          (wx, wz, alpha, speed, lx, lz, dx, dz), outcome)
+                          (wx, wz, alpha, speed, lx, lz, dx, dz), outcome, sim.actuator_outputs())
         if finite and math.isfinite(sum(values)):
             terminated = outcome.terminated
             self._last_obs = values

@@ -21,6 +21,7 @@ import numpy as np
 
 from tailsitter.envs.checks import positive_int, real
 from tailsitter.envs.layout import ObservationLayout
+from tailsitter.envs.physics.actuators import make_actuators
 from tailsitter.envs.physics.airframes import Airframe, FlightEnvelope, get_airframe
 from tailsitter.envs.physics.ground import GroundClearance
 from tailsitter.envs.physics.model import INTEGRATORS, build_model
@@ -187,6 +188,7 @@ def make_env_config(
     crash_penalty: float = 100.0,
     randomization: Randomization | dict | None = None,
     action_space: str = "physical",
+    actuators: Any = None,
     render_modes: tuple[str, ...] = RENDER_MODES,
     **task_options: Any,
 ) -> EnvConfig:
@@ -203,6 +205,8 @@ def make_env_config(
     frame_skip = frame_skip_for(control_dt, physics_dt)
     control_dt = frame_skip * physics_dt
     airframe = get_airframe(airframe if airframe is not None else cls.default_airframe)
+    if actuators is not None:  # the airframe's actuators replaced (tailsitter.envs.physics.actuators)
+        airframe = airframe.with_changes(actuators=make_actuators(actuators, airframe.name, airframe.actuators))
     task_object = make_task(cls, airframe, **task_options)
     wind_model = _wind_model(task_object, wind, control_dt)
     noise = make_sensor_noise(sensor_noise)

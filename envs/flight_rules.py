@@ -113,9 +113,11 @@ class FlightRules:
         array of N), no reward terms."""
         return Outcome(flags, flags, flags, flags, {})
 
-    def info(self, xp, t, s: State, ep: dict, command, applied, clipped, outputs, outcome: Outcome) -> dict:
+    def info(self, xp, t, s: State, ep: dict, command, applied, clipped, outputs, outcome: Outcome,
+             actuators) -> dict:
         """The ``info`` values of a step: ``command`` and ``applied`` are ``(thrust, torque)``,
-        ``outputs`` the plugin's :data:`OUTPUT_FIELDS`."""
+        ``outputs`` the plugin's :data:`OUTPUT_FIELDS`, ``actuators`` what the actuators apply
+        after the step ``(thrust [N], pitch input)``."""
         wx, wz, alpha, airspeed, lx, lz, dx, dz = outputs
         if self.has_surfaces:
             lift, drag = xp.hypot(lx, lz), xp.hypot(dx, dz)
@@ -131,6 +133,8 @@ class FlightRules:
             "torque_cmd": command[1],
             "thrust": applied[0],
             "torque": applied[1],
+            "thrust_actuator": actuators[0],
+            "torque_actuator": actuators[1],
             "action_clipped": clipped,
             "wind": xp.pair(wx, wz),
             "reward_terms": outcome.terms,
@@ -150,7 +154,7 @@ class FlightRules:
         """Aircraft ``bad`` diverged (their state was not finite): their physical ``info`` values
         become NaN, their flags False but ``diverged``, their reward terms 0 but ``crash``."""
         nan = math.nan
-        for key in ("tracking_error", "alpha", "airspeed", "lift", "drag"):
+        for key in ("tracking_error", "alpha", "airspeed", "lift", "drag", "thrust_actuator", "torque_actuator"):
             info[key] = xp.where(bad, nan, info[key])
         info["wind"] = xp.where_pair(bad, nan, info["wind"])
         for key in ("crashed", "out_of_envelope", "finished", "is_success"):

@@ -6,17 +6,24 @@ offset of the start state from a :class:`Randomization`, with a generator of its
 from the env's seed, so that the rest of the episode — start state, turbulence, sensor noise —
 is exactly the un-randomised one's). The values drawn are reported in ``info["randomization"]``
 at reset.
+
+The actuators' time constants and delay (:mod:`tailsitter.envs.physics.actuators`) are drawn only
+when their range is given (after every other draw, so that giving them changes nothing else), as
+absolute values replacing the airframe's own.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from tailsitter.envs.checks import finite
+from tailsitter.envs.physics.actuators import Actuators
+from tailsitter.envs.physics.native_aero import MAX_DELAY
 
 _STATE_KEYS = ("x", "z", "theta", "vx", "vz", "q")
+_ACTUATOR_KEYS = ("thrust_lag", "pitch_lag", "delay")
 
 MAX_FACTOR = 100.0
 """Largest mass, inertia or aerodynamic factor [-] (beyond it the forces and info overflow long
@@ -49,6 +56,9 @@ class Randomization:
         wind_x, wind_z: a steady wind added to the task's wind [m/s], world frame.
         start: half-widths added uniformly to the start state, by key of ``x, z, theta, vx, vz,
             q`` [SI].
+        thrust_lag, pitch_lag: time constants of the actuators [s] (``None``: the airframe's).
+        delay: the actuators' pure delay, whole physics steps drawn uniformly in ``[low, high]``
+            (``None``: the airframe's).
     """
 
     mass: tuple[float, float] = (1.0, 1.0)
@@ -57,10 +67,21 @@ class Randomization:
     wind_x: tuple[float, float] = (0.0, 0.0)
     wind_z: tuple[float, float] = (0.0, 0.0)
     start: dict = field(default_factory=dict)
+    thrust_lag: tuple[float, float] | None = None
+    pitch_lag: tuple[float, float] | None = None
+    delay: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name == "start":
+            if f.name == "start" or (f.name in _ACTUATOR_KEYS and getattr(self, f.name) is None):
+                continue
+            if f.name in _ACTUATOR_KEYS:
+                low, high = _range(f.name, getattr(self, f.name))
+                limit = 10.0 if f.name != "delay" else MAX_DELAY
+                if not 0 <= low <= high <= limit or (f.name == "delay" and (low != int(low) or high != int(high))):
+                    what = "time constants [s]" if f.name != "delay" else "whole physics steps"
+                    raise ValueError(f"Randomization.{f.name} must be {what} in [0, {limit}], got {(low, high)}")
+                object.__setattr__(self, f.name, (low, high) if f.name != "delay" else (int(low), int(high)))
                 continue
             low, high = _range(f.name, getattr(self, f.name))
             if f.name in ("mass", "inertia", "aero_scale") and not (low > 0 and high <= MAX_FACTOR):
@@ -88,7 +109,25 @@ class Randomization:
         for key in _STATE_KEYS:
             width = float(self.start.get(key, 0.0))
             out[f"start_{key}"] = float(rng.uniform(-width, width)) if width > 0 else 0.0
+        for key in self.actuator_keys:  # last: giving them changes no other draw
+            low, high = getattr(self, key)
+            out[key] = float(rng.integers(low, high + 1)) if key == "delay" else float(rng.uniform(low, high))
         return out
+
+    @property
+    def actuator_keys(self) -> tuple[str, ...]:
+        """The actuator values drawn (those whose range is given)."""
+        return tuple(k for k in _ACTUATOR_KEYS if getattr(self, k) is not None)
+
+    def nominal_values(self, actuators: Actuators) -> dict[str, float]:
+        """The values :meth:`draw` returns for an un-randomised aircraft whose actuators are ``actuators``."""
+        return {**self.nominal(), **{k: float(getattr(actuators, k)) for k in self.actuator_keys}}
+
+    @staticmethod
+    def actuators(base: Actuators, drawn: dict[str, float]) -> Actuators:
+        """``base`` with the actuator values of a draw (those it holds)."""
+        changes = {k: (int(drawn[k]) if k == "delay" else drawn[k]) for k in _ACTUATOR_KEYS if k in drawn}
+        return replace(base, **changes) if changes else base
 
     @staticmethod
     def nominal() -> dict[str, float]:

@@ -38,6 +38,7 @@ from tailsitter.envs.frames import State, wrap_angle_array
 from tailsitter.envs.physics.fleet import Fleet
 from tailsitter.envs.physics.native_aero import Slots
 from tailsitter.envs.physics.sim import Simulator
+from tailsitter.envs.physics.actuators import write_actuators
 from tailsitter.envs.randomization import Randomization, randomization_rng
 from tailsitter.envs.tasks.base import STATE_KEYS
 from tailsitter.envs.vector_info import copy_info, merge_rows, restrict_masks, with_masks
@@ -101,7 +102,7 @@ class TailSitterVectorEnv(VectorEnv):
         self.rules = FlightRules(config)
         self.randomization = config.randomization
         self._randomized = self.randomization.active
-        self._nominal = Randomization.nominal()
+        self._nominal = self.randomization.nominal_values(config.airframe.actuators)
         self.fleet = Fleet(config.airframe, n, config.physics_dt, config.frame_skip, config.integrator, nthread)
         self.wind = FleetWind(config.wind, n)
         self.dt = config.control_dt
@@ -123,7 +124,9 @@ class TailSitterVectorEnv(VectorEnv):
         self._noise_i = np.zeros(n, dtype=np.intp)
         self._start = np.zeros((n, 6))
         self._episode: dict[str, np.ndarray] = {}
-        self._drawn = {k: np.full(n, v) for k, v in Randomization.nominal().items()}
+        self._drawn = {k: np.full(n, v) for k, v in self._nominal.items()}
+        self._actuators = np.tile(config.airframe.actuators.slots(), (n, 1))  # per aircraft, Actuators.slots()
+        self._nonideal = not config.airframe.actuators.ideal or bool(self.randomization.actuator_keys)
         self._window = np.zeros((n, 2, 2))  # sampled wind at t = 0 and t = dt of the episode
         self._next_wind = np.zeros((n, 2))
         self._steps = np.zeros(n, dtype=np.int64)
@@ -205,8 +208,9 @@ class TailSitterVectorEnv(VectorEnv):
             obs[resetting] = self._obs[resetting]
         bad |= ~np.isfinite(obs).all(axis=1)
         terms = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in outcome.terms.items()}
+        actuators = self.fleet.actuator_outputs()
         values = rules.info(ARRAYS, t, s, ep, (thrust_cmd, torque_cmd), (thrust, torque), clipped, self._outputs(),
-                            outcome._replace(terms=terms))
+                            outcome._replace(terms=terms), (actuators[:, 0], actuators[:, 1]))
         if bad.any():
             rules.mark_diverged(ARRAYS, values, bad)
             obs[bad] = self._obs[bad]
@@ -330,6 +334,9 @@ class TailSitterVectorEnv(VectorEnv):
             if noise is not None:
                 self._noise[i] = self._noise_rngs[i].standard_normal((_NOISE_BLOCK, 6))
                 self._noise_i[i] = 0
+        if self._randomized and self.randomization.actuator_keys:
+            for i, _, drawn, _, _ in episodes:
+                self._actuators[i] = self.randomization.actuators(self.airframe.actuators, drawn).slots()
         if self._randomized and len(ids):
             af = self.airframe
             mass = af.mass * self._drawn["mass"][ids]
@@ -384,6 +391,8 @@ class TailSitterVectorEnv(VectorEnv):
             block[:, Slots.WIND.start] += self._drawn["wind_x"][ids]
             block[:, Slots.WIND.start + 1] += self._drawn["wind_z"][ids]
             block[:, Slots.AERO_SCALE] = self._drawn["aero_scale"][ids]
+            if self._nonideal:
+                write_actuators(block, self._actuators[ids])
             if self.wind.has_sampled:
                 block[:, Slots.TURBULENCE_T] = (0.0, self.dt)
                 block[:, Slots.TURBULENCE_0] = self._window[ids, 0]
@@ -449,8 +458,9 @@ class TailSitterVectorEnv(VectorEnv):
         states[:, 2] = wrap_angle_array(states[:, 2])
         states[ids] = start[ids]
         s = _columns(states)
+        actuators = self.fleet.actuator_outputs()
         values = self.rules.info(ARRAYS, zeros, s, self._episode, (zeros, zeros), (zeros, zeros), flags,
-                                 self._outputs(), self.rules.at_reset(flags))
+                                 self._outputs(), self.rules.at_reset(flags), (actuators[:, 0], actuators[:, 1]))
         info = self._batched(values)
         mask = np.zeros(n, dtype=bool)
         mask[ids] = True

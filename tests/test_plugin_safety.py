@@ -126,8 +126,9 @@ def _case_api(case, cache):
             codes = [
                 lib.ts_refresh_outputs(p, p.size, n, one, np.zeros(3), np.zeros(3), np.zeros(1), err, len(err)),
                 lib.ts_reset_states(n, one, None, err, len(err)),
-                lib.ts_wrench_array(p, p.size, n, np.zeros(6), np.zeros(2), np.zeros(1), np.zeros(1), np.zeros(3),
-                                    None, 0, err, len(err)),
+                lib.ts_wrench_array(p, p.size, n, np.zeros(6), np.zeros(2), np.zeros(1), np.zeros(1), np.zeros(1),
+                                    np.zeros(3),
+                                    None, 0, None, err, len(err)),
                 lib.ts_coefficients_array(1, np.zeros(8), n, np.zeros(1), np.zeros(1), np.zeros(1), err, len(err)),
                 lib.ts_wind_array(one[0], n, np.zeros(1), np.zeros(2), err, len(err)),
             ]

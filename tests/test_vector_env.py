@@ -32,6 +32,11 @@ RANDOMIZED = {"mass": (0.8, 1.2), "inertia": (0.9, 1.1), "aero_scale": (0.7, 1.3
 CASES += [("TailSitter/Hover-v0", {"randomization": RANDOMIZED, "sensor_noise": "casau"}),
           ("TailSitter/Landing-v0", {"randomization": RANDOMIZED}),
           ("TailSitter/Transition-v0", {"randomization": RANDOMIZED, "wind": "casau_gust"})]
+ACTUATED = {**RANDOMIZED, "thrust_lag": (0.02, 0.1), "pitch_lag": (0.0, 0.04), "delay": (0, 4)}
+CASES += [("TailSitter/Hover-v0", {"actuators": "typical", "sensor_noise": "casau"}),
+          ("TailSitter/Transition-v0", {"actuators": {"thrust_lag": 0.05, "thrust_rate": 100.0, "delay": 2},
+                                        "wind": "casau_gust"}),
+          ("TailSitter/Landing-v0", {"actuators": "typical", "randomization": ACTUATED})]
 
 
 @pytest.mark.parametrize("env_id, kwargs", CASES, ids=[f"{e.split('/')[1]}{'+' if k else ''}{'-'.join(k)}" for e, k in CASES])
@@ -69,6 +74,8 @@ def test_sub_env_i_flies_as_the_single_env_seeded_s_plus_i(env_id, kwargs):
                 assert info[key][i] == single_info[key], key
             np.testing.assert_allclose(info["alpha"][i], single_info["alpha"], atol=1e-12)
             np.testing.assert_allclose(info["wind"][i], single_info["wind"], atol=1e-12)
+            for key in ("thrust_actuator", "torque_actuator"):
+                np.testing.assert_allclose(info[key][i], single_info[key], rtol=0, atol=1e-12, err_msg=key)
             data = env.unwrapped.sim.data
             exact += np.array_equal(states[i], np.concatenate([data.qpos, data.qvel]))
     assert ended > 0 or "Transition" in env_id  # the premise: episodes ended and restarted (Transition is 20 s)

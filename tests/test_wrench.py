@@ -116,8 +116,15 @@ def test_bad_parameter_arrays_are_refused_by_the_compiled_code():
     with pytest.raises(ValueError, match="version"):
         native_aero.wrench(bad, np.zeros(6))
     bad = params.copy()
-    bad[5] = -1.0  # first surface's area
+    bad[native_aero.PARAMS_HEADER] = -1.0  # first surface's area
     with pytest.raises(ValueError, match="area must be a positive"):
         native_aero.wrench(bad, np.zeros(6))
+    for elevator, effectiveness, message in ((2.0, 0.5, "elevator surface"), (1.5, 0.5, "elevator surface"),
+                                             (1.0, 0.0, "effectiveness must be a positive"),
+                                             (-1.0, 0.3, "effectiveness must be 0")):
+        bad = params.copy()
+        bad[5], bad[6] = elevator, effectiveness
+        with pytest.raises(ValueError, match=message):
+            native_aero.wrench(bad, np.zeros(6))
     with pytest.raises(ValueError, match="entries"):
         native_aero.wrench(params[:-1], np.zeros(6))

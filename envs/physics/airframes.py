@@ -14,6 +14,7 @@ import numpy as np
 
 from tailsitter.envs.checks import positive
 from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.actuators import IDEAL, Actuators
 from tailsitter.envs.physics.aero import CASAU_NACA0025, NACA0021_RE160K, CoefficientModel
 
 
@@ -135,6 +136,9 @@ class Airframe:
         transition: the Transition task's default manoeuvre (None: the airframe has none).
         normalised_units: the quantities are Hauser's normalised units (m = 1, I = 1, g = 1,
             dimensionless time), not SI; viewers and reports label them so.
+        actuators: thrust and pitch-input dynamics (:mod:`tailsitter.envs.physics.actuators`);
+            every preset's is the ideal actuator (the papers'), ``typical_actuators(name)`` our
+            typical values.
     """
 
     name: str
@@ -154,6 +158,7 @@ class Airframe:
     envelope: FlightEnvelope = FlightEnvelope(max_speed=60.0, max_altitude=2000.0, max_pitch_rate=60.0)
     transition: TransitionProfile | None = None
     normalised_units: bool = False
+    actuators: Actuators = IDEAL
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -171,6 +176,8 @@ class Airframe:
             raise ValueError(f"airframe {self.name!r}: a slipstream area needs propeller_disk_area > 0")
         if not math.isfinite(self.torque_force_coupling):
             raise ValueError(f"airframe {self.name!r}: torque_force_coupling must be finite")
+        if not isinstance(self.actuators, Actuators):
+            raise ValueError(f"airframe {self.name!r}: actuators must be an Actuators, got {self.actuators!r}")
         if not isinstance(self.envelope, FlightEnvelope):
             raise ValueError(f"airframe {self.name!r}: envelope must be a FlightEnvelope, got {self.envelope!r}")
         self.native_params()  # the compiled aerodynamics accept it (ValueError otherwise)

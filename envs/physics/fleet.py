@@ -156,6 +156,10 @@ class Fleet:
         start, stop = Slots.OUT_WIND.start, Slots.OUT_MAIN_SURFACE.stop
         return self._ps[..., start:stop].reshape(self.n, stop - start)
 
+    def actuator_outputs(self) -> np.ndarray:
+        """``(N, 2)``: what the actuators apply now, thrust [N] and the pitch input (a copy)."""
+        return self._ps[..., Slots.OUT_ACTUATORS].reshape(self.n, 2).copy()
+
     # --- writing -------------------------------------------------------------------------------
 
     def reset_aircraft(self, ids, states: np.ndarray, plugin_writes=None) -> None:

@@ -66,9 +66,9 @@ _declare("ts_check_params", [_double_p, _c_int, _err_t, _c_int])
 _declare("ts_check_model", [_c_int, _double_p, _err_t, _c_int])
 _declare("ts_coefficients_array", [_c_int, _double_p, _c_long, _double_p, _double_p, _double_p, _err_t, _c_int])
 _declare("ts_wrench_array", [_double_p, _c_int, _c_long, _double_p, _double_p, _double_p, _double_p, _double_p,
-                             ctypes.c_void_p, _c_int, _err_t, _c_int])
+                             _double_p, ctypes.c_void_p, _c_int, ctypes.c_void_p, _err_t, _c_int])
 _declare("ts_derivative_array", [_double_p, _c_int, _c_double, _c_double, _c_double, _c_long, _double_p, _double_p,
-                                 _double_p, _double_p, _double_p, _err_t, _c_int])
+                                 _double_p, _double_p, _double_p, _double_p, _err_t, _c_int])
 _declare("ts_reset_states", [_c_long, _double_p, ctypes.c_void_p, _err_t, _c_int])
 _declare("ts_refresh_outputs", [_double_p, _c_int, _c_long, _double_p, _double_p, _double_p, _double_p, _err_t,
                                 _c_int])
@@ -91,6 +91,8 @@ def _layout(name: str) -> int:
 PARAMS_VERSION: int = _layout("params_version")
 MAX_SURFACES: int = _layout("max_surfaces")
 MAX_GUSTS: int = _layout("max_gusts")
+MAX_DELAY: int = _layout("max_delay")
+"""Longest pure delay of the actuators' commands [physics steps]."""
 STATE_SIZE: int = _layout("state_size")
 """Number of plugin_state slots per aircraft."""
 GUST_STRIDE: int = _layout("gust_stride")
@@ -136,8 +138,20 @@ class Slots:
     TURBULENCE_1 = _slots("turbulence_x1", 2)
     NGUST = state_slot("ngust")
     GUST = state_slot("gust")
+    ACT_DELAY = state_slot("actuator_delay")
+    ACT_LAG = _slots("thrust_lag", 2)
+    """Time constants [s] of (thrust, pitch input)."""
+    ACT_RATE = _slots("thrust_rate", 2)
+    """Rate limits of (thrust [N/s], pitch input [N·m/s or rad/s])."""
+    ACT_PRIMED = state_slot("actuator_primed")
+    ACT_VALUE = _slots("actuator_value", 2)
+    ACT_HEAD = state_slot("actuator_head")
+    ACT_QUEUE = state_slot("actuator_queue")
     CONTACT_SPEED = state_slot("contact_speed")
     OUT_TIME = state_slot("out_time")
+    OUT_ACTUATORS = _slots("out_thrust", 2)
+    """What the actuators apply now: thrust [N], pitch input (torque [N·m] or deflection [rad])."""
+    OUT_ELEVATOR_MOMENT = state_slot("out_elevator_moment")
     OUT_WIND = _slots("out_wind_x", 2)
     OUT_WRENCH = _slots("out_force_x", 3)
     OUT_SURFACE = state_slot("out_surface")
@@ -199,17 +213,24 @@ def _params(params) -> np.ndarray:
     return p
 
 
+_NSURFACE = 4
+"""Index of the surface count in the parameter array (aero_model.h)."""
+
+
 def pack_params(air_density: float, propeller_disk_area: float, torque_force_coupling: float, surfaces,
-                what: str = "airframe") -> np.ndarray:
+                what: str = "airframe", elevator: int = -1, elevator_effectiveness: float = 0.0) -> np.ndarray:
     """The flat parameter array of an airframe (layout in ``envs/physics/native/aero_model.h``),
     checked by the compiled code (``ValueError`` naming ``what``): air density [kg/m³], propeller
     disk area [m²], Hauser's torque-force coupling [1/m], and ``surfaces`` as ``(area [m²], x_ac
     [m], slipstream area [m²], (kind, model parameters))`` (:func:`native_model`). An
-    :class:`~tailsitter.envs.physics.airframes.Airframe`'s is its ``native_params()``."""
+    :class:`~tailsitter.envs.physics.airframes.Airframe`'s is its ``native_params()``. ``elevator``:
+    -1 (the pitch input is a torque [N·m]) or the index of the surface whose elevator the pitch
+    input deflects [rad], with effectiveness τ_e = dα/dδ_e [-] (Casau (4))."""
     surfaces = list(surfaces)
     if len(surfaces) > MAX_SURFACES:
         raise ValueError(f"{what} has {len(surfaces)} surfaces; at most {MAX_SURFACES}")
-    values = [float(PARAMS_VERSION), air_density, propeller_disk_area, torque_force_coupling, float(len(surfaces))]
+    values = [float(PARAMS_VERSION), air_density, propeller_disk_area, torque_force_coupling, float(len(surfaces)),
+              float(elevator), float(elevator_effectiveness)]
     for area, x_ac, slipstream_area, (kind, model_params) in surfaces:
         values += [area, x_ac, slipstream_area, float(kind)]
         values += list(model_params) + [0.0] * (MODEL_NPARAM - len(model_params))
@@ -276,40 +297,48 @@ def _broadcast(states, wind, *per_state) -> tuple[tuple[int, ...], np.ndarray, n
     return shape, s, w, flat
 
 
-def wrench(params: np.ndarray, states, wind=(0.0, 0.0), thrust=0.0, scale=1.0, surfaces: bool = False):
+def wrench(params: np.ndarray, states, wind=(0.0, 0.0), thrust=0.0, scale=1.0, surfaces: bool = False,
+           deflection=0.0, elevator_moment: bool = False):
     """Aerodynamic wrench ``(..., 3)`` = (F_x, F_z, M) [N, N, N·m] for states ``(..., 6)``.
 
-    ``wind`` ``(..., 2)`` [m/s], ``thrust`` [N] and ``scale`` [-] broadcast against the states'
-    leading shape. With ``surfaces=True`` also returns ``(..., S, 6)`` per-surface outputs
-    (:data:`SURFACE_OUT_FIELDS`).
+    ``wind`` ``(..., 2)`` [m/s], ``thrust`` [N], ``scale`` [-] and ``deflection`` (of a surface
+    elevator [rad]; unused without one) broadcast against the states' leading shape. With
+    ``surfaces=True`` also returns ``(..., S, 6)`` per-surface outputs (:data:`SURFACE_OUT_FIELDS`);
+    with ``elevator_moment=True`` also the elevator's moment ``(...)`` [N·m] (its surface's moment
+    at this deflection minus at none; 0 without a surface elevator).
     """
     params = _params(params)
-    shape, s, w, (t, k) = _broadcast(states, wind, thrust, scale)
+    shape, s, w, (t, k, e) = _broadcast(states, wind, thrust, scale, deflection)
     n = s.shape[0]
     out = np.empty((n, 3))
     # room for the surfaces the array says it has; the compiled code checks the array first
-    count = float(params[PARAMS_HEADER - 1]) if params.size >= PARAMS_HEADER else -1.0
+    count = float(params[_NSURFACE]) if params.size >= PARAMS_HEADER else -1.0
     nsurface = int(count) if 0 <= count <= MAX_SURFACES and count == int(count) else 0
     per_surface = np.empty((n, nsurface, SURFACE_OUT_STRIDE)) if surfaces else None
     address = per_surface.ctypes.data if per_surface is not None and per_surface.size else None
-    _call(LIBRARY.ts_wrench_array, params, params.size, n, s, w, t, k, out, address, nsurface,
-          what="aerodynamic wrench")
+    moment = np.empty(n) if elevator_moment else None
+    _call(LIBRARY.ts_wrench_array, params, params.size, n, s, w, t, e, k, out, address, nsurface,
+          None if moment is None or not n else moment.ctypes.data, what="aerodynamic wrench")
+    result = [out.reshape(shape + (3,))]
     if surfaces:
-        return out.reshape(shape + (3,)), per_surface.reshape(shape + (nsurface, SURFACE_OUT_STRIDE))
-    return out.reshape(shape + (3,))
+        result.append(per_surface.reshape(shape + (nsurface, SURFACE_OUT_STRIDE)))
+    if elevator_moment:
+        result.append(moment.reshape(shape))
+    return result[0] if len(result) == 1 else tuple(result)
 
 
 def state_derivative(params: np.ndarray, mass: float, inertia_yy: float, gravity: float, states, thrust, torque,
-                     wind=(0.0, 0.0)) -> np.ndarray:
+                     wind=(0.0, 0.0), deflection=0.0) -> np.ndarray:
     """d/dt ``(..., 6)`` of states ``(..., 6)`` = (x, z, theta, vx, vz, q) under ``thrust`` [N],
-    ``torque`` [N·m] and ``wind`` ``(..., 2)`` [m/s] (broadcast): the plugin's generalized force
-    (aerodynamics, thrust along the nose, torque, Hauser's coupling) over ``mass`` [kg] and
-    ``inertia_yy`` [kg·m²], gravity [m/s²] along -z."""
+    ``torque`` [N·m], the ``deflection`` of a surface elevator [rad] and ``wind`` ``(..., 2)``
+    [m/s] (broadcast): the plugin's generalized force (aerodynamics, thrust along the nose,
+    torque, Hauser's coupling) over ``mass`` [kg] and ``inertia_yy`` [kg·m²], gravity [m/s²]
+    along -z."""
     params = _params(params)
-    shape, s, w, (t, q) = _broadcast(states, wind, thrust, torque)
+    shape, s, w, (t, q, e) = _broadcast(states, wind, thrust, torque, deflection)
     out = np.empty((s.shape[0], 6))
     _call(LIBRARY.ts_derivative_array, params, params.size, float(mass), float(inertia_yy), float(gravity),
-          s.shape[0], s, w, t, q, out, what="state derivative")
+          s.shape[0], s, w, t, q, e, out, what="state derivative")
     return out.reshape(shape + (6,))
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from tailsitter.envs.frames import State, wrap_angle
 from tailsitter.envs.physics import native_aero
+from tailsitter.envs.physics.actuators import Actuators, write_actuators
 from tailsitter.envs.physics.airframes import Airframe
 from tailsitter.envs.physics.model import build_model
 from tailsitter.envs.physics.native_aero import Slots
@@ -46,6 +47,7 @@ SurfaceForces = SurfaceState  # the name the viewers use
 _MAX_VALUE = 1e10
 """|qpos|, |qvel| above this count as diverged (MuJoCo's mjMAXVAL)."""
 _CONTACT_SPEED, _OUTPUTS_AT = Slots.CONTACT_SPEED, Slots.OUTPUTS_AT  # ints: the per-step slots
+_OUT_ACTUATORS = Slots.OUT_ACTUATORS
 
 
 def frame_skip_for(control_dt: float, physics_dt: float) -> int:
@@ -98,6 +100,7 @@ class Simulator:
         self._torque = 0.0
         self._aero_scale = 1.0
         self._wind_offset = (0.0, 0.0)
+        self._actuators = airframe.actuators
 
     _VIEWS = ("_ps", "_qpos", "_qvel", "_inputs", "_warnings", "_ps_mv", "_inputs_mv", "_qpos_mv", "_qvel_mv")
 
@@ -160,12 +163,13 @@ class Simulator:
         return tuple(values)
 
     def vary(self, mass: float, inertia_yy: float, aero_scale: float = 1.0,
-             wind_offset: tuple[float, float] = (0.0, 0.0)) -> None:
+             wind_offset: tuple[float, float] = (0.0, 0.0), actuators: Actuators | None = None) -> None:
         """The aircraft of the next episodes: mass [kg], pitch inertia [kg·m²] (MuJoCo's constants
         follow, as :meth:`tailsitter.envs.physics.fleet.Fleet.set_mass` does for a fleet's
-        aircraft), a factor on every aerodynamic force and a steady wind [m/s] added to the wind
-        model's (per-aircraft randomisation, :mod:`tailsitter.envs.randomization`). Applied at
-        :meth:`reset`."""
+        aircraft), a factor on every aerodynamic force, a steady wind [m/s] added to the wind
+        model's and the actuators (``None``: the airframe's) (per-aircraft randomisation,
+        :mod:`tailsitter.envs.randomization`). Applied at :meth:`reset`."""
+        self._actuators = self.airframe.actuators if actuators is None else actuators
         body = self.model.body("aircraft").id
         if self.model.body_mass[body] != mass or self.model.body_inertia[body][1] != inertia_yy:
             self.model.body_mass[body] = mass
@@ -191,6 +195,8 @@ class Simulator:
         self._inputs[:] = 0.0
         self._write_wind()
         self._ps[Slots.AERO_SCALE] = self._aero_scale
+        if not self._actuators.ideal:  # the ideal actuator's slots are the reset's zeros
+            write_actuators(self._ps, self._actuators.slots())
         mujoco.mj_forward(model, data)  # the plugin's outputs at the initial state
         self._ps[Slots.CONTACT_SPEED] = 0.0
 
@@ -328,6 +334,17 @@ class Simulator:
     def in_contact(self) -> bool:
         """True when the aircraft touches the ground."""
         return self.data.ncon > 0
+
+    def actuator_outputs(self) -> tuple[float, float]:
+        """What the actuators apply now: thrust [N] and the pitch input (torque [N·m], or a surface
+        elevator's deflection [rad]); the command itself with ideal actuators."""
+        thrust, pitch = self._ps_mv[_OUT_ACTUATORS].tolist()
+        return thrust, pitch
+
+    @property
+    def actuators(self) -> Actuators:
+        """The actuators of this episode (the airframe's, or those :meth:`vary` set)."""
+        return self._actuators
 
     @property
     def applied_thrust(self) -> float:
