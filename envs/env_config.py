@@ -22,7 +22,7 @@ import numpy as np
 from tailsitter.envs.checks import positive_int, real
 from tailsitter.envs.layout import ObservationLayout
 from tailsitter.envs.physics.actuators import make_actuators
-from tailsitter.envs.physics.airframes import Airframe, FlightEnvelope, get_airframe
+from tailsitter.envs.physics.airframes import Airframe, ElevatorSurface, FlightEnvelope, get_airframe
 from tailsitter.envs.physics.ground import GroundClearance
 from tailsitter.envs.physics.model import INTEGRATORS, build_model
 from tailsitter.envs.physics.sim import TURBULENCE_MODES, frame_skip_for
@@ -167,7 +167,7 @@ def normalized_action_map(airframe: Airframe) -> tuple[tuple[float, float], tupl
     ``info["action_clipped"]``); torque = a1 · τ_max."""
     hover = min(airframe.weight, airframe.thrust_max)
     half = max(hover - airframe.thrust_min, airframe.thrust_max - hover)
-    return (hover, 0.0), (half, float(airframe.torque_max))
+    return (hover, 0.0), (half, float(airframe.pitch_input_max))
 
 
 def make_env_config(
@@ -189,6 +189,7 @@ def make_env_config(
     randomization: Randomization | dict | None = None,
     action_space: str = "physical",
     actuators: Any = None,
+    elevator: Any = None,
     render_modes: tuple[str, ...] = RENDER_MODES,
     **task_options: Any,
 ) -> EnvConfig:
@@ -205,8 +206,17 @@ def make_env_config(
     frame_skip = frame_skip_for(control_dt, physics_dt)
     control_dt = frame_skip * physics_dt
     airframe = get_airframe(airframe if airframe is not None else cls.default_airframe)
+    if elevator is not None:  # the pitch action: a torque (default) or a surface elevator's deflection
+        if isinstance(elevator, ElevatorSurface):
+            airframe = airframe.with_surface_elevator(elevator)
+        elif elevator == "surface":
+            airframe = airframe.with_surface_elevator()
+        elif elevator == "torque":
+            airframe = airframe.with_changes(elevator=None)
+        else:
+            raise ValueError(f"elevator must be 'torque', 'surface' or an ElevatorSurface, got {elevator!r}")
     if actuators is not None:  # the airframe's actuators replaced (tailsitter.envs.physics.actuators)
-        airframe = airframe.with_changes(actuators=make_actuators(actuators, airframe.name, airframe.actuators))
+        airframe = airframe.with_changes(actuators=make_actuators(actuators, airframe, airframe.actuators))
     task_object = make_task(cls, airframe, **task_options)
     wind_model = _wind_model(task_object, wind, control_dt)
     noise = make_sensor_noise(sensor_noise)
@@ -232,8 +242,8 @@ def make_env_config(
     if not isinstance(action_space, str) or action_space not in ACTION_SPACES:
         raise ValueError(f"action_space must be one of {ACTION_SPACES}, got {action_space!r}")
     layout = ObservationLayout.with_task(task_object.observation_names)
-    low = np.array([airframe.thrust_min, -airframe.torque_max])
-    high = np.array([airframe.thrust_max, airframe.torque_max])
+    low = np.array([airframe.thrust_min, -airframe.pitch_input_max])
+    high = np.array([airframe.thrust_max, airframe.pitch_input_max])
     offset, scale = ((0.0, 0.0), (1.0, 1.0)) if action_space == "physical" else normalized_action_map(airframe)
     space = (_action_space(low, high) if action_space == "physical"
              else gym.spaces.Box(np.float32(-1.0), np.float32(1.0), shape=(2,), dtype=np.float32))

@@ -95,9 +95,10 @@ def write_actuators(block: np.ndarray, values) -> None:
     block[..., SLOTS] = v
 
 
-def make_actuators(spec, airframe_name: str = "", default: Actuators = IDEAL) -> Actuators:
+def make_actuators(spec, airframe=None, default: Actuators = IDEAL) -> Actuators:
     """``None`` (``default``) | ``"ideal"`` | ``"typical"`` (:func:`typical_actuators` of the
-    airframe) | a dict of :class:`Actuators` fields | an :class:`Actuators`."""
+    airframe, an :class:`~tailsitter.envs.physics.airframes.Airframe`) | a dict of
+    :class:`Actuators` fields | an :class:`Actuators`."""
     if spec is None:
         return default
     if isinstance(spec, Actuators):
@@ -105,7 +106,9 @@ def make_actuators(spec, airframe_name: str = "", default: Actuators = IDEAL) ->
     if spec == "ideal":
         return IDEAL
     if spec == "typical":
-        return typical_actuators(airframe_name)
+        if airframe is None:
+            raise ValueError("actuators='typical' needs the airframe")
+        return typical_actuators(airframe.name, surface=getattr(airframe, "elevator", None) is not None)
     if isinstance(spec, dict):
         known = set(Actuators.__dataclass_fields__)
         if set(spec) - known:
@@ -138,10 +141,21 @@ TYPICAL: dict[str, tuple[Actuators, str]] = {
 """Per preset: the typical (non-ideal) actuators and where the numbers come from."""
 
 
-def typical_actuators(airframe_name: str) -> Actuators:
-    """The typical actuators of a preset (:data:`TYPICAL`); ``ValueError`` for another airframe."""
+TYPICAL_SURFACE: dict[str, tuple[Actuators, str]] = {
+    "casau": (
+        Actuators(thrust_lag=0.03, thrust_rate=200.0, pitch_lag=0.02, pitch_rate=math.radians(60.0) / 0.1),
+        "The thrust of TYPICAL['casau']; the elevator's deflection at a hobby servo's 60° per 0.1 s "
+        "(10.5 rad/s) with a 20 ms lag.",
+    ),
+}
+"""Per preset with a surface elevator: the typical actuators (the pitch channel in rad, rad/s)."""
+
+
+def typical_actuators(airframe_name: str, surface: bool = False) -> Actuators:
+    """The typical actuators of a preset (:data:`TYPICAL`, or :data:`TYPICAL_SURFACE` when its
+    pitch action is a surface elevator's deflection); ``ValueError`` for another airframe."""
     try:
-        return TYPICAL[airframe_name][0]
+        return (TYPICAL_SURFACE if surface else TYPICAL)[airframe_name][0]
     except KeyError:
         raise ValueError(f"no typical actuators for airframe {airframe_name!r}; presets: {sorted(TYPICAL)}; "
                          "give an Actuators") from None

@@ -103,6 +103,33 @@ class LiftingSurface:
 
 
 @dataclass(frozen=True)
+class ElevatorSurface:
+    """An elevator on one lifting surface (Casau (4)): the pitch action is its deflection.
+
+    A deflection δ [rad], positive nose-up (trailing edge up), turns that surface's section by
+    -τ_e δ in its local free stream (α' = α - τ_e δ) and in the propeller slipstream on its washed
+    area (u_p² = T / (ρ A_p), along the body axis); its moment vanishes with the air.
+
+    Attributes:
+        surface: name of the lifting surface that carries it.
+        effectiveness: τ_e = dα/dδ_e [-] (> 0).
+        max_deflection: |δ| bound [rad] (the action's bound).
+        source: where the numbers come from.
+    """
+
+    surface: str
+    effectiveness: float
+    max_deflection: float
+    source: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.effectiveness, (int, float)) and 0 < self.effectiveness <= 1.0):
+            raise ValueError(f"ElevatorSurface.effectiveness must be in (0, 1], got {self.effectiveness!r}")
+        if not (isinstance(self.max_deflection, (int, float)) and 0 < self.max_deflection <= math.pi / 2):
+            raise ValueError(f"ElevatorSurface.max_deflection must be in (0, pi/2] rad, got {self.max_deflection!r}")
+
+
+@dataclass(frozen=True)
 class Geometry:
     """Visual dimensions only (no effect on the dynamics) [m]."""
 
@@ -136,6 +163,8 @@ class Airframe:
         transition: the Transition task's default manoeuvre (None: the airframe has none).
         normalised_units: the quantities are Hauser's normalised units (m = 1, I = 1, g = 1,
             dimensionless time), not SI; viewers and reports label them so.
+        elevator: ``None`` (the pitch action is a torque [N·m], Casau's "torque as input") or an
+            :class:`ElevatorSurface` (the pitch action is its deflection [rad]).
         actuators: thrust and pitch-input dynamics (:mod:`tailsitter.envs.physics.actuators`);
             every preset's is the ideal actuator (the papers'), ``typical_actuators(name)`` our
             typical values.
@@ -159,6 +188,7 @@ class Airframe:
     transition: TransitionProfile | None = None
     normalised_units: bool = False
     actuators: Actuators = IDEAL
+    elevator: ElevatorSurface | None = None
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -176,6 +206,12 @@ class Airframe:
             raise ValueError(f"airframe {self.name!r}: a slipstream area needs propeller_disk_area > 0")
         if not math.isfinite(self.torque_force_coupling):
             raise ValueError(f"airframe {self.name!r}: torque_force_coupling must be finite")
+        if self.elevator is not None:
+            if not isinstance(self.elevator, ElevatorSurface):
+                raise ValueError(f"airframe {self.name!r}: elevator must be None or an ElevatorSurface")
+            if self.elevator.surface not in [s.name for s in self.surfaces]:
+                raise ValueError(f"airframe {self.name!r}: no lifting surface {self.elevator.surface!r} for the "
+                                 f"elevator; surfaces: {[s.name for s in self.surfaces]}")
         if not isinstance(self.actuators, Actuators):
             raise ValueError(f"airframe {self.name!r}: actuators must be an Actuators, got {self.actuators!r}")
         if not isinstance(self.envelope, FlightEnvelope):
@@ -187,7 +223,31 @@ class Airframe:
         return native_aero.pack_params(
             self.air_density, self.propeller_disk_area or 0.0, self.torque_force_coupling,
             [(s.area, s.x_ac, s.slipstream_area, native_aero.native_model(s.coefficients)) for s in self.surfaces],
-            what=f"airframe {self.name!r}")
+            what=f"airframe {self.name!r}", elevator=self.elevator_index,
+            elevator_effectiveness=self.elevator.effectiveness if self.elevator else 0.0)
+
+    @property
+    def elevator_index(self) -> int:
+        """Index of the surface carrying the elevator, or -1 (the pitch action is a torque)."""
+        if self.elevator is None:
+            return -1
+        return [s.name for s in self.surfaces].index(self.elevator.surface)
+
+    @property
+    def pitch_input_max(self) -> float:
+        """Bound of the pitch action: ``torque_max`` [N·m], or the elevator's deflection [rad]."""
+        return self.torque_max if self.elevator is None else float(self.elevator.max_deflection)
+
+    def with_surface_elevator(self, elevator: ElevatorSurface | None = None) -> Airframe:
+        """A copy whose pitch action is an elevator's deflection (``elevator``, default the preset's
+        :data:`ELEVATORS` entry); ``ValueError`` for an airframe without one."""
+        if elevator is None:
+            try:
+                elevator = ELEVATORS[self.name]
+            except KeyError:
+                raise ValueError(f"airframe {self.name!r} has no elevator surface; presets with one: "
+                                 f"{sorted(ELEVATORS)} (or give an ElevatorSurface)") from None
+        return replace(self, elevator=elevator)
 
     @property
     def weight(self) -> float:
@@ -298,6 +358,15 @@ PVTOL = Airframe(
     "u1 down to about -24 on the Cassini oval (roll up to 143°) and up to 86 on the spline, torque up to "
     "~99 (measured); the bounds [-40, 120] and ±120 leave margin.",
 )
+
+ELEVATORS: dict[str, ElevatorSurface] = {
+    "casau": ElevatorSurface(
+        "stabiliser", effectiveness=0.55, max_deflection=math.radians(25.0),
+        source="Casau (4) leaves dα/dδ_e open: τ_e = 0.55 is thin-airfoil flap theory for an elevator of 35 % of the "
+        "stabiliser's chord (0.71) times the usual empirical 0.8; ±25° is a common model-aircraft elevator throw. "
+        "The section keeps the stabiliser's coefficients (NACA 0025, Beard–McLain)."),
+}
+"""The surface elevator of each preset that has a tail (``elevator="surface"``)."""
 
 AIRFRAMES: dict[str, Airframe] = {a.name: a for a in (PUCCI, CASAU, PVTOL)}
 

@@ -97,3 +97,15 @@ def state_derivative(airframe: Airframe, states, thrust, torque, wind=(0.0, 0.0)
     """
     return native_aero.state_derivative(airframe_params(airframe), airframe.mass, airframe.inertia_yy,
                                         airframe.gravity, states, thrust, torque, wind)
+
+
+def elevator_moment(airframe: Airframe, states, deflection, wind=(0.0, 0.0), thrust=0.0):
+    """The moment [N·m] of a surface elevator deflected by ``deflection`` [rad] (positive nose-up)
+    at ``states`` ``(..., 6)``: its surface's moment in the local free stream and the slipstream
+    of ``thrust`` [N] (Casau (4)-(5)) minus the moment at zero deflection (the compiled model the
+    plugin flies). ``ValueError`` for an airframe whose pitch action is a torque."""
+    if airframe.elevator is None:
+        raise ValueError(f"airframe {airframe.name!r} has no surface elevator (its pitch action is a torque)")
+    _, moment = native_aero.wrench(airframe_params(airframe), states, wind, thrust, deflection=deflection,
+                                   elevator_moment=True)
+    return moment

@@ -90,7 +90,8 @@ def arrow_kinds(airframe, reference: Mapping[str, float] | None = None) -> list[
 def flight_vectors(sim, scales: ArrowScales, reference: Mapping[str, float] | None = None) -> dict[str, list[Arrow]]:
     """The arrows of the current instant, name (a :data:`COLORS` key) -> [(origin, vector)].
 
-    ``thrust`` at the propeller (``nose_x`` along the nose), along the nose; ``weight`` at the
+    ``thrust`` at the propeller (``nose_x`` along the nose), along the nose: what the actuator
+    applies (``sim.actuator_outputs()``: the command for ideal actuators, lagging it otherwise); ``weight`` at the
     centre of mass; ``lift`` and ``drag`` of each lifting surface at its aerodynamic centre
     (world-frame forces of ``sim.surface_forces()``); ``wind`` and ``velocity`` (inertial) at the
     centre of mass. With ``reference`` (:func:`.reference_geometry.reference_values`) holding
@@ -100,7 +101,7 @@ def flight_vectors(sim, scales: ArrowScales, reference: Mapping[str, float] | No
     x, z, th, vx, vz, _ = sim.state_tuple()
     c, s = math.cos(th), math.sin(th)
     af = sim.airframe
-    thrust = sim.applied_thrust
+    thrust = sim.actuator_outputs()[0]
     fs, vs = scales.force, scales.velocity
     nose = af.geometry.nose_x
     forces = sim.surface_forces() if af.surfaces else []
