@@ -36,7 +36,8 @@ ACTUATED = {**RANDOMIZED, "thrust_lag": (0.02, 0.1), "pitch_lag": (0.0, 0.04), "
 CASES += [("TailSitter/Hover-v0", {"actuators": "typical", "sensor_noise": "casau"}),
           ("TailSitter/Transition-v0", {"actuators": {"thrust_lag": 0.05, "thrust_rate": 100.0, "delay": 2},
                                         "wind": "casau_gust"}),
-          ("TailSitter/Landing-v0", {"actuators": "typical", "randomization": ACTUATED})]
+          ("TailSitter/Landing-v0", {"actuators": "typical", "randomization": ACTUATED}),
+          ("TailSitter/Recovery-v0", {"elevator": "surface", "actuators": "typical"})]
 
 
 @pytest.mark.parametrize("env_id, kwargs", CASES, ids=[f"{e.split('/')[1]}{'+' if k else ''}{'-'.join(k)}" for e, k in CASES])
