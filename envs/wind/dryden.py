@@ -218,7 +218,11 @@ class DrydenTurbulence(WindModel):
     airspeed V (Taylor's frozen-field hypothesis); the components are applied in world axes, not in
     the aircraft's wind axes, which the spec assumes: a simplification for a planar tail-sitter
     whose flight path changes by 90° between hover and level flight. Choose V as the nominal
-    airspeed of the manoeuvre; at small V the correlation time L/V becomes long.
+    airspeed of the manoeuvre; at small V the correlation time L/V becomes long. In hover (airspeed
+    ≈ 0) Taylor's hypothesis has no meaning: V is then the speed of a mean wind carrying the frozen
+    field past the aircraft, a convection speed of the user's choosing (the Hover task's default
+    is 5 m/s at a fixed 20 m altitude: correlation times L_u/V = 23 s, L_w/V = 4 s), and the
+    altitude is fixed at the given one, not the aircraft's.
 
     ``velocity(t, ...)`` advances the filter by whole steps of ``dt`` up to ``t``: the value at
     ``t`` is that of step ``floor(t/dt)`` (with a 1e-6-step tolerance for rounding in ``t``). So
