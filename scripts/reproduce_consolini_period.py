@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|" + "---|" * (len(args.paths) + 1))
     for period in args.periods:
         values = [result[(name, period)] for name in args.paths]
-        print(f"| {period * 1e3:g} ms | " + " | ".join(f"{v:.2g}" for v in values)
+        print(f"| {period * 1e3:g} ms | " + " | ".join(f"{v:.1e}" for v in values)
               + f" | {'yes' if max(values) < TARGET else 'no'} |")
     print(f"({time.perf_counter() - start:.0f} s)")
     return 0
