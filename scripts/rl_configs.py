@@ -34,6 +34,50 @@ VEC_ENVS = ("native", "dummy", "subproc")
 
 
 @dataclass(frozen=True)
+class WarmStart:
+    """DAgger from a baseline before RL (:mod:`tailsitter.scripts.warm_start`).
+
+    Attributes:
+        expert: the baseline's name (:func:`tailsitter.controllers.make_policy`), e.g. ``"casau"``.
+        rounds: DAgger rounds after the baseline's own (0: behaviour cloning only); in round
+            ``k`` the baseline's action is taken at a share ``expert_decay**k`` of the steps (the
+            β of Ross et al.), the agent's at the rest.
+        episodes: episodes flown per round (in batches of the config's ``n_envs`` aircraft).
+        epochs: passes over the aggregated data per round; ``batch_size`` samples per step,
+            ``learning_rate`` of Adam.
+        log_std: the policy's log standard deviation (agent units) when RL starts.
+        value_warmup_steps: env steps of RL with the policy frozen (the critic learns first).
+    """
+
+    expert: str = "casau"
+    rounds: int = 6
+    expert_decay: float = 0.5
+    episodes: int = 64
+    epochs: int = 20
+    batch_size: int = 2048
+    learning_rate: float = 1e-3
+    log_std: float = -1.6
+    value_warmup_steps: int = 100_000
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.expert, str) or not self.expert:
+            raise ValueError(f"WarmStart.expert must be a baseline's name, got {self.expert!r}")
+        for name in ("rounds", "value_warmup_steps"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 0):
+                raise ValueError(f"WarmStart.{name} must be an integer >= 0, got {getattr(self, name)!r}")
+        for name in ("episodes", "epochs", "batch_size"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
+                raise ValueError(f"WarmStart.{name} must be an integer >= 1, got {getattr(self, name)!r}")
+        for name in ("learning_rate", "log_std"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"WarmStart.{name} must be finite, got {getattr(self, name)!r}")
+        if not 0.0 <= self.expert_decay < 1.0:
+            raise ValueError(f"WarmStart.expert_decay must be in [0, 1), got {self.expert_decay!r}")
+        if not self.learning_rate > 0:
+            raise ValueError(f"WarmStart.learning_rate must be > 0, got {self.learning_rate!r}")
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """How to train one agent on one env id.
 
@@ -57,6 +101,7 @@ class TrainConfig:
         hyperparams: keyword arguments of the SB3 algorithm (``policy_kwargs`` included).
         eval_freq: evaluate every this many env steps (total over workers); ``eval_episodes`` each time.
         checkpoint_freq: save a checkpoint every this many env steps (total over workers).
+        warm_start: PPO only: DAgger from a baseline before RL (:class:`WarmStart`; ``None``: none).
     """
 
     env_id: str
@@ -76,10 +121,13 @@ class TrainConfig:
     eval_freq: int = 20_000
     eval_episodes: int = 10
     checkpoint_freq: int = 100_000
+    warm_start: WarmStart | None = None
 
     def __post_init__(self) -> None:
         if self.algo not in ALGORITHMS:
             raise ValueError(f"unknown algorithm {self.algo!r}; expected one of {ALGORITHMS}")
+        if self.warm_start is not None and (not isinstance(self.warm_start, WarmStart) or self.algo != "ppo"):
+            raise ValueError(f"warm_start must be a WarmStart of a PPO config, got {self.warm_start!r} for {self.algo}")
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
         if self.randomization and self.vec_env != "native":

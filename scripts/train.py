@@ -252,7 +252,16 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         train_env.close()
         eval_env.close()
         raise
+    if config.warm_start is not None:  # DAgger from the baseline first (scripts/warm_start.py)
+        from tailsitter.scripts.warm_start import dagger
+
+        meta["warm_start"] = dagger(model, train_env if normalise else None, config, config.warm_start,
+                                    seed + 20_000, progress=progress)
     callbacks = _make_callbacks(config, out, train_env if normalise else None, eval_env, meta, train_env.num_envs, progress)
+    if config.warm_start is not None:
+        from tailsitter.scripts.warm_start import frozen_policy_callback
+
+        callbacks.append(frozen_policy_callback(model, config.warm_start.value_warmup_steps))
     title = f"{config.algo.upper()} on {config.env_id} ({meta['airframe']})"
     start = time.perf_counter()
     try:

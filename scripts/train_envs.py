@@ -90,9 +90,25 @@ def make_training_env(config: TrainConfig, monitor_file: str | None = None, trai
 def env_arguments(config: TrainConfig, training: bool) -> dict[str, Any]:
     """The env arguments of the agent's env (``env_kwargs``), and for ``training`` those of the
     training env (``train_env_kwargs`` on top; a ``weights`` dict made the task's ``RewardWeights``)."""
-    from tailsitter.scripts.train_options import with_reward_weights
-
     return with_reward_weights(config.env_id, {**config.env_kwargs, **(config.train_env_kwargs if training else {})})
+
+
+def with_reward_weights(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with a ``weights`` dict (``{'position': 1.0}``: weights of some of the task's
+    reward terms, the others the task's own) made the task's
+    :class:`~tailsitter.envs.tasks.base.RewardWeights`; other kwargs unchanged."""
+    weights = kwargs.get("weights")
+    if not isinstance(weights, dict):
+        return dict(kwargs)
+    import dataclasses
+
+    from tailsitter.envs.tasks import task_class
+
+    default = next(f.default for f in dataclasses.fields(task_class(env_id).config_class) if f.name == "weights")
+    known = {f.name for f in dataclasses.fields(default)}
+    if set(weights) - known:
+        raise ValueError(f"weights: unknown reward terms {sorted(set(weights) - known)}; expected some of {sorted(known)}")
+    return {**kwargs, "weights": dataclasses.replace(default, **weights)}
 
 
 class _EnvFactory:

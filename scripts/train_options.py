@@ -67,24 +67,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         parser.add_argument(flag, action="append", metavar=metavar, help=text)
 
 
-def with_reward_weights(env_id: str, kwargs: dict[str, Any]) -> dict[str, Any]:
-    """``kwargs`` with a ``weights`` dict (``{'position': 1.0}``: weights of some of the task's
-    reward terms, the others the task's own) made the task's
-    :class:`~tailsitter.envs.tasks.base.RewardWeights`; other kwargs unchanged."""
-    weights = kwargs.get("weights")
-    if not isinstance(weights, dict):
-        return dict(kwargs)
-    import dataclasses
-
-    from tailsitter.envs.tasks import task_class
-
-    default = next(f.default for f in dataclasses.fields(task_class(env_id).config_class) if f.name == "weights")
-    known = {f.name for f in dataclasses.fields(default)}
-    if set(weights) - known:
-        raise ValueError(f"weights: unknown reward terms {sorted(set(weights) - known)}; expected some of {sorted(known)}")
-    return {**kwargs, "weights": dataclasses.replace(default, **weights)}
-
-
 def literal(text: str) -> Any:
     """A Python literal (``3e-4``, ``(0.8, 1.2)``, ``{'type': 'constant', 'vx': 3}``, ``None``),
     or the text itself when it is not one (``casau``)."""
@@ -209,6 +191,8 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any], train_env_kwargs: 
     except (TypeError, ValueError) as error:
         raise ValueError(f"--env-kwarg: {error}") from None
     if train_env_kwargs or randomization:
+        from tailsitter.scripts.train_envs import with_reward_weights
+
         try:
             gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", nthread=1,
                          randomization=randomization or None,

@@ -14,7 +14,7 @@ pytest.importorskip("stable_baselines3")
 import tailsitter  # noqa: F401
 from tailsitter.controllers.sb3_policy import load_sb3_policy
 from tailsitter.scripts import train as train_script
-from tailsitter.scripts import train_options
+from tailsitter.scripts import train_envs, train_options
 from tailsitter.scripts.rl_configs import get_config
 from tailsitter.scripts.train_envs import find_adapter, make_vec_env
 
@@ -102,10 +102,10 @@ def test_train_only_conditions_apply_to_the_training_env_not_the_evaluation():
 
 
 def test_reward_weights_keep_the_task_defaults_for_the_other_terms():
-    kwargs = train_options.with_reward_weights("TailSitter/Transition-v0", {"weights": {"velocity": 0.5}, "x": 1})
+    kwargs = train_envs.with_reward_weights("TailSitter/Transition-v0", {"weights": {"velocity": 0.5}, "x": 1})
     assert kwargs["x"] == 1 and kwargs["weights"].velocity == 0.5 and kwargs["weights"].position == 0.02
     with pytest.raises(ValueError, match="unknown reward terms"):
-        train_options.with_reward_weights("TailSitter/Hover-v0", {"weights": {"speed": 1}})
+        train_envs.with_reward_weights("TailSitter/Hover-v0", {"weights": {"speed": 1}})
 
 
 @pytest.mark.parametrize("text, value", [
