@@ -38,7 +38,7 @@ class WarmStart:
     """DAgger from a baseline before RL (:mod:`tailsitter.scripts.warm_start`).
 
     Attributes:
-        expert: the baseline's name (:func:`tailsitter.controllers.make_policy`), e.g. ``"casau"``.
+        expert: the baseline's name (:func:`tailsitter.controllers.make_policy` of :mod:`tailsitter.controllers.registry`), e.g. ``"casau"``.
         rounds: DAgger rounds after the baseline's own (0: behaviour cloning only); in round
             ``k`` the baseline's action is taken at a share ``expert_decay**k`` of the steps (the
             β of Ross et al.), the agent's at the rest.
