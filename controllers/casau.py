@@ -298,18 +298,19 @@ class CasauController(Policy):
         self.reset_if_episode_start(episode_start)
         obs = self.layout.decode(observation)  # ValueError on wrong shape / non-finite entries
         xi = world_to_casau_state(obs["x"], obs["z"], obs["theta"], obs["vx"], obs["vz"], obs["q"])
-        if self.config.airframe.elevator is not None:  # a surface elevator: (4) inverted at this state
-            action = self._control_with_task_refs(obs, xi)
-            world = (obs["x"], obs["z"], obs["theta"], obs["vx"], obs["vz"], obs["q"])
-            action[1] = deflection_for_moment(self.config.airframe, world, float(action[0]), float(action[1]))
-            return action, state
         # The task's reference position in Casau's NED coordinates (x_c = x, z_c = -z): the Hover
         # task's hover point (x_error and z_error), the Transition task's altitude (z_error only).
         # Elsewhere (Recovery) the regulators hold the point where their mode was entered, as in
         # the paper: its run 1 hovers wherever the recovery ended before the transition.
-        return self._control_with_task_refs(obs, xi), state
-
-    def _control_with_task_refs(self, obs: dict, xi: np.ndarray) -> np.ndarray:
         self._task_x_ref = obs["x"] - obs["x_error"] if "x_error" in obs else None
         self._task_z_ref = -(obs["z"] - obs["z_error"]) if "z_error" in obs else None
-        return self.control(xi)
+        return self.pitch_action(self.control(xi), obs), state
+
+    def pitch_action(self, action: np.ndarray, obs: dict) -> np.ndarray:
+        """``[thrust, elevator moment]`` as the env's action: itself for a torque input; with a
+        surface elevator (``elevator="surface"``), the moment as the deflection [rad] that gives
+        it at the measured state and the commanded thrust ((4) inverted, calm air)."""
+        if self.config.airframe.elevator is not None:
+            world = (obs["x"], obs["z"], obs["theta"], obs["vx"], obs["vz"], obs["q"])
+            action[1] = deflection_for_moment(self.config.airframe, world, float(action[0]), float(action[1]))
+        return action

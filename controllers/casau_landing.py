@@ -140,7 +140,7 @@ class CasauLandingController(CasauController):
         # the regulators' references in Casau's NED coordinates (x_c = x, z_c = -z)
         self._task_x_ref = x_ref
         self._task_z_ref = -z_ref
-        return self.control(self._xi(obs)), state
+        return self.pitch_action(self.control(self._xi(obs)), obs), state
 
     @staticmethod
     def _xi(obs: dict) -> np.ndarray:

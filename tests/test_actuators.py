@@ -240,3 +240,18 @@ def test_every_preset_has_documented_typical_actuators():
         act, source = TYPICAL[name]
         assert not act.ideal and len(source) > 40
         assert typical_actuators(name) is act
+
+
+def test_benchmark_sweeps_of_actuator_lag_and_elevator_are_env_arguments():
+    from tailsitter.scripts.benchmarking.conditions import SWEEP_VALUES, condition_env_kwargs, sweep_conditions
+
+    lags = sweep_conditions("actuator_lag")
+    assert [c.value for c in lags] == list(SWEEP_VALUES["actuator_lag"]) == [0.0, 0.02, 0.05, 0.1]
+    kwargs = condition_env_kwargs("hover", lags[2], {"airframe": "casau"})
+    assert kwargs == {"airframe": "casau", "actuators": {"thrust_lag": 0.05, "pitch_lag": 0.05}}
+    env = gym.make("TailSitter/Hover-v0", **kwargs)
+    assert env.unwrapped.airframe.actuators == Actuators(thrust_lag=0.05, pitch_lag=0.05)
+    torque, surface = sweep_conditions("elevator")
+    assert condition_env_kwargs("recovery", torque)["elevator"] == "torque"
+    env = gym.make("TailSitter/Recovery-v0", **condition_env_kwargs("recovery", surface))
+    assert env.unwrapped.airframe.elevator is not None
