@@ -9,6 +9,10 @@ index  action                              bounds              unit
 1      pitch torque, nose-up positive      [-τ_max, τ_max]     N·m
 =====  ==================================  ==================  =========
 
+With ``elevator="surface"`` action 1 is the elevator's deflection [rad], nose-up positive, within
+±δ_max (:class:`~tailsitter.envs.physics.airframes.ElevatorSurface`); its moment comes from the
+air (Casau (4)-(5)), and the ``torque`` keys of ``info`` hold that deflection.
+
 Wrong shape, NaN or inf raise ``ValueError``, a non-numeric action ``TypeError``; finite values
 outside the bounds are clipped and ``info["action_clipped"]`` says so. Observation:
 :mod:`.layout` (state block) + the task block.
@@ -113,6 +117,9 @@ class TailSitterEnv(gym.Env):
         actuators: ``None`` (the airframe's: ideal for every preset), ``"ideal"``, ``"typical"``
             (the preset's typical lag and rate limits), a dict or an
             :class:`~tailsitter.envs.physics.actuators.Actuators` (:mod:`.physics.actuators`).
+        elevator: ``None`` (the airframe's: a torque for every preset), ``"torque"``, ``"surface"``
+            (the preset's elevator on its stabiliser: the pitch action is its deflection [rad]) or an
+            :class:`~tailsitter.envs.physics.airframes.ElevatorSurface`.
         **task_options: fields of the task's config dataclass (e.g. ``target_speed``, ``path``).
     """
 
