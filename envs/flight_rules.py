@@ -154,7 +154,8 @@ class FlightRules:
         """Aircraft ``bad`` diverged (their state was not finite): their physical ``info`` values
         become NaN, their flags False but ``diverged``, their reward terms 0 but ``crash``."""
         nan = math.nan
-        for key in ("tracking_error", "alpha", "airspeed", "lift", "drag", "thrust_actuator", "torque_actuator"):
+        for key in ("tracking_error", "alpha", "airspeed", "lift", "drag", "thrust_actuator",
+                    "torque_actuator"):
             info[key] = xp.where(bad, nan, info[key])
         info["wind"] = xp.where_pair(bad, nan, info["wind"])
         for key in ("crashed", "out_of_envelope", "finished", "is_success"):

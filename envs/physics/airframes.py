@@ -362,8 +362,8 @@ PVTOL = Airframe(
 ELEVATORS: dict[str, ElevatorSurface] = {
     "casau": ElevatorSurface(
         "stabiliser", effectiveness=0.55, max_deflection=math.radians(25.0),
-        source="Casau (4) leaves dα/dδ_e open: τ_e = 0.55 is thin-airfoil flap theory for an elevator of 35 % of the "
-        "stabiliser's chord (0.71) times the usual empirical 0.8; ±25° is a common model-aircraft elevator throw. "
+        source="Casau (4) leaves dα/dδ_e open: τ_e = 0.55 is thin-airfoil flap theory for an elevator of 35 % of "
+        "the stabiliser's chord (0.71) times the usual empirical 0.8; ±25° is a common model-aircraft elevator throw. "
         "The section keeps the stabiliser's coefficients (NACA 0025, Beard–McLain)."),
 }
 """The surface elevator of each preset that has a tail (``elevator="surface"``)."""
