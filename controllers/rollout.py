@@ -24,8 +24,9 @@ import numpy as np
 
 from tailsitter.controllers.batch import PolicyBatch
 
-END_REASONS = ("crashed", "out_of_envelope", "diverged")
-"""The ``info`` flags that explain a termination, in the order they are reported."""
+END_REASONS = ("crashed", "out_of_envelope", "diverged", "finished")
+"""The ``info`` flags that explain a termination, in the order they are reported (``finished``: the
+task's own end, e.g. a landing that has settled, or a touchdown outside its limits)."""
 
 
 class Step(NamedTuple):

@@ -116,3 +116,13 @@ def test_casaus_automaton_with_the_landing_law_lands():
         assert info["is_success"], (seed, ep)
         assert ep["touchdown_speed"] < 0.3 and ep["pad_distance"] < 0.05 and 5.0 < ep["balloon"] < 8.0
         assert 5.0 < ep["time_to_hover"] < 10.0 and info["time"] < 50.0
+
+
+def test_a_landing_ends_as_the_tasks_end_not_as_a_failure():
+    from tailsitter.controllers.rollout import end_reason
+
+    info = {"crashed": np.array([False, True]), "out_of_envelope": np.array([False, False]),
+            "diverged": np.array([False, False]), "finished": np.array([True, False])}
+    assert end_reason(info, 0, True) == "terminated (finished)"
+    assert end_reason(info, 1, True) == "terminated (crashed)"
+    assert end_reason(info, 0, False) == "time limit"
