@@ -46,6 +46,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from tailsitter.controllers.base import EnvRequirements, Policy
+from tailsitter.controllers.casau_elevator import deflection_for_moment
 from tailsitter.controllers.casau_automaton import (  # noqa: F401 (re-exported)
     EDGES,
     HOVER,
@@ -303,4 +304,13 @@ class CasauController(Policy):
         # the paper: its run 1 hovers wherever the recovery ended before the transition.
         self._task_x_ref = obs["x"] - obs["x_error"] if "x_error" in obs else None
         self._task_z_ref = -(obs["z"] - obs["z_error"]) if "z_error" in obs else None
-        return self.control(xi), state
+        return self.pitch_action(self.control(xi), obs), state
+
+    def pitch_action(self, action: np.ndarray, obs: dict) -> np.ndarray:
+        """``[thrust, elevator moment]`` as the env's action: itself for a torque input; with a
+        surface elevator (``elevator="surface"``), the moment as the deflection [rad] that gives
+        it at the measured state and the commanded thrust ((4) inverted, calm air)."""
+        if self.config.airframe.elevator is not None:
+            world = (obs["x"], obs["z"], obs["theta"], obs["vx"], obs["vz"], obs["q"])
+            action[1] = deflection_for_moment(self.config.airframe, world, float(action[0]), float(action[1]))
+        return action
