@@ -32,7 +32,7 @@ N_ENVS = 8
 
 def zoo_entry(config: TrainConfig, n_envs: int = N_ENVS) -> dict[str, Any]:
     """One env's rl-zoo3 entry from a :class:`~tailsitter.scripts.rl_configs.TrainConfig` (PPO only)."""
-    from tailsitter.scripts.train_options import with_reward_weights
+    from tailsitter.scripts.train_envs import with_reward_weights
 
     if config.algo != "ppo":
         raise ValueError(f"rl-zoo3 entries are written for PPO configs, not {config.algo}")
