@@ -23,7 +23,8 @@ HOVER_SEEDS = range(20)
 one that works from one that broke, 20 can (at least 8 needed; the random floor gets 0)."""
 
 # agent -> (task, seeds flown, successes needed). Measured on 200 fresh seeds 40000-40199
-# (docs/results.md): hover_ppo 72 % (its run), hover_ppo_randomized 56 %, recovery's 100 %.
+# (docs/results.md): hover_ppo 72 % (its run), hover_ppo_randomized 56 %, transition_ppo 99.5 %,
+# recovery's and path_following_ppo 100 %.
 AGENTS = {
     "hover_ppo": ("hover", HOVER_SEEDS, 8),
     "hover_ppo_randomized": ("hover", HOVER_SEEDS, 8),
