@@ -16,8 +16,11 @@ from tailsitter.scripts import reproduce_casau as rc
 
 def _fly_transition(duration: float, seed: int = 0, **overrides):
     """Casau on TailSitter/Transition-v0 (casau preset, 13.2 m/s); returns the policy, the altitude
-    change [m] over time, the speed error [m/s] and success of every step, and the final info."""
-    env = gym.make("TailSitter/Transition-v0", airframe="casau", duration=duration)
+    change [m] over time, the speed error [m/s] and success of every step, and the final info.
+    The papers' start (hover at rest, calm air) and success at the instant (``success_hold=0``): the
+    numbers below were measured so, and what they check is the altitude loop."""
+    env = gym.make("TailSitter/Transition-v0", airframe="casau", duration=duration, start="paper",
+                   success_hold=0.0)
     policy = CasauController.from_env(env, **overrides)
     obs, info = env.reset(seed=seed)
     z0 = env.unwrapped.episode["z_ref"]
