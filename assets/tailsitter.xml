@@ -20,8 +20,9 @@
     <texture name="grid" type="2d" builtin="checker" rgb1="0.42 0.55 0.36" rgb2="0.36 0.48 0.31" width="512" height="512" mark="edge" markrgb="0.8 0.8 0.8"/>
     <material name="ground" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.0"/>
     <material name="airframe" rgba="0.92 0.92 0.95 1" specular="0.4"/>
-    <material name="wing" rgba="0.85 0.2 0.15 1" specular="0.3"/>
-    <material name="tail" rgba="0.2 0.35 0.8 1" specular="0.3"/>
+    <!-- wing and tail: a yellow that no arrow has (envs/viewers/flight_scene.py COLORS: drag is red, velocity blue) -->
+    <material name="wing" rgba="0.95 0.78 0.12 1" specular="0.3"/>
+    <material name="tail" rgba="0.88 0.70 0.10 1" specular="0.3"/>
     <material name="propeller" rgba="0.15 0.15 0.15 0.85"/>
   </asset>
   <worldbody>

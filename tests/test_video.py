@@ -17,16 +17,17 @@ W, H = 160, 96
 
 
 def wing_pixels(frame: np.ndarray, centre_fraction: float = 0.5) -> int:
-    """Pixels of the wing's red (0.85, 0.2, 0.15) in the central part of the frame.
+    """Pixels of the wing's yellow (0.95, 0.78, 0.12) in the central part of the frame.
 
     Neither the sky (blue-white), the ground (green) nor the overlays (blue trail, magenta
-    reference, orange/green/dark arrows) are this red.
+    reference, orange thrust (green/red ratio 0.55), green, red and dark arrows) are this yellow
+    (green/red ratio 0.82, little blue), lit or shaded.
     """
     h, w, _ = frame.shape
     dh, dw = int(h * centre_fraction / 2), int(w * centre_fraction / 2)
     crop = frame[h // 2 - dh: h // 2 + dh, w // 2 - dw: w // 2 + dw].astype(int)
     r, g, b = crop[..., 0], crop[..., 1], crop[..., 2]
-    return int(np.sum((r > 140) & (g < 100) & (b < 100) & (r - g > 80)))
+    return int(np.sum((r > 120) & (g > 0.68 * r) & (g < 0.95 * r) & (b < 0.45 * r)))
 
 
 def read_video(path):
@@ -73,7 +74,7 @@ def test_video_frames_size_rate_and_aircraft(tmp_path):
     assert meta["duration"] == pytest.approx(22 / 25.0, abs=0.05)  # real time: 2 x 0.44 s of frames
     for frame in frames:
         assert frame.std() > 10.0  # not blank
-        assert wing_pixels(frame) > 15, "the aircraft's red wing is in the middle of every frame"
+        assert wing_pixels(frame) > 15, "the aircraft's yellow wing is in the middle of every frame"
 
 
 def test_aircraft_visible_and_chase_camera_follows_over_a_long_flight():

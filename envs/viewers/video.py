@@ -6,8 +6,8 @@ control steps, and the file's frame rate is ``1 / (frame_skip · control_dt)``, 
 exactly real time; ``frame_skip`` defaults to the smallest that keeps the rate at or below
 ``max_fps``. The chase camera (:mod:`.render`) keeps the aircraft centred over any distance.
 Each frame shows the trail, the arrows of :func:`.flight_scene.flight_vectors` (the same as the
-Rerun recording's), the task's reference (:meth:`~tailsitter.envs.env.TailSitterEnv.reference_geometry`), a status line (time,
-speed, pitch, α, thrust/weight, mode) and a legend of the colours with the arrow scales, in the
+Rerun recording's), the task's reference (:meth:`~tailsitter.envs.env.TailSitterEnv.reference_geometry`), a status line (episode
+number, counted from 0 as in the Rerun recording's events; time in the episode, speed, pitch, α, thrust/weight, mode) and a legend of the colours with the arrow scales, in the
 airframe's units (:mod:`.units`: normalised for ``pvtol``).
 
 The env's own ``render()`` (``render_mode="rgb_array"``) gives plain frames from the same
@@ -93,6 +93,7 @@ class FlightVideo:
                                           pixelformat="yuv420p", quality=quality, macro_block_size=2,
                                           ffmpeg_log_level="error")
         self.frames = 0
+        self.episode = -1  # the episode being recorded (0 from the first reset on); shown on every frame
         self._steps = 0
         self._trail: list[tuple[float, float]] = []
         self._reference = ReferenceGeometry()  # the task's, from each reset on
@@ -102,6 +103,7 @@ class FlightVideo:
 
     def on_reset(self, seed: int | None = None) -> None:
         """A new episode (``seed`` unused): its first frame."""
+        self.episode += 1
         self._steps = 0
         x, z = self.sim.state_tuple()[:2]
         self._trail = [(x, z)]
@@ -149,7 +151,7 @@ class FlightVideo:
         overlay.points.extend((tuple(p), ref) for _, p in self._reference.points)
         overlay.polylines.extend(([tuple(p) for p in line], ref) for _, line in self._reference.polylines)
         u = self.units
-        info = (f"t {sim.time:5.2f} {u.time}   V {math.hypot(vx, vz):5.1f} {u.speed}   "
+        info = (f"episode {max(self.episode, 0)}   t {sim.time:5.2f} {u.time}   V {math.hypot(vx, vz):5.1f} {u.speed}   "
                 f"pitch {math.degrees(th):6.1f} deg")
         forces = sim.surface_forces() if self.base.airframe.surfaces else []
         if forces:
