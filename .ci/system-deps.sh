@@ -2,10 +2,11 @@
 # Debian packages for off-screen rendering (MuJoCo's Renderer with MUJOCO_GL=egl) on a headless
 # machine without GPU: the GLVND EGL/GL loaders and Mesa's EGL vendor library and software
 # (llvmpipe) driver. Video encoding needs no system package (imageio-ffmpeg ships ffmpeg).
+# xvfb: a virtual X display, on which the test suite opens render_mode="human"'s window.
 # Idempotent: installs only what is missing; does nothing when everything is there.
 set -euo pipefail
 
-PACKAGES=(libegl1 libgl1 libglvnd0 libegl-mesa0 libgl1-mesa-dri)
+PACKAGES=(libegl1 libgl1 libglvnd0 libegl-mesa0 libgl1-mesa-dri xvfb)
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do

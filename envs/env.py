@@ -94,8 +94,10 @@ class TailSitterEnv(gym.Env):
             and is at most 5 ms for RK4 (2 ms for the others).
         integrator: ``"RK4"`` (default), ``"Euler"``, ``"implicitfast"`` or ``"implicit"``.
         turbulence: the sampled wind (Dryden) between control steps: ``"linear"`` (default) or ``"hold"``.
-        render_mode: ``None`` or ``"rgb_array"`` (off-screen); width, height [pixels]; camera: a
-            camera of the model (``"chase"``, ``"side"``).
+        render_mode: ``None``, ``"rgb_array"`` (off-screen frames from ``render()``; width, height
+            [pixels]; camera: a camera of the model, ``"chase"``, ``"side"``) or ``"human"``
+            (MuJoCo's viewer window, drawn at every reset and step, at real time:
+            :mod:`tailsitter.envs.viewers.live`; needs a display).
         envelope: a :class:`FlightEnvelope` (default: the airframe's).
         crash_penalty: reward term added once when the episode terminates by a failure (>= 0).
         randomization: per-aircraft draws at each reset (:mod:`.randomization`), exactly as
@@ -106,7 +108,7 @@ class TailSitterEnv(gym.Env):
         **task_options: fields of the task's config dataclass (e.g. ``target_speed``, ``path``).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
 
     def __init__(self, task: Any = "hover", **kwargs: Any):
         self._setup(make_env_config(task=task, render_modes=tuple(self.metadata["render_modes"]), **kwargs))
@@ -136,6 +138,7 @@ class TailSitterEnv(gym.Env):
         self.observation_space = config.observation_space
         self.action_space = config.action_space
         self._renderer = None
+        self._live = None  # the window of render_mode="human", opened at the first reset
         self._hover_normalised = self.rules.hover_normalised(FLOATS, config.airframe.mass)
         self._noise_rng = np.random.default_rng()
         self._episode: dict[str, Any] = {}
@@ -217,6 +220,8 @@ class TailSitterEnv(gym.Env):
         zero = (0.0, 0.0)
         info = self.rules.info(FLOATS, sim.data.time, s, self._episode, zero, zero, False, self._outputs(),
                                self.rules.at_reset(False))
+        if self.render_mode == "human":
+            self._show(reset=True)
         return np.array(values), info
 
     def step(self, action):
@@ -254,9 +259,17 @@ class TailSitterEnv(gym.Env):
             terminated = True
         self._terminated = terminated
         truncated = (not terminated) and self._steps >= self.config.max_steps
+        if self._live is not None:
+            self._live.on_step()
         return np.array(self._last_obs), float(sum(info["reward_terms"].values())), terminated, truncated, info
 
     def render(self):
+        """``rgb_array``: the frame of the current instant (height, width, 3) uint8; ``human``: the
+        window is drawn at every reset and step already (this draws it again), returns None."""
+        if self.render_mode == "human":
+            if self._live is not None:
+                self._live.show()
+            return None
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
@@ -270,10 +283,25 @@ class TailSitterEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        if self._live is not None:
+            self._live.close()
+            self._live = None
+
+    def _show(self, reset: bool) -> None:
+        """render_mode="human": the window (opened at the first reset) shows this reset or step."""
+        if self._live is None:
+            from tailsitter.envs.viewers.live import LiveViewer
+
+            self._live = LiveViewer(self)
+        if reset:
+            self._live.on_reset()
+        else:
+            self._live.on_step()
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["_renderer"] = None  # a GL context cannot be copied; a copy renders with its own
+        state["_live"] = None  # nor a window: a copy opens its own
         return state
 
     # --- helpers ---------------------------------------------------------------------------

@@ -31,6 +31,18 @@ COLORS: dict[str, RGBA] = {
 """RGBA in [0, 1] of each kind of thing drawn; ``reference`` is every task reference (point,
 line, velocity arrow)."""
 
+COLOR_NAMES: dict[str, str] = {
+    "thrust": "orange",
+    "weight": "dark grey",
+    "lift": "green",
+    "drag": "red",
+    "wind": "cyan",
+    "velocity": "blue",
+    "reference": "magenta",
+    "trail": "slate blue",
+}
+"""The name of each colour, for legends drawn as text (the live window's)."""
+
 LEGEND: dict[str, str] = {
     "thrust": "thrust",
     "weight": "weight",

@@ -85,6 +85,36 @@ def aircraft_radius(model: mujoco.MjModel) -> float:
     return max(radii) if radii else 1.0
 
 
+def add_overlay_geoms(scene: mujoco.MjvScene, overlay: Overlay, line_width: float) -> None:
+    """Add ``overlay``'s arrows, polylines and points to ``scene`` as decoration geoms (what the
+    video and the live window draw): arrows ``2 line_width`` [m] thick, lines ``line_width``,
+    points ``4 line_width`` in radius. Geoms beyond the scene's ``maxgeom`` are dropped."""
+    w = line_width
+
+    def add(gtype, a, b, rgba, width):
+        if scene.ngeom >= scene.maxgeom:
+            return
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, gtype, np.zeros(3), np.zeros(3), np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+        mujoco.mjv_connector(geom, gtype, width, np.array([a[0], 0.0, a[1]]), np.array([b[0], 0.0, b[1]]))
+        geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+        scene.ngeom += 1
+
+    for origin, vector, rgba in overlay.arrows:
+        if math.hypot(*vector) > 1e-6:
+            add(mujoco.mjtGeom.mjGEOM_ARROW, origin, (origin[0] + vector[0], origin[1] + vector[1]), rgba, 2 * w)
+    for points, rgba in overlay.polylines:
+        for a, b in zip(points[:-1], points[1:]):
+            add(mujoco.mjtGeom.mjGEOM_CAPSULE, a, b, rgba, w)
+    for point, rgba in overlay.points:
+        if scene.ngeom < scene.maxgeom:
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, 4 * w), np.array([point[0], 0.0, point[1]]),
+                                np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+            geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+            scene.ngeom += 1
+
+
 class OffscreenRenderer:
     """Renders RGB frames (height, width, 3) uint8 from the chase camera or a named model camera."""
 
@@ -140,30 +170,7 @@ class OffscreenRenderer:
         return frame
 
     def _decorate(self, overlay: Overlay) -> None:
-        scene = self._renderer.scene
-        w = self._line_width  # arrows 2 w thick, lines w, points 4 w: legible at 640x360 from the chase camera
-
-        def add(gtype, a, b, rgba, width):
-            if scene.ngeom >= scene.maxgeom:
-                return
-            geom = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(geom, gtype, np.zeros(3), np.zeros(3), np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
-            mujoco.mjv_connector(geom, gtype, width, np.array([a[0], 0.0, a[1]]), np.array([b[0], 0.0, b[1]]))
-            geom.category = mujoco.mjtCatBit.mjCAT_DECOR
-            scene.ngeom += 1
-
-        for origin, vector, rgba in overlay.arrows:
-            if math.hypot(*vector) > 1e-6:
-                add(mujoco.mjtGeom.mjGEOM_ARROW, origin, (origin[0] + vector[0], origin[1] + vector[1]), rgba, 2 * w)
-        for points, rgba in overlay.polylines:
-            for a, b in zip(points[:-1], points[1:]):
-                add(mujoco.mjtGeom.mjGEOM_CAPSULE, a, b, rgba, w)
-        for point, rgba in overlay.points:
-            if scene.ngeom < scene.maxgeom:
-                geom = scene.geoms[scene.ngeom]
-                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, 4 * w), np.array([point[0], 0.0, point[1]]),
-                                    np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
-                scene.ngeom += 1
+        add_overlay_geoms(self._renderer.scene, overlay, self._line_width)
 
     def close(self) -> None:
         self._renderer.close()

@@ -24,10 +24,8 @@ from typing import Any
 import gymnasium as gym
 
 from tailsitter.envs.viewers.episode_sink import EpisodeSinkWrapper
-from tailsitter.envs.viewers.flight_scene import COLORS, LEGEND, ArrowScales, arrow_kinds, flight_vectors
-from tailsitter.envs.tasks.reference import ReferenceGeometry
+from tailsitter.envs.viewers.flight_overlay import FlightOverlay
 from tailsitter.envs.viewers.render import ChaseCamera, OffscreenRenderer, Overlay
-from tailsitter.envs.units import unit_labels
 from tailsitter.envs.viewers.viewer_rollout import check_episodes, fly_episodes, has_modes, mode_reader
 
 
@@ -74,13 +72,11 @@ class FlightVideo:
         if self.frame_skip < 1:
             raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
         self.fps = 1.0 / (self.frame_skip * dt)
-        af = self.base.airframe
-        self.weight = af.weight
-        self.scales = ArrowScales.for_airframe(af, force_scale, velocity_scale)
-        self.units = unit_labels(af)
         self.decorations = bool(decorations)
         self.legend = bool(legend)
-        self.trail_points = int(trail_points)
+        self.scene = FlightOverlay(env, force_scale=force_scale, velocity_scale=velocity_scale,
+                                   trail_points=trail_points, legend=legend, mode_fn=self.mode_fn)
+        self.scales, self.units = self.scene.scales, self.scene.units
         from tailsitter.envs.viewers.output_files import OutputFile
 
         self.path = Path(path)
@@ -93,76 +89,37 @@ class FlightVideo:
                                           pixelformat="yuv420p", quality=quality, macro_block_size=2,
                                           ffmpeg_log_level="error")
         self.frames = 0
-        self.episode = -1  # the episode being recorded (0 from the first reset on); shown on every frame
         self._steps = 0
-        self._trail: list[tuple[float, float]] = []
-        self._reference = ReferenceGeometry()  # the task's, from each reset on
         self._closed = False
 
     # --- frames -----------------------------------------------------------------------------
 
+    @property
+    def episode(self) -> int:
+        """The episode being recorded (0 from the first reset on), shown on every frame."""
+        return self.scene.episode
+
     def on_reset(self, seed: int | None = None) -> None:
         """A new episode (``seed`` unused): its first frame."""
-        self.episode += 1
         self._steps = 0
-        x, z = self.sim.state_tuple()[:2]
-        self._trail = [(x, z)]
-        self._reference = self.base.reference_geometry()
+        self.scene.on_reset()
         self._capture()
 
     def on_step(self, reward: float = 0.0, terminated: bool = False, truncated: bool = False,
                 info: dict | None = None) -> None:
         """One control step flown: the trail grows; a frame every ``frame_skip`` steps."""
         self._steps += 1
-        x, z = self.sim.state_tuple()[:2]
-        self._trail.append((x, z))
+        self.scene.on_step()
         if self._steps % self.frame_skip == 0:
             self._capture()
 
     def legend_entries(self) -> tuple[list[tuple[str, tuple]], tuple[str, ...]]:
-        """The legend's (label, colour) rows for what this airframe and task draw, and its
-        footer: the arrow scales in the airframe's units."""
-        kinds = arrow_kinds(self.base.airframe, self.base.reference_values())
-        if "reference" not in kinds and (self._reference.points or self._reference.polylines):
-            kinds.append("reference")
-        kinds.append("trail")
-        u = self.units
-        force, speed = 1.0 / self.scales.force, 1.0 / self.scales.velocity
-        if u.normalised:
-            footer = ("arrow of length 1 =", f"{force:.3g} force or", f"{speed:.3g} speed", "(normalised units)")
-        else:
-            footer = (f"arrow of 1 {u.length} =", f"{force:.3g} {u.force} or", f"{speed:.3g} {u.speed}")
-        return [(LEGEND[k], COLORS[k]) for k in kinds], footer
+        """The legend's rows and footer (:meth:`.flight_overlay.FlightOverlay.legend_entries`)."""
+        return self.scene.legend_entries()
 
     def overlay(self) -> Overlay:
         """The decorations of the frame at the current instant (what each written frame draws)."""
-        sim = self.sim
-        _x, _z, th, vx, vz, _ = sim.state_tuple()
-        overlay = Overlay()
-        vectors = flight_vectors(sim, self.scales, self.base.reference_values())
-        for name, arrows in vectors.items():
-            overlay.arrows.extend((o, v, COLORS[name]) for o, v in arrows)
-        stride = max(1, math.ceil(len(self._trail) / self.trail_points))
-        trail = self._trail[::stride]
-        if trail[-1] != self._trail[-1]:
-            trail.append(self._trail[-1])
-        overlay.polylines.append((trail, COLORS["trail"]))
-        ref = COLORS["reference"]
-        overlay.points.extend((tuple(p), ref) for _, p in self._reference.points)
-        overlay.polylines.extend(([tuple(p) for p in line], ref) for _, line in self._reference.polylines)
-        u = self.units
-        info = (f"episode {max(self.episode, 0)}   t {sim.time:5.2f} {u.time}   V {math.hypot(vx, vz):5.1f} {u.speed}   "
-                f"pitch {math.degrees(th):6.1f} deg")
-        forces = sim.surface_forces() if self.base.airframe.surfaces else []
-        if forces:
-            info += f"   alpha {math.degrees(forces[0].alpha):6.1f} deg"
-        info += f"   T/W {sim.applied_thrust / self.weight:4.2f}"
-        if self.mode_fn is not None and self.mode_fn() is not None:
-            info += f"   mode {self.mode_fn()}"
-        overlay.text = info
-        if self.legend:
-            overlay.legend, overlay.legend_footer = self.legend_entries()
-        return overlay
+        return self.scene.overlay()
 
     def _capture(self) -> None:
         overlay = self.overlay() if self.decorations else None
