@@ -118,7 +118,7 @@ def test_bad_construction_and_reset_arguments():
     with pytest.raises(ValueError, match="sensor_noise"):
         gym.make("TailSitter/Hover-v0", sensor_noise="gps")
     with pytest.raises(ValueError, match="render_mode"):
-        TailSitterEnv(task="hover", render_mode="human")
+        TailSitterEnv(task="hover", render_mode="window")
     with pytest.raises(ValueError, match="unknown task"):
         TailSitterEnv(task="aerobatics")
     with pytest.raises(ValueError, match="lifting surfaces"):

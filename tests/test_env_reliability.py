@@ -83,7 +83,7 @@ def test_a_failed_reset_leaves_the_env_exactly_as_it_was():
         ({"control_dt": -0.02}, ValueError, "control_dt must be a positive"),
         ({"physics_dt": 0.003}, ValueError, "integer multiple"),
         ({"render_mode": 1}, ValueError, "render_mode must be None or one of"),
-        ({"render_mode": "human"}, ValueError, "render_mode"),
+        ({"render_mode": "Human"}, ValueError, "render_mode"),
         ({"camera": "nope"}, ValueError, "unknown camera 'nope'"),
         ({"width": 0}, ValueError, "width must be a positive integer"),
         ({"height": 2.5}, TypeError, "height must be a positive integer"),
