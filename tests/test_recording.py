@@ -25,7 +25,8 @@ rerun_chunk = pytest.importorskip("rerun.chunk")
 
 
 def read_rrd(path):
-    """entity path -> {"static": [record batches], "rows": {column: list of values sorted by step}}."""
+    """entity path -> {"static": [record batches], "rows": {column: list of values sorted by step},
+    "records": [one dict per row, sorted by step]}."""
     reader = rerun_chunk.RrdReader(path)
     assert len(reader.recordings()) == 1
     out: dict[str, dict] = {}
@@ -41,7 +42,8 @@ def read_rrd(path):
                 cols = {name: _values(rb.column(name)) for name in rb.column_names if not name.startswith("rerun.")}
                 for i in range(rb.num_rows):
                     keyed.append({k: v[i] for k, v in cols.items()})
-            keyed.sort(key=lambda r: (r.get("step", 0), r.get("sim_time") or 0))
+            keyed.sort(key=lambda r: r.get("step", 0))
+            entry["records"] = keyed
             for r in keyed:
                 for k, v in r.items():
                     rows.setdefault(k, []).append(v)
@@ -50,7 +52,7 @@ def read_rrd(path):
 
 
 def _values(column) -> list:
-    """Python values of an Arrow column; durations (sim_time) as seconds."""
+    """Python values of an Arrow column; durations (the episodes' timelines) as seconds."""
     import pyarrow as pa
 
     if pa.types.is_duration(column.type):
@@ -128,21 +130,24 @@ def test_transition_recording_round_trip(tmp_path):
     quats = np.array([q[0] for q in pose["Transform3D:quaternion"]])
     expect_q = np.array([mujoco_to_rerun_quaternion(pitch_quaternion_wxyz(s["theta"])) for s in states])
     assert np.allclose(quats, expect_q, atol=1e-6)
-    # sim_time: control steps of 20 ms, the second episode after the first one
-    times = np.array(pose["sim_time"])
-    assert np.all(np.diff(times) > 0)
-    assert times[counts[0]] == pytest.approx(0.5, abs=1e-9)
-    assert times[counts[0] + 1] == pytest.approx(0.52, abs=1e-9)  # reset of episode 1, one control period later
+    # one timeline per episode: its own time from its reset, 20 ms control steps; each row on one
+    for k, n in enumerate(counts):
+        times = np.array(pose[f"episode {k:03d}"])
+        assert len(times) == n + 1 and times[0] == 0.0
+        assert np.allclose(np.diff(times), 0.02, atol=1e-9) and times[-1] == pytest.approx(0.5, abs=1e-9)
     # thrust arrow: along the nose with length thrust x force_scale (thrust = weight here)
     thrust = data["/world/forces/thrust"]["rows"]["Arrows3D:vectors"]
     logger = env.logger
     th = states[5]["theta"]
     assert np.allclose(thrust[5][0], [logger.force_scale * logger.weight * math.cos(th), 0.0,
                                       logger.force_scale * logger.weight * math.sin(th)], rtol=1e-5)
-    # events: a start and an end per episode
-    texts = [t[0] for t in data["/events"]["rows"]["TextLog:text"]]
+    # events: a start and an end per episode, each on its episode's timeline, naming it
+    events = data["/events"]["rows"]
+    texts = [t[0] for t in events["TextLog:text"]]
     assert len(texts) == 2 * episodes
     assert texts[0].startswith("episode 0 starts") and "truncated" in texts[1] and texts[2].startswith("episode 1 starts")
+    assert texts[1].startswith("episode 0 ends") and texts[3].startswith("episode 1 ends")
+    assert events["episode 000"] == [0.0, pytest.approx(0.5)] and events["episode 001"] == [0.0, pytest.approx(0.5)]
     # the trail of episode 0 holds every position it flew
     chunks = [k for k in data if k.startswith("/world/trail/episode000/chunk")]
     points = np.array([p for k in sorted(chunks) for p in data[k]["rows"]["LineStrips3D:strips"][0][0]])
@@ -178,13 +183,16 @@ def test_mode_and_path_reference(tmp_path):
     summaries = record_rerun(env, policy, path, episodes=1, seed=3)
     assert summaries[0]["steps"] == 20
     data, _ = read_rrd(path)
-    # the mode by name, as state changes: "a" from the first step, "b" from step 11, ended with the episode
+    # the mode by name, as state changes, at the instant the policy chose it: "a" at the reset
+    # (frame 0, chosen for the first step), "b" at frame 10 (chosen for the 11th step), ended
+    # with the episode
     mode = data["/controller/mode"]["rows"]
     assert [s[0] for s in mode["StateChange:state"]] == ["a", "b", ""]
-    assert mode["step"] == [1, 11, 20]
+    assert mode["step"] == [0, 10, 20]
+    assert mode["episode 000"] == [0.0, pytest.approx(0.2), pytest.approx(0.4)]
     assert data["/controller/mode"]["static"], "the mode names are declared (StateConfiguration)"
     texts = [t[0] for t in data["/events/mode"]["rows"]["TextLog:text"]]
-    assert len(texts) == 2 and "-> a" in texts[0] and "-> b" in texts[1]
+    assert texts == ["episode 0: mode -> a at t = 0.00 norm.", "episode 0: mode -> b at t = 0.20 norm."]
     strip = np.array(data["/world/reference/path"]["rows"]["LineStrips3D:strips"][0][0])
     task = env.unwrapped.task
     ox, oz = task.origin
@@ -277,7 +285,8 @@ def test_demo_flies_the_transition(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "policy pucci" in out and "success              True" in out
     data, _ = read_rrd(tmp_path / "transition.rrd")
-    assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 5000  # 20 s at 4 ms
+    # 20 s at 4 ms: 5000 steps, recorded at 50 Hz (every 5th step)
+    assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 1000
 
 
 # --- blueprint, episode breaks, units, flush at exit ------------------------------------------
@@ -340,13 +349,16 @@ def test_plots_break_between_episodes(tmp_path):
     _, counts = fly(env, hover_thrust, episodes=3)
     env.close()
     data, _ = read_rrd(path)
-    clears = data["/plots"]["rows"]
-    assert [c[0] for c in clears["Clear:is_recursive"]] == [True, True]  # one per reset after the first
-    scalar_times = np.array(data["/plots/reward"]["rows"]["sim_time"])
-    ends = np.cumsum(counts)
-    for k, t_clear in enumerate(clears["sim_time"]):
-        # between the last step of episode k and the first step of episode k + 1
-        assert scalar_times[ends[k] - 1] < t_clear < scalar_times[ends[k]]
+    for group in ("reward", "speed", "tracking_error"):
+        records = data[f"/plots/{group}"]["records"]
+        clears = [r for r in records if "Clear:is_recursive" in r]
+        assert len(clears) == 2  # one per reset after the first
+        assert all(set(r) == {"step", "Clear:is_recursive"} for r in clears), "on the step timeline only"
+        scalar_steps = np.array([r["step"] for r in records if "Scalars:scalars" in r])
+        ends = np.cumsum(counts)
+        for k, clear in enumerate(clears):
+            # at the reset between the last step of episode k and the first step of episode k + 1
+            assert scalar_steps[ends[k] - 1] < clear["step"] < scalar_steps[ends[k]]
     assert data["/plots/speed"]["static"], "the series names (static) outlive the clears"
 
 
@@ -389,3 +401,113 @@ def test_a_recorder_never_closed_writes_every_step(tmp_path, ending):
     # 30 steps, fewer than flush_every and no episode end: all of them come from the exit/GC flush
     assert len(data["/world/aircraft"]["rows"]["Transform3D:translation"]) == 31
     assert len(data["/plots/reward"]["rows"]["Scalars:scalars"]) == 30
+
+
+# --- reads at a glance: one timeline per episode, no spurious modes, units, whole flight ---------
+
+
+def test_each_episode_has_its_own_timeline_and_no_stale_mode(tmp_path):
+    """Episode 1 starts on its own timeline at t = 0; the policy's mode of the previous episode's
+    end is not logged as a switch at the new episode's start."""
+    path = tmp_path / "two.rrd"
+    env = gym.make("TailSitter/Hover-v0", duration=0.4, wind="calm")
+    policy = TwoModePolicy(env)
+    record_rerun(env, policy, path, episodes=2, seed=0)
+    data, reader = read_rrd(path)
+    texts = [t[0] for t in data["/events/mode"]["rows"]["TextLog:text"]]
+    assert texts == ["episode 0: mode -> a at t = 0.00 s", "episode 0: mode -> b at t = 0.20 s",
+                     "episode 1: mode -> a at t = 0.00 s", "episode 1: mode -> b at t = 0.20 s"]
+    events = [t[0] for t in data["/events"]["rows"]["TextLog:text"]]
+    assert all(e.startswith(f"episode {k // 2} ") for k, e in enumerate(events)), events
+    for k in (0, 1):
+        times = [r[f"episode {k:03d}"] for r in data["/plots/reward"]["records"] if f"episode {k:03d}" in r]
+        assert len(times) == 20 and times[0] == pytest.approx(0.02) and times[-1] == pytest.approx(0.4)
+    assert blueprint_time_panel(reader) == "episode 000"
+
+
+def blueprint_time_panel(reader) -> str:
+    """The timeline the blueprint's time panel opens on."""
+    for chunk in reader.stream(store=reader.blueprints()[0]).collect().stream():
+        rb = chunk.to_record_batch()
+        for name in rb.column_names:
+            if name.endswith(":timeline") and "TimePanel" in name:
+                return rb.column(name).to_pylist()[-1][0]
+    raise AssertionError("no time panel timeline in the blueprint")
+
+
+def test_every_plot_has_one_unit_the_tracking_errors_from_the_task(tmp_path):
+    titles = {}
+    for env_id in ("TailSitter/Transition-v0", "TailSitter/Hover-v0", "TailSitter/PathFollowing-v0"):
+        _, reader, env = record_one(env_id, tmp_path / "t.rrd", duration=0.1)
+        titles[env_id] = list(blueprint_views(reader))
+    assert "velocity error [m/s]" in titles["TailSitter/Transition-v0"]
+    assert "position error [m]" in titles["TailSitter/Hover-v0"]
+    assert "distance to path [norm.]" in titles["TailSitter/PathFollowing-v0"]
+    for names in titles.values():
+        assert not [t for t in names if " or " in t], "one unit per plot"
+
+
+def test_plots_leave_room_for_the_legend_left_of_the_episode(tmp_path):
+    from tailsitter.envs.viewers.rerun_blueprint import LEGEND_MARGIN
+
+    _, reader, env = record_one("TailSitter/Hover-v0", tmp_path / "legend.rrd", duration=0.2)
+    found = 0
+    for chunk in reader.stream(store=reader.blueprints()[0]).collect().stream():
+        rb = chunk.to_record_batch()
+        for name in rb.column_names:
+            if "TimeAxis" in name and "view_range" in name:
+                (start, end), = [(r["start"], r["end"]) for r in rb.column(name).to_pylist()[-1]]
+                found += 1  # [ns] on the episode's timeline: 0.2 s episodes here
+                assert start == pytest.approx(-LEGEND_MARGIN * 0.2e9, rel=1e-9) and end == pytest.approx(0.2e9)
+    assert found >= 9, "every plot's time axis"
+
+
+def test_whole_flight_shows_the_path_and_the_aircraft_at_intervals(tmp_path):
+    from tailsitter.envs.viewers.rerun_logger import OVERVIEW_AIRCRAFT_FRACTION
+
+    path = tmp_path / "whole.rrd"
+    env = gym.make("TailSitter/Transition-v0", control_dt=0.004, duration=4.0)
+    policy = make_policy("pucci", env)
+    record_rerun(env, policy, path, episodes=1, seed=0, snapshots=4)
+    data, reader = read_rrd(path)
+    # recorded at 50 Hz: 1000 steps of 4 ms, every 5th (and the reset)
+    assert len(data["/world/aircraft"]["rows"]["Transform3D:translation"]) == 201
+    strips = data["/world/overview/episode000/path"]["rows"]["LineStrips3D:strips"]
+    path_points = np.array(strips[-1][0])
+    assert len(path_points) == 1001 and path_points[0][0] == pytest.approx(0.0, abs=1e-6)
+    radii = data["/world/overview/episode000/path"]["rows"]["LineStrips3D:radii"][-1]
+    assert radii[0] < 0, "the path's width is in UI points (negative radius): seen at any zoom"
+    # the aircraft at t = 0, 1, 2, 3 s and the end, enlarged to 1/12 of the flight's extent
+    boxes = data["/world/overview/episode000/aircraft/boxes"]["rows"]
+    model = env.unwrapped.sim.model
+    n_boxes = sum(1 for i in range(model.ngeom) if model.geom_bodyid[i] == model.body("aircraft").id
+                  and model.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX)
+    assert len(boxes["Boxes3D:centers"][-1]) == 5 * n_boxes
+    extent = np.linalg.norm(path_points[:, [0, 2]].max(axis=0) - path_points[:, [0, 2]].min(axis=0))
+    from tailsitter.envs.viewers.render import aircraft_radius
+
+    scale = max(1.0, OVERVIEW_AIRCRAFT_FRACTION * extent / (2 * aircraft_radius(model)))  # never shrunk
+    wing = model.geom("wing").id
+    wing_half = np.sort(model.geom_size[wing])
+    sizes = np.array([np.sort(h) for h in boxes["Boxes3D:half_sizes"][-1]])
+    assert np.any(np.all(np.isclose(sizes, scale * wing_half, rtol=1e-4), axis=1)), "the wing, enlarged"
+    views = blueprint_views(reader)
+    assert "whole flight" in views
+
+
+def test_snapshot_geometry_is_the_aircraft_posed_and_enlarged():
+    from tailsitter.envs.viewers.rerun_geometry import snapshot_archetypes
+
+    env = gym.make("TailSitter/Transition-v0")
+    env.reset(seed=0)
+    model, data = env.unwrapped.sim.model, env.unwrapped.sim.data
+    x, z, theta, scale = 3.0, 12.0, 0.7, 4.0
+    arch = snapshot_archetypes(model, [(x, z, theta)], scale)
+    # MuJoCo's own placement of the wing at that pose, enlarged about the centre of mass
+    data.qpos[:3] = (x, z, theta)
+    mujoco.mj_forward(model, data)
+    wing = model.geom("wing").id
+    expected = np.array([x, 0.0, z]) + scale * (data.geom_xpos[wing] - np.array([x, 0.0, z]))
+    boxes = arch["boxes"]
+    centers = np.array(boxes.centers.as_arrow_array().to_pylist())
+    assert np.min(np.linalg.norm(centers - expected, axis=1)) < 1e-5

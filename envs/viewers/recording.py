@@ -7,9 +7,12 @@ several); :func:`record_rerun` flies a policy for some episodes with it. Open th
 recorder is closed (:func:`mark_interrupted` first: renamed ``flight.partial.rrd``). It carries its blueprint (:mod:`.rerun_blueprint`: a chase and a
 side-on 3D view framed on the aircraft, the events, the controller's mode, the plots).
 
-Timelines: ``sim_time`` (simulation time [s]; episode k starts one control period after episode
-k-1 ended, so episodes follow each other) and ``step`` (frame counter: one frame per ``reset``
-and one per ``step``, so in the first episode ``step`` is the number of env steps taken).
+Timelines: one per episode, ``episode 000``, ``episode 001``, ... (simulation time since that
+episode's reset [s]; each holds its own episode only, so every plot starts at t = 0) and ``step``
+(frame counter over the whole recording: one frame per ``reset`` and one per ``step``, every
+episode one after the other; in the first episode ``step`` is the number of env steps taken).
+Frames are recorded at most ``max_rate`` (50) times per simulated second: the reset, every
+``stride``-th step and each episode's last step.
 The entities are listed in :mod:`.rerun_entities`.
 
 The parts: :mod:`.rerun_logger` (the logger), :mod:`.rerun_buffers` (column-wise sending),

@@ -10,7 +10,14 @@ an invisible pair of points that rides with the aircraft (``world/aircraft/frami
 explicit eye direction: the ``chase`` view looks from the video's chase camera direction
 (:class:`.render.ChaseCamera` azimuth and elevation) at :data:`CHASE_RADII` aircraft radii, the
 ``side-on`` view along +y at :data:`SIDE_RADII` radii, x to the right and z up, the flight plane
-as in the paper figures. A third tab frames the whole flight (Rerun's default eye).
+as in the paper figures. A third tab, ``whole flight``, frames the whole flight (Rerun's default
+eye): the path flown, drawn 2 points wide at any zoom, and the aircraft at intervals, enlarged
+(``world/overview``); the close-up views leave those out.
+
+Plots: each one quantity in one unit (the tracking error's from the task's
+:class:`~tailsitter.envs.tasks.base.Tracking`), against the episode's time; the time axis opens
+on [-:data:`LEGEND_MARGIN` T, T] for an episode of T seconds, so the legend (top left) sits left
+of t = 0, where there is no data, and hides none.
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from tailsitter.envs.viewers.rerun_entities import EVENTS, FRAMING, MODE, PLOT_GROUPS, PLOTS, WORLD
+from tailsitter.envs.viewers.rerun_entities import EVENTS, FRAMING, MODE, OVERVIEW, PLOT_GROUPS, PLOTS, REFERENCE, WORLD
 from tailsitter.envs.units import UnitLabels
 
 RERUN_ORBIT_FACTOR = 1.5
@@ -28,6 +35,9 @@ CHASE_RADII = 4.0
 """Chase eye distance in aircraft radii (closer than the video's 8: the views are smaller)."""
 SIDE_RADII = 6.0
 """Side-on eye distance in aircraft radii: the aircraft with its force and velocity arrows."""
+LEGEND_MARGIN = 0.8
+"""The plots' time axis starts this fraction of the episode's duration before t = 0: room for
+the legend (~45 % of a plot's width) where no data is."""
 
 
 @dataclass(frozen=True)
@@ -60,8 +70,9 @@ class Framing:
         return out
 
 
-def plot_titles(units: UnitLabels) -> dict[str, str]:
-    """Title of each plot group, with the airframe's units."""
+def plot_titles(units: UnitLabels, tracking_title: str | None = None) -> dict[str, str]:
+    """Title of each plot group, with the airframe's units; ``tracking_title``: the task's
+    tracking error with its unit (``"velocity error [m/s]"``)."""
     u = units
     return {
         "angles_deg": "angles [deg]",
@@ -72,7 +83,7 @@ def plot_titles(units: UnitLabels) -> dict[str, str]:
         "aero": f"lift / drag [{u.force}]",
         "wind": f"wind [{u.speed}]",
         "reward": "reward (total and terms)",
-        "tracking_error": "tracking error [norm.]" if u.normalised else "tracking error [m or m/s]",
+        "tracking_error": tracking_title or ("tracking error [norm.]" if u.normalised else "tracking error"),
     }
 
 
@@ -92,11 +103,16 @@ def tracking_eye(look_at: tuple[float, float, float], offset: Iterable[float], e
 
 
 def make_blueprint(*, look_at: tuple[float, float, float], framing: Framing, aircraft_radius: float,
-                   units: UnitLabels, with_mode: bool = False, plot_groups: Iterable[str] = PLOT_GROUPS):
+                   units: UnitLabels, with_mode: bool = False, plot_groups: Iterable[str] = PLOT_GROUPS,
+                   timeline: str = "episode 000", tracking_title: str | None = None,
+                   episode_duration: float | None = None):
     """The blueprint for a recording whose aircraft starts at ``look_at`` (world x, y, z) [m].
 
     ``framing``: the two tracking views' eyes; ``aircraft_radius`` [m] sets the grid; ``with_mode``
-    adds the controller-mode timeline; ``plot_groups``: the ``plots/*`` groups that exist.
+    adds the controller-mode timeline; ``plot_groups``: the ``plots/*`` groups that exist;
+    ``timeline``: the one the time panel opens on (the first episode's); ``tracking_title``: the
+    tracking-error plot's title; ``episode_duration`` [s]: the plots' time axis opens on
+    [-:data:`LEGEND_MARGIN` T, T] (None: Rerun's default range).
     """
     import rerun as rr
     import rerun.blueprint as rrb
@@ -106,13 +122,22 @@ def make_blueprint(*, look_at: tuple[float, float, float], framing: Framing, air
     def grid():
         return rrb.LineGrid3D(visible=True, spacing=spacing, plane=rr.components.Plane3D.XY)
 
-    chase = rrb.Spatial3DView(origin=WORLD, name="chase (follows the aircraft)", line_grid=grid(),
+    close_up = ["+ $origin/**", f"- {OVERVIEW}/**"]
+    chase = rrb.Spatial3DView(origin=WORLD, name="chase (follows the aircraft)", line_grid=grid(), contents=close_up,
                               eye_controls=tracking_eye(look_at, framing.chase_offset, f"{FRAMING}/chase"))
-    side = rrb.Spatial3DView(origin=WORLD, name="side-on (x right, z up)", line_grid=grid(),
+    side = rrb.Spatial3DView(origin=WORLD, name="side-on (x right, z up)", line_grid=grid(), contents=close_up,
                              eye_controls=tracking_eye(look_at, framing.side_offset, f"{FRAMING}/side"))
-    whole = rrb.Spatial3DView(origin=WORLD, name="whole flight", line_grid=grid())
-    titles = plot_titles(units)
-    plots = [rrb.TimeSeriesView(origin=f"{PLOTS}/{g}", name=titles[g]) for g in plot_groups]
+    whole = rrb.Spatial3DView(origin=WORLD, name="whole flight", line_grid=grid(),
+                              contents=[f"+ {OVERVIEW}/**", f"+ {REFERENCE}/**"])
+    titles = plot_titles(units, tracking_title)
+    axis = None
+    if episode_duration is not None and math.isfinite(episode_duration) and episode_duration > 0:
+        axis = rrb.TimeAxis(view_range=rr.TimeRange(
+            start=rr.TimeRangeBoundary.absolute(seconds=-LEGEND_MARGIN * episode_duration),
+            end=rr.TimeRangeBoundary.absolute(seconds=episode_duration)))
+    legend = rrb.PlotLegend(rrb.components.Corner2D.LeftTop, visible=True)
+    plots = [rrb.TimeSeriesView(origin=f"{PLOTS}/{g}", name=titles[g], axis_x=axis, plot_legend=legend)
+             for g in plot_groups]
     right: list = [rrb.Grid(*plots, grid_columns=2)]
     if with_mode:
         right.append(rrb.StateTimelineView(origin=MODE, name="controller mode"))
@@ -120,7 +145,7 @@ def make_blueprint(*, look_at: tuple[float, float, float], framing: Framing, air
                         row_shares=[5, 1])
     return rrb.Blueprint(
         rrb.Horizontal(left, rrb.Vertical(*right, row_shares=[6, 1][: len(right)]), column_shares=[3, 2]),
-        rrb.TimePanel(timeline="sim_time"),
+        rrb.TimePanel(timeline=timeline),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
     )

@@ -4,7 +4,8 @@ One ``rr.send_columns`` per entity per flush is ~20x cheaper than one ``rr.log``
 step. :class:`FrameColumns` holds what was captured since the last flush: poses and arrows (one
 row per frame: reset or step), scalar rows (one per step) and the episode's trail, and
 :meth:`FrameColumns.send` writes them to a recording stream and empties itself.
-Times are ``sim_time`` [s] and ``step`` (frame counter); positions world (x, y, z) [m].
+Times are the episode's own timeline (:attr:`FrameColumns.timeline`, simulation time since the
+episode's reset [s]) and ``step`` (frame counter); positions world (x, y, z) [m].
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ class FrameColumns:
         self.trail_radius = float(trail_radius)
         self.trail: list[Vec3] = []
         self.trail_root = ""
+        self.timeline = "episode 000"
         self.trail_chunks = 0
         self._last_pose: tuple[float, int] | None = None
         self.clear()
@@ -69,9 +71,12 @@ class FrameColumns:
         for group, row in rows.items():
             self.scalars.setdefault(group, []).append(row)
 
-    def start_trail(self, root: str) -> None:
-        """A new episode's trail under ``root`` (its ``head`` and ``chunkNNNN`` entities)."""
+    def start_trail(self, root: str, timeline: str | None = None) -> None:
+        """A new episode's trail under ``root`` (its ``head`` and ``chunkNNNN`` entities), its
+        frames on ``timeline`` (default: unchanged)."""
         self.trail, self.trail_root, self.trail_chunks = [], root, 0
+        if timeline is not None:
+            self.timeline = timeline
 
     def add_trail_point(self, point: Vec3) -> None:
         self.trail.append(point)
@@ -90,7 +95,7 @@ class FrameColumns:
 
         if self.pose_times:
             self._last_pose = (self.pose_times[-1], self.pose_frames[-1])
-            index = _index(rr, self.pose_times, self.pose_frames)
+            index = _index(rr, self.timeline, self.pose_times, self.pose_frames)
             rec.send_columns("world/aircraft", indexes=index, columns=rr.Transform3D.columns(
                 translation=np.asarray(self.translations), quaternion=np.asarray(self.quaternions)))
             for entity, (origins, vectors) in self.arrows.items():
@@ -101,18 +106,19 @@ class FrameColumns:
                     origins=np.asarray(flat_o, dtype=float).reshape(-1, 3),
                     vectors=np.asarray(flat_v, dtype=float).reshape(-1, 3)).partition(lengths))
         if self.step_times:
-            index = _index(rr, self.step_times, self.step_frames)
+            index = _index(rr, self.timeline, self.step_times, self.step_frames)
             for group, rows in self.scalars.items():
                 width = len(rows[0])
                 rec.send_columns(f"plots/{group}", indexes=index, columns=rr.Scalars.columns(
                     scalars=np.asarray(rows, dtype=np.float64).ravel()).partition(np.full(len(rows), width)))
         if self.head_times:
             # the trail since the last flush, as it grew, then closed into one chunk entity
-            index = _index(rr, self.head_times, self.head_frames)
+            index = _index(rr, self.timeline, self.head_times, self.head_frames)
             rec.send_columns(f"{self.trail_root}/head", indexes=index, columns=rr.LineStrips3D.columns(
                 strips=[self.trail[:n] for n in self.head_lengths]))
             if self._last_pose is not None:
-                rec.set_time("sim_time", duration=self._last_pose[0])
+                rec.reset_time()  # only this episode's timeline
+                rec.set_time(self.timeline, duration=self._last_pose[0])
                 rec.set_time("step", sequence=self._last_pose[1])
             rec.log(f"{self.trail_root}/chunk{self.trail_chunks:04d}",
                     rr.LineStrips3D([self.trail], colors=[rgb8("trail")], radii=[self.trail_radius]))
@@ -121,5 +127,5 @@ class FrameColumns:
         self.clear()
 
 
-def _index(rr, times: list[float], frames: list[int]) -> list:
-    return [rr.TimeColumn("sim_time", duration=np.asarray(times)), rr.TimeColumn("step", sequence=np.asarray(frames))]
+def _index(rr, timeline: str, times: list[float], frames: list[int]) -> list:
+    return [rr.TimeColumn(timeline, duration=np.asarray(times)), rr.TimeColumn("step", sequence=np.asarray(frames))]

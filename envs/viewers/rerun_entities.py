@@ -1,5 +1,9 @@
 """The entity tree of a tailsitter Rerun recording: every path the logger writes and what it holds.
 
+Timelines: one per episode, ``episode NNN`` (simulation time since that episode's reset [s]; each
+holds its episode only), and ``step`` (a frame counter over the whole recording: the resets and
+control steps, all episodes one after the other).
+
 World frame: MuJoCo's, x forward, z up; the flight is in the plane y = 0. Lengths, speeds and
 forces are in the airframe's units (SI; normalised for ``pvtol``, see :mod:`.units`).
 
@@ -15,15 +19,20 @@ forces are in the airframe's units (SI; normalised for ``pvtol``, see :mod:`.uni
 ``world/forces/lift|drag``         per lifting surface, at its aerodynamic centre
 ``world/wind``                     wind velocity at the centre of mass [speed x velocity scale]
 ``world/velocity``                 inertial velocity at the centre of mass
+``world/overview/episodeNNN/*``    the whole-flight view of episode NNN: ``path`` (the path flown,
+                                   2 UI points wide at any zoom) and ``aircraft/*`` (the aircraft at
+                                   intervals, enlarged to be seen over the whole flight; boxes,
+                                   capsules, cylinders, ellipsoids); shown in that view only
 ``world/reference/<name>``         the task's reference shapes (:mod:`.reference_geometry`:
                                    ``target`` point, ``altitude`` line, ``path`` line strip) and
                                    ``velocity``, the reference velocity arrow
-``plots/<group>``                  time series (:data:`PLOT_GROUPS`); a ``Clear`` at each reset
-                                   after the first breaks every line between episodes
+``plots/<group>``                  time series (:data:`PLOT_GROUPS`); on the ``step`` timeline a
+                                   ``Clear`` at each reset after the first breaks every line
+                                   between episodes
 ``controller/mode``                the controller's mode by name (StateChange; an empty state at
                                    each episode end)
 ``events``                         episode starts and ends (outcome, return); ``events/mode``:
-                                   mode switches
+                                   mode switches; every line starts with its episode number
 =================================  ============================================================
 """
 
@@ -34,6 +43,7 @@ AIRCRAFT = "world/aircraft"
 GEOMETRY = "world/aircraft/geometry"
 FRAMING = "world/aircraft/framing"
 TRAIL = "world/trail"
+OVERVIEW = "world/overview"
 FORCES = "world/forces"
 REFERENCE = "world/reference"
 PLOTS = "plots"

@@ -21,6 +21,72 @@ def pitch_quaternion_wxyz(theta: float) -> tuple[float, float, float, float]:
     return math.cos(half), 0.0, -math.sin(half), 0.0
 
 
+def _geoms(model):
+    """(name, type, size, body-frame position, body-frame quaternion wxyz, colour 0-255) of every
+    visual geom of the ``aircraft`` body."""
+    body = model.body("aircraft").id
+    out = []
+    for i in range(model.ngeom):
+        if model.geom_bodyid[i] != body:
+            continue
+        matid = model.geom_matid[i]
+        rgba = model.mat_rgba[matid] if matid >= 0 else model.geom_rgba[i]
+        out.append((model.geom(i).name or f"geom{i}", int(model.geom_type[i]), model.geom_size[i].astype(float),
+                    model.geom_pos[i].astype(float), model.geom_quat[i].astype(float),
+                    [int(round(255 * float(c))) for c in rgba]))
+    return out
+
+
+def snapshot_archetypes(model, poses, scale: float = 1.0) -> dict[str, Any]:
+    """The aircraft drawn at each of ``poses`` ((x, z, θ) [m, m, rad], world frame), enlarged
+    ``scale`` times about its centre of mass, as one archetype per kind of shape (``boxes``,
+    ``capsules``, ``cylinders``, ``ellipsoids``; every instance in world coordinates)."""
+    import mujoco
+    import rerun as rr
+
+    gt = mujoco.mjtGeom
+    kinds: dict[str, dict[str, list]] = {}
+    geoms = _geoms(model)
+    for x, z, theta in poses:
+        body_q = np.array(pitch_quaternion_wxyz(theta))
+        origin = np.array([x, 0.0, z])
+        for _, gtype, size, pos, quat, color in geoms:
+            q = np.zeros(4)
+            mujoco.mju_mulQuat(q, body_q, quat)
+            centre = np.zeros(3)
+            mujoco.mju_rotVecQuat(centre, scale * pos, body_q)
+            centre += origin
+            entry = None
+            if gtype == gt.mjGEOM_CAPSULE:
+                axis = np.zeros(3)
+                mujoco.mju_rotVecQuat(axis, np.array([0.0, 0.0, scale * size[1]]), q)
+                entry = kinds.setdefault("capsules", {"translations": [], "lengths": [], "radii": [],
+                                                      "quaternions": [], "colors": []})
+                entry["translations"].append(centre - axis)
+                entry["lengths"].append(2 * scale * size[1])
+                entry["radii"].append(scale * size[0])
+            elif gtype == gt.mjGEOM_BOX:
+                entry = kinds.setdefault("boxes", {"centers": [], "half_sizes": [], "quaternions": [], "colors": []})
+                entry["centers"].append(centre)
+                entry["half_sizes"].append(scale * size)
+            elif gtype == gt.mjGEOM_CYLINDER:
+                entry = kinds.setdefault("cylinders", {"centers": [], "lengths": [], "radii": [], "quaternions": [],
+                                                       "colors": []})
+                entry["centers"].append(centre)
+                entry["lengths"].append(2 * scale * size[1])
+                entry["radii"].append(scale * size[0])
+            elif gtype in (gt.mjGEOM_SPHERE, gt.mjGEOM_ELLIPSOID):
+                entry = kinds.setdefault("ellipsoids", {"centers": [], "half_sizes": [], "quaternions": [],
+                                                        "colors": []})
+                entry["centers"].append(centre)
+                entry["half_sizes"].append(scale * (np.full(3, size[0]) if gtype == gt.mjGEOM_SPHERE else size))
+            if entry is not None:
+                entry["quaternions"].append(mujoco_to_rerun_quaternion(q))
+                entry["colors"].append(color)
+    makers = {"boxes": rr.Boxes3D, "capsules": rr.Capsules3D, "cylinders": rr.Cylinders3D, "ellipsoids": rr.Ellipsoids3D}
+    return {kind: makers[kind](**fields, fill_mode="solid") for kind, fields in kinds.items()}
+
+
 def aircraft_geometry(model) -> list[tuple[str, Any]]:
     """Rerun archetypes of every geom of the ``aircraft`` body, in the body frame."""
     import mujoco

@@ -31,22 +31,39 @@ from tailsitter.envs.viewers.rerun_entities import (
     GEOMETRY,
     MODE,
     MODE_EVENTS,
+    OVERVIEW,
     PLOT_GROUPS,
     PLOTS,
     REFERENCE,
     TRAIL,
     WORLD,
 )
-from tailsitter.envs.viewers.rerun_geometry import aircraft_geometry, mujoco_to_rerun_quaternion, pitch_quaternion_wxyz
+from tailsitter.envs.viewers.rerun_geometry import (
+    aircraft_geometry,
+    mujoco_to_rerun_quaternion,
+    pitch_quaternion_wxyz,
+    snapshot_archetypes,
+)
 from tailsitter.envs.units import unit_labels
 from tailsitter.envs.viewers.viewer_rollout import default_modes, mode_reader
 
 DEFAULT_GRPC_PORT = 9876
+OVERVIEW_PATH_POINTS = 2.0
+"""Width of the whole-flight view's path, in UI points (the same on screen at any zoom)."""
+OVERVIEW_MAX_POINTS = 2000
+"""Most points of one episode's path in the whole-flight view (longer paths are thinned)."""
+OVERVIEW_AIRCRAFT_FRACTION = 1.0 / 12.0
+"""The whole-flight view's aircraft are enlarged to at least this fraction of the flight's extent."""
 POINT_WIDTH = 6.0
 """Reference point radius over :func:`.flight_scene.line_radius` (arrows and reference lines: 1)."""
 _STATE_PLOTS = {"theta": ("angles_deg", "pitch_ref_deg"), "vx": ("speed", "vx_ref"), "vz": ("speed", "vz_ref"),
                 "z": ("altitude", "z_ref")}
 """Plot group and series name of each reference value (:meth:`~tailsitter.envs.env.TailSitterEnv.reference_values`)."""
+
+
+def episode_timeline(episode: int) -> str:
+    """The name of episode ``episode``'s timeline: its simulation time since its reset [s]."""
+    return f"episode {episode:03d}"
 
 
 def _close_at_exit(ref: weakref.ref) -> None:
@@ -69,7 +86,14 @@ class FlightLogger:
             is the shortcut for ``mode_fn=lambda: policy.mode``. Logged by name.
         modes: the mode names, in the order the mode timeline lists them (default: the policy's
             module ``MODES``; otherwise the order of appearance).
-        flush_every: steps buffered before they are sent (and always at an episode's end).
+        max_rate: frames per second of simulated time at most [1/s]: the reset, every
+            ``stride``-th control step (the smallest stride that keeps the rate at or below
+            ``max_rate``) and the episode's last step are recorded, so that a 250 Hz controller's
+            recording stays small and opens quickly; mode switches and events are recorded at
+            every step. None: every step.
+        snapshots: the aircraft is drawn in the whole-flight view at this many instants of an
+            episode of the task's full duration (and at its start).
+        flush_every: recorded frames buffered before they are sent (and always at an episode's end).
         trail_every: the growing end of the trail is updated every this many steps (its points are
             every step); at each flush the points since the previous flush become one line strip.
         force_scale: arrow length per unit force [m/N]; velocity_scale: per unit speed [s]
@@ -89,6 +113,8 @@ class FlightLogger:
         policy: Any = None,
         mode_fn: Callable[[], str | None] | None = None,
         modes: Sequence[str] | None = None,
+        max_rate: float | None = 50.0,
+        snapshots: int = 10,
         flush_every: int = 100,
         trail_every: int = 2,
         force_scale: float | None = None,
@@ -104,6 +130,10 @@ class FlightLogger:
             raise ValueError("FlightLogger needs a sink: path (.rrd), spawn=True or connect=True/URL")
         if int(flush_every) < 1 or int(trail_every) < 1:
             raise ValueError(f"flush_every and trail_every must be >= 1, got {flush_every}, {trail_every}")
+        if max_rate is not None and not (isinstance(max_rate, (int, float)) and math.isfinite(max_rate) and max_rate > 0):
+            raise ValueError(f"max_rate must be a positive number of frames per second or None, got {max_rate!r}")
+        if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
+            raise ValueError(f"snapshots must be an integer >= 0, got {snapshots!r}")
         self.mode_fn = mode_reader(policy, mode_fn)
         if self.mode_fn is not None and not hasattr(rr, "StateChange"):
             raise ImportError(f"logging a controller's mode needs a rerun-sdk with rr.StateChange (0.41 has it); "
@@ -120,6 +150,13 @@ class FlightLogger:
         self.line_radius = line_radius(self.aircraft_radius)
         self.surface_names = tuple(s.name for s in airframe.surfaces)
         self.arrow_kinds = arrow_kinds(airframe, self.base.reference_values())
+        tracking = self.base.task.tracking
+        self.tracking_title = f"{tracking.label} [{self.units.of(tracking.quantity)}]"
+        dt = self.sim.control_dt
+        self.stride = 1 if max_rate is None else max(1, math.ceil(1.0 / (max_rate * dt) - 1e-9))
+        duration = self.base.config.max_steps * dt
+        self.snapshot_period = duration / snapshots if snapshots else math.inf  # [s] between whole-flight aircraft
+        self.episode_duration = duration
         self.modes: list[str] = list(modes) if modes else list(default_modes(policy) or ())
         self.flush_every = int(flush_every)
         self.trail_every = int(trail_every)
@@ -155,14 +192,23 @@ class FlightLogger:
 
         self.episode = -1
         self.frame = -1
-        self.time_offset = 0.0
         self.episode_steps = 0
         self.episode_return = 0.0
         self._last_time = 0.0
+        self._previous: tuple[float, int] = (0.0, 0)  # (episode time, frame) of the step before
+        self._last_pose_time: tuple[float, int] | None = None  # (episode time, frame) of the last recorded frame
         self._last_mode: str | None = None
+        self._overview: list[tuple[float, float]] = []  # the episode's path, every step
+        self._snapshots: list[tuple[float, float, float]] = []  # (x, z, θ) of its whole-flight aircraft
+        self._next_snapshot = 0.0
         self._reward_terms: tuple[str, ...] | None = None
         self._buffer = FrameColumns(TRAIL_WIDTH * self.line_radius)
         self._log_static()
+
+    @property
+    def timeline(self) -> str:
+        """The current episode's timeline (see :func:`episode_timeline`)."""
+        return episode_timeline(max(self.episode, 0))
 
     # --- static -------------------------------------------------------------------------
 
@@ -206,7 +252,7 @@ class FlightLogger:
     def _capture_frame(self, reference: dict[str, float]) -> tuple[float, ...]:
         state = self.sim.state_tuple()
         x, z, th = state[0], state[1], state[2]
-        t = self.time_offset + self.sim.time
+        t = self.sim.time
         buf = self._buffer
         buf.add_pose(t, self.frame, (x, 0.0, z), mujoco_to_rerun_quaternion(pitch_quaternion_wxyz(th)))
         vectors = flight_vectors(self.sim, self.scales, reference)
@@ -244,30 +290,74 @@ class FlightLogger:
             rows[_STATE_PLOTS[key][0]].append(math.degrees(value) if key == "theta" else value)
         if not forces:
             del rows["aero"]
-        self._buffer.add_scalars(self.time_offset + self.sim.time, self.frame, rows)
-        if self.mode_fn is not None:
-            mode = self.mode_fn()
-            if mode != self._last_mode:
-                self._log_mode(mode)
+        self._buffer.add_scalars(self.sim.time, self.frame, rows)
 
-    def _log_mode(self, mode: str | None) -> None:
+    def _check_mode(self) -> None:
+        """Log the controller's mode if it changed: it was chosen by the ``predict`` that made the
+        action of the step just flown, so it is logged at the instant before that step."""
+        mode = self.mode_fn()
+        if mode != self._last_mode:
+            self._log_mode(mode, *self._previous)
+
+    def _log_mode(self, mode: str | None, t: float, frame: int) -> None:
         import rerun as rr
 
         if mode is not None and mode not in self.modes:
             self.modes.append(mode)
-        self._set_time(self.time_offset + self.sim.time, self.frame)
+        self._set_time(t, frame)
         self.rec.log(MODE, rr.StateChange(state=[mode if mode is not None else ""]))
-        text = f"mode -> {mode} at t = {self.sim.time:.2f} {self.units.time}"
+        text = f"episode {self.episode}: mode -> {mode} at t = {t:.2f} {self.units.time}"
         self.rec.log(MODE_EVENTS, rr.TextLog(text, level="INFO"))
         self._last_mode = mode
 
     def _set_time(self, t: float, frame: int) -> None:
-        self.rec.set_time("sim_time", duration=t)
+        """Log what follows at episode time ``t`` [s] on the episode's timeline and at ``frame``."""
+        self.rec.reset_time()
+        self.rec.set_time(self.timeline, duration=t)
         self.rec.set_time("step", sequence=frame)
 
     def flush(self) -> None:
         """Send the buffered frames."""
         self._buffer.send(self.rec)
+        self._log_overview()
+
+    # --- the whole-flight view --------------------------------------------------------------
+
+    def _overview_point(self, final: bool = False) -> None:
+        """Add the aircraft's position to the episode's path, and a whole-flight aircraft when
+        its instant has come (or at the episode's end, ``final``)."""
+        x, z, th = self.sim.state_tuple()[:3]
+        self._overview.append((x, z))
+        t = self.sim.time
+        if t >= self._next_snapshot - 1e-9 or (final and not self._snapshots):
+            self._snapshots.append((x, z, th))
+            self._next_snapshot = (math.floor(t / self.snapshot_period + 1e-9) + 1) * self.snapshot_period
+
+    def overview_scale(self) -> float:
+        """How many times the whole-flight view's aircraft are enlarged: to at least
+        :data:`OVERVIEW_AIRCRAFT_FRACTION` of the episode's extent so far (never shrunk)."""
+        if not self._overview:
+            return 1.0
+        xs, zs = zip(*self._overview)
+        extent = math.hypot(max(xs) - min(xs), max(zs) - min(zs))
+        return max(1.0, OVERVIEW_AIRCRAFT_FRACTION * extent / (2.0 * self.aircraft_radius))
+
+    def _log_overview(self) -> None:
+        """The episode's whole path and its aircraft at intervals, as they are now (one row each)."""
+        import rerun as rr
+
+        if not self._overview or self._last_pose_time is None:
+            return
+        t, frame = self._last_pose_time
+        self._set_time(t, frame)
+        root = f"{OVERVIEW}/episode{self.episode:03d}"
+        stride = max(1, math.ceil(len(self._overview) / OVERVIEW_MAX_POINTS))
+        points = self._overview[::stride] + ([self._overview[-1]] if (len(self._overview) - 1) % stride else [])
+        self.rec.log(f"{root}/path", rr.LineStrips3D([[[px, 0.0, pz] for px, pz in points]], colors=[rgb8("trail")],
+                                                    radii=[-OVERVIEW_PATH_POINTS]))
+        scale = self.overview_scale()
+        for kind, arch in snapshot_archetypes(self.sim.model, self._snapshots, scale).items():
+            self.rec.log(f"{root}/aircraft/{kind}", arch)
 
     # --- episode events -----------------------------------------------------------------
 
@@ -277,42 +367,57 @@ class FlightLogger:
 
         if self.episode >= 0:
             self.flush()
-            # the next episode starts one control period after the previous one's last frame
-            self.time_offset = self._last_time + self.sim.control_dt
         self.episode += 1
         self.frame += 1
         self.episode_steps = 0
         self.episode_return = 0.0
-        self._last_mode = None
-        t = self.time_offset + self.sim.time
+        self._last_mode = None  # the policy's mode is read from the first step on (it is reset then)
+        self._overview, self._snapshots, self._next_snapshot = [], [], 0.0
+        t = self.sim.time
         self._last_time = t
+        self._previous = (t, self.frame)
+        self._last_pose_time = (t, self.frame)
         self._set_time(t, self.frame)
         x, z, th = self.sim.state_tuple()[:3]
         if self.episode == 0:
             self._send_blueprint((x, 0.0, z))
         else:
-            # a hole in every plotted line between the episodes, and the old trail gone
-            self.rec.log(PLOTS, rr.Clear(recursive=True))
-            self.rec.log(self._buffer.trail_root, rr.Clear(recursive=True))
-        self._buffer.start_trail(f"{TRAIL}/episode{self.episode:03d}")
+            # on the step timeline (every episode one after the other): a hole in every plotted
+            # line between the episodes, and the old trail gone; each episode's own timeline
+            # holds that episode only
+            self.rec.reset_time()
+            self.rec.set_time("step", sequence=self.frame)
+            for group in self._plot_entities():
+                self.rec.log(group, rr.Clear(recursive=False))
+            buf = self._buffer
+            for entity in [f"{buf.trail_root}/chunk{k:04d}" for k in range(buf.trail_chunks)] + [f"{buf.trail_root}/head"]:
+                self.rec.log(entity, rr.Clear(recursive=False))
+            self._set_time(t, self.frame)
+        self._buffer.start_trail(f"{TRAIL}/episode{self.episode:03d}", self.timeline)
         trail_style = rr.LineStrips3D.from_fields(colors=[rgb8("trail")], radii=[self._buffer.trail_radius])
         self.rec.log(f"{self._buffer.trail_root}/head", trail_style, static=True)
         self._capture_frame(self.base.reference_values())
         self._buffer.add_trail_row(t, self.frame)
+        self._overview_point()
         u = self.units
         self.rec.log(EVENTS, rr.TextLog(
             f"episode {self.episode} starts (seed {seed}) at x = {x:.2f} {u.length}, z = {z:.2f} {u.length}, "
             f"pitch = {math.degrees(th):.1f} deg; {u.describe()}", level="INFO"))
         self._log_reference()
-        if self.mode_fn is not None:
-            mode = self.mode_fn()
-            if mode is not None:
-                self._log_mode(mode)
+
+    def _plot_entities(self) -> list[str]:
+        """The ``plots/*`` entities this recording writes."""
+        groups = set(self.series_names()) | {"reward"}
+        if not self.surface_names:
+            groups.discard("aero")
+        return [f"{PLOTS}/{g}" for g in PLOT_GROUPS if g in groups]
 
     def _send_blueprint(self, look_at: tuple[float, float, float]) -> None:
         groups = [g for g in PLOT_GROUPS if g in self.series_names() or g == "reward"]
         blueprint = make_blueprint(look_at=look_at, framing=self.framing, aircraft_radius=self.aircraft_radius,
-                                   units=self.units, with_mode=self.mode_fn is not None, plot_groups=groups)
+                                   units=self.units, with_mode=self.mode_fn is not None, plot_groups=groups,
+                                   timeline=episode_timeline(0), tracking_title=self.tracking_title,
+                                   episode_duration=self.episode_duration)
         self.rec.send_blueprint(blueprint, make_active=True, make_default=True)
 
     def _log_reference(self) -> None:
@@ -328,32 +433,43 @@ class FlightLogger:
             self.rec.log(f"{REFERENCE}/{name}", rr.LineStrips3D([strip], colors=color, radii=[self.line_radius]))
 
     def on_step(self, reward: float, terminated: bool, truncated: bool, info: dict) -> None:
-        """Log the frame after one ``env.step``."""
+        """Log the frame after one ``env.step`` (every ``stride``-th step and the episode's last;
+        the mode, the return and the whole-flight path at every step)."""
         import rerun as rr
 
         self.frame += 1
         self.episode_steps += 1
         self.episode_return += float(reward)
-        self._last_time = self.time_offset + self.sim.time
-        reference = self.base.reference_values()
-        state = self._capture_frame(reference)
-        self._capture_scalars(state, info, float(reward), reference)
-        if terminated or truncated or self.episode_steps % self.trail_every == 0:
-            self._buffer.add_trail_row(self._last_time, self.frame)
-        if terminated or truncated:
-            self._set_time(self._last_time, self.frame)
+        ended = terminated or truncated
+        t = self._last_time = self.sim.time
+        if self.mode_fn is not None:
+            self._check_mode()
+        self._overview_point(final=ended)
+        if ended or self.episode_steps % self.stride == 0:
+            reference = self.base.reference_values()
+            state = self._capture_frame(reference)
+            self._capture_scalars(state, info, float(reward), reference)
+            self._last_pose_time = (t, self.frame)
+            if ended or (self.episode_steps // self.stride) % self.trail_every == 0:
+                self._buffer.add_trail_row(t, self.frame)
+        self._previous = (t, self.frame)
+        if ended:
+            self._set_time(t, self.frame)
             reasons = [k for k in ("crashed", "out_of_envelope", "diverged") if info.get(k)]
-            outcome = "terminated: " + ", ".join(reasons or ["terminated"]) if terminated else "truncated (time limit)"
-            duration = f"{self.sim.time:.2f} {self.units.time}"
+            if info.get("finished") and not reasons:
+                outcome = "the task ended it (finished)"
+            else:
+                outcome = "terminated: " + ", ".join(reasons or ["terminated"]) if terminated else "truncated (time limit)"
+            duration = f"{t:.2f} {self.units.time}"
             self.rec.log(EVENTS, rr.TextLog(
                 f"episode {self.episode} ends after {self.episode_steps} steps ({duration}): "
                 f"{outcome}; success = {bool(info.get('is_success', False))}, return = {self.episode_return:.2f}",
-                level="WARN" if terminated else "INFO"))
+                level="WARN" if terminated and not info.get("finished") else "INFO"))
             if self.mode_fn is not None:
                 self.rec.log(MODE, rr.StateChange(state=[""]))  # the mode lane ends with the episode
                 self._last_mode = None
             self.flush()
-        elif self.episode_steps % self.flush_every == 0:
+        elif len(self._buffer) >= self.flush_every:
             self.flush()
 
     def mark_interrupted(self) -> None:
