@@ -28,6 +28,7 @@ from tailsitter.envs.physics.model import build_model
 from tailsitter.envs.physics.sim import STATE_KEYS, Simulator
 from tailsitter.envs.physics.wrench import state_derivative
 from tailsitter.envs.wind import ConstantWind
+from tailsitter.scripts import cli
 
 DURATION = 5.0
 CONTROL_DT = 0.02
@@ -110,8 +111,9 @@ def costs(airframe: Airframe, trials: int = 5, steps: int = 20000) -> dict[tuple
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_integrators", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=None, help="also write the Markdown table to this file")
     parser.add_argument("--trials", type=int, default=5, help="interleaved timing trials (median)")
     args = parser.parse_args(argv)

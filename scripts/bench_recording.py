@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import tailsitter  # noqa: F401
+from tailsitter.scripts import cli
 
 
 def _run(env, steps: int, seed: int = 0) -> float:
@@ -40,7 +41,8 @@ def _run(env, steps: int, seed: int = 0) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_recording", description=__doc__.split("\n\n")[0])
+    cli.add_version(p)
     p.add_argument("--steps", type=int, default=1000, help="steps per run without video")
     p.add_argument("--video-steps", type=int, default=200, help="steps per run with video")
     p.add_argument("--repeats", type=int, default=3)

@@ -27,6 +27,7 @@ import tailsitter  # noqa: F401
 from tailsitter.envs import resolve_env_id
 from tailsitter.envs.physics.fleet import default_threads
 from tailsitter.scripts import figures
+from tailsitter.scripts import cli
 
 RESTART_EVERY = 200
 
@@ -110,8 +111,9 @@ def plot(rows: list[dict], out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_scaling", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    cli.add_version(parser)
     parser.add_argument("--ids", nargs="+", default=["hover", "transition"], help="env ids or aliases")
     parser.add_argument("--sizes", nargs="+", type=int, default=[1, 16, 64, 256, 1024], help="numbers of aircraft")
     parser.add_argument("--trials", type=int, default=3, help="interleaved trials per size (median reported)")

@@ -30,6 +30,7 @@ from tqdm import tqdm
 import tailsitter  # noqa: F401
 from tailsitter.envs import ENV_IDS
 from tailsitter.envs.physics.model import build_model
+from tailsitter.scripts import cli
 
 RESTART_EVERY = 200
 
@@ -114,8 +115,9 @@ def integrator_costs(airframe_name: str = "casau", substeps: int = 20000, trials
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_throughput", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    cli.add_version(parser)
     parser.add_argument("--steps", type=int, default=5000, help="env steps per trial")
     parser.add_argument("--trials", type=int, default=7, help="interleaved trials (median reported)")
     args = parser.parse_args(argv)

@@ -169,6 +169,7 @@ def format_table(records: list[dict[str, Any]]) -> str:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_training", description=__doc__.split("\n\n")[0],
                                 formatter_class=HelpFormatter)
+    cli.add_version(p)
     p.add_argument("--env", type=cli.env_id, default="TailSitter/Hover-v0", help="env id or alias")
     p.add_argument("--timesteps", type=cli.positive_int, default=150_000, help="env steps per setup")
     p.add_argument("--setups", type=setup_spec, nargs="+", default=[("dummy", 2), ("native", 64)],

@@ -87,6 +87,14 @@ def interrupt_status(error: BaseException | None = None, stop: StopSignals | Non
     return EXIT_TERMINATED if terminated(error, stop) else EXIT_INTERRUPTED
 
 
+def add_version(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """``--version``: print ``<prog> <tailsitter's version>`` and exit 0."""
+    from tailsitter import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    return parser
+
+
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
     """Every option's help ends with its default (unless the help already says what the default
     is); descriptions and epilogs keep their line breaks, without reStructuredText's double backquotes."""

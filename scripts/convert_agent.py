@@ -98,6 +98,7 @@ def check(source: Path, destination: Path, episodes: int, every: int = 1) -> dic
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.convert_agent", description=__doc__.split("\n\n")[0],
                                 formatter_class=cli.HelpFormatter, epilog=__doc__.split("\n\n", 2)[2])
+    cli.add_version(p)
     p.add_argument("source", help="the pickled agent's folder (model.zip, vecnormalize.pkl, meta.json)")
     p.add_argument("destination", help="the folder to write the converted agent to")
     p.add_argument("--trust-agent-code", action="store_true",

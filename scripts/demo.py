@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "--overwrite; under temporary names until complete; after Ctrl-C or SIGTERM "
                                        "finalised as transition.partial.rrd/.mp4). Exit status: 0 flown, 1 the flight "
                                        "diverged, 2 bad arguments, 130 interrupted, 143 terminated (SIGTERM).")
+    cli.add_version(p)
     p.add_argument("--out", default="out/demo", help="output folder")
     p.add_argument("--seed", type=cli.non_negative_int, default=0, help="env seed")
     p.add_argument("--no-video", action="store_true", help="write the Rerun recording only")

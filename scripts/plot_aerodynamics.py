@@ -108,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     """Write both figures, print the RMS table; the exit status (0 done, 2 bad arguments)."""
     from tailsitter.scripts import cli
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.plot_aerodynamics", description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
+
+    cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=Path("out/aero"), help="output folder for PNGs")
     parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA_DIR,
                         help="folder with the airfoil CSVs (default: the tables shipped with the package)")

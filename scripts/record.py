@@ -222,6 +222,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(prog="tailsitter-record", description=__doc__.split("\n\n")[0],
                                 formatter_class=cli.HelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+
+    cli.add_version(p)
     p.add_argument("env_id", nargs="?", type=cli.env_id, default=None,
                    help="env id or alias (" + ", ".join(ENV_ALIASES) + "); default: the env a saved agent was "
                         f"trained on, else {DEFAULT_ENV_ID}")

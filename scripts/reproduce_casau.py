@@ -226,6 +226,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.reproduce_casau",
                                      description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
+
+    cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=Path("out/casau"), help="output folder for the PNGs")
     parser.add_argument("--seed", type=cli.non_negative_int, default=0, help="env seed (sensor noise)")
     parser.add_argument("--duration", type=cli.positive_float, default=45.0, help="length of each run [s]")

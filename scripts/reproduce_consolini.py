@@ -225,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.reproduce_consolini",
                                      description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
+
+    cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=Path("out/consolini"), help="folder for the PNGs")
     parser.add_argument("--paths", nargs="+", default=["circle", "spline", "cassini"],
                         choices=["circle", "spline", "cassini"], help="paths to fly")

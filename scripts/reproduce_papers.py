@@ -26,6 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``tailsitter-reproduce`` argument parser (every option with its meaning and default)."""
     p = argparse.ArgumentParser(prog="tailsitter-reproduce", description=__doc__.splitlines()[0],
                                 formatter_class=cli.HelpFormatter, epilog=__doc__.split("\n\n", 1)[1])
+    cli.add_version(p)
     p.add_argument("--out", type=Path, default=Path("out/papers"), help="output folder (one sub-folder per paper)")
     p.add_argument("--only", choices=STEPS, action="append", help="run only these (repeatable; default: all)")
     p.add_argument("--overwrite", action="store_true", help="replace the figures in a non-empty --out folder")

@@ -152,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.reproduce_pucci",
                                      description=__doc__.splitlines()[0], formatter_class=cli.HelpFormatter)
+
+    cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=Path("out/pucci"), help="output folder for PNGs")
     parser.add_argument("--control-dt", type=cli.positive_float, default=DEFAULT_CONTROL_DT, help="control period [s]")
     parser.add_argument("--torque-max", type=cli.positive_float, default=DEFAULT_TORQUE_MAX,

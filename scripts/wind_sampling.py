@@ -36,6 +36,7 @@ from scipy.signal import welch
 
 from tailsitter.envs.wind import LOW_ALTITUDE_W20, DrydenTurbulence
 from tailsitter.scripts import figures
+from tailsitter.scripts import cli
 
 CONTROL_DT = 0.02
 PHYSICS_DT = 0.005
@@ -141,8 +142,9 @@ def plot(results: dict, out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.wind_sampling", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=Path("out/wind_sampling.png"), help="the PSD plot")
     parser.add_argument("--steps", type=int, default=100_000, help="control steps simulated per case")
     args = parser.parse_args(argv)
