@@ -162,7 +162,8 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
                             dynamic_ncols=True, mininterval=1.0)
 
         def _on_step(self) -> bool:
-            self.bar.update(self.training_env.num_envs)
+            # never past the total (the total is whole updates: timesteps_trained)
+            self.bar.update(min(self.training_env.num_envs, self.bar.total - self.bar.n))
             return True
 
         def _on_training_end(self) -> None:
@@ -184,6 +185,19 @@ def _make_callbacks(config, out: Path, train_env, eval_env, meta, n_envs: int, p
     if progress:
         callbacks.append(TqdmBar())
     return callbacks
+
+
+def timesteps_trained(requested: int, n_envs: int, n_steps: int | None, algo: str) -> tuple[int, str | None]:
+    """The env steps SB3 trains for ``requested``: whole rollouts of ``n_steps`` x ``n_envs`` for an
+    on-policy algorithm (PPO, A2C: ``n_steps`` given), whole vector steps of ``n_envs`` otherwise;
+    and a notice saying so when that is not ``requested`` (None when it is)."""
+    per = n_envs * (n_steps or 1)
+    total = -(-requested // per) * per
+    if total == requested:
+        return total, None
+    unit = (f"{algo.upper()} updates of {per} steps ({n_steps} steps x {n_envs} envs)" if n_steps
+            else f"steps of all {n_envs} envs at once")
+    return total, f"--timesteps {requested} trains {total} steps: {total // per} whole {unit}"
 
 
 def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = True, verbose: int = 0,
@@ -252,11 +266,16 @@ def train(config: TrainConfig, out: str | Path, seed: int = 0, progress: bool = 
         train_env.close()
         eval_env.close()
         raise
+    total, notice = timesteps_trained(config.total_timesteps, train_env.num_envs, getattr(model, "n_steps", None),
+                                      config.algo)
+    if notice:
+        print(f"tailsitter-train: note: {notice}", file=sys.stderr)
+    meta["total_timesteps"], meta["requested_timesteps"] = total, config.total_timesteps
     callbacks = _make_callbacks(config, out, train_env if normalise else None, eval_env, meta, train_env.num_envs, progress)
     title = f"{config.algo.upper()} on {config.env_id} ({meta['airframe']})"
     start = time.perf_counter()
     try:
-        model.learn(total_timesteps=config.total_timesteps, callback=callbacks,
+        model.learn(total_timesteps=total, callback=callbacks,
                     tb_log_name=f"{ENV_TASKS[config.env_id]}_{config.algo}")
     except KeyboardInterrupt:  # SIGINT or SIGTERM: keep the agent as it is, the logs, the curve
         wall = time.perf_counter() - start
