@@ -32,6 +32,8 @@ from tailsitter.scripts import cli
 
 DURATION = 5.0
 CONTROL_DT = 0.02
+RUN_TIME = ("takes about 21 min at 5 trials (measured on this 2-core machine under load, Dec 2026; the exact "
+            "solutions are now computed once per case)")
 STEPS = {"1 ms": 0.001, "2 ms": 0.002, "4 ms": 0.004, "5 ms": 0.005, "6.67 ms": 0.02 / 3, "10 ms": 0.01}
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
 
@@ -71,10 +73,16 @@ def flown(airframe, state0, thrust, torque, wind, integrator, physics_dt) -> tup
     return np.concatenate([sim.data.qpos, sim.data.qvel]), distance
 
 
+_EXACT: dict[str, np.ndarray] = {}
+"""The exact solution of each case, computed once (solve_ivp at rtol 1e-12 is most of the run's time)."""
+
+
 def relative_errors(physics_dt: float, integrator: str) -> dict[str, float]:
     errors = {}
     for name, (af, s0, thrust, torque, wind) in cases().items():
-        ref = exact(af, s0, thrust, torque, wind)
+        if name not in _EXACT:
+            _EXACT[name] = exact(af, s0, thrust, torque, wind)
+        ref = _EXACT[name]
         ours, distance = flown(af, s0, thrust, torque, wind, integrator, physics_dt)
         errors[name] = float(np.hypot(*(ours[:2] - ref[:2]))) / distance
     return errors
@@ -99,10 +107,12 @@ def _loop_time(model, integrator: str, physics_dt: float, steps: int) -> float:
     return (time.process_time() - start) / (steps // 200 * 200 * physics_dt)
 
 
-def costs(airframe: Airframe, trials: int = 5, steps: int = 20000) -> dict[tuple[str, str], float]:
+def costs(airframe: Airframe, trials: int = 5, steps: int = 20000, progress: bool = True) -> dict[tuple[str, str], float]:
     """(integrator, step) -> CPU per simulated second / that of bare Euler 2 ms (median of trials)."""
+    from tqdm import tqdm
+
     samples: dict[tuple[str, str], list[float]] = {}
-    for _ in range(trials):
+    for _ in tqdm(range(trials), desc="cost trials", disable=not progress, leave=False):
         base = _loop_time(airframe, "Euler", 0.002, steps)
         for integrator in INTEGRATORS:
             for label, dt in STEPS.items():
@@ -116,22 +126,26 @@ def main(argv: list[str] | None = None) -> int:
     cli.add_version(parser)
     parser.add_argument("--out", type=Path, default=None, help="also write the Markdown table to this file")
     parser.add_argument("--trials", type=int, default=5, help="interleaved timing trials (median)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    if args.trials < 1:
+        parser.error("--trials must be >= 1")
+    from tqdm import tqdm
+
+    cli.announce_run_time(parser.prog, RUN_TIME)
     names = list(cases())
-    cost = costs(PUCCI, trials=args.trials)
+    cost = costs(PUCCI, trials=args.trials, progress=not args.no_progress)
     lines = [
         "| integrator | step | max error / distance | worst case | CPU per sim. second vs Euler 2 ms | sim. seconds per CPU second vs Euler 2 ms |",
         "|---|---|---|---|---|---|",
     ]
-    for integrator in INTEGRATORS:
-        for label, dt in STEPS.items():
-            errors = relative_errors(dt, integrator)
-            worst = max(names, key=lambda n: errors[n])
-            c = cost[(integrator, label)]
-            lines.append(f"| {integrator} | {label} | {errors[worst]:.1e} | {worst} | {c:.2f} | {1 / c:.2f} |")
-            print(lines[-1], flush=True)
+    grid = [(integrator, label, dt) for integrator in INTEGRATORS for label, dt in STEPS.items()]
+    for integrator, label, dt in tqdm(grid, desc="accuracy", disable=args.no_progress, leave=False):
+        errors = relative_errors(dt, integrator)
+        worst = max(names, key=lambda n: errors[n])
+        c = cost[(integrator, label)]
+        lines.append(f"| {integrator} | {label} | {errors[worst]:.1e} | {worst} | {c:.2f} | {1 / c:.2f} |")
     text = "\n".join(lines)
-    print()
     print(text)
     if args.out:
         from tailsitter.envs.viewers.output_files import write_text_atomically

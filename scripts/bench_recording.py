@@ -40,15 +40,22 @@ def _run(env, steps: int, seed: int = 0) -> float:
     return (time.perf_counter() - t0) / steps
 
 
+RUN_TIME = "takes about 1 min at the defaults (3 repeats; measured on this 2-core machine under load, Dec 2026)"
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_recording", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_recording", description=__doc__.split("\n\n")[0],
+                                formatter_class=cli.HelpFormatter)
     cli.add_version(p)
-    p.add_argument("--steps", type=int, default=1000, help="steps per run without video")
-    p.add_argument("--video-steps", type=int, default=200, help="steps per run with video")
-    p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=360)
+    p.add_argument("--steps", type=cli.positive_int, default=1000, help="env steps per run without video")
+    p.add_argument("--video-steps", type=cli.positive_int, default=200, help="env steps per run with video")
+    p.add_argument("--repeats", type=cli.positive_int, default=3, help="interleaved runs of every configuration "
+                   "(the median is reported)")
+    p.add_argument("--width", type=cli.positive_int, default=640, help="video frame width [pixels]")
+    p.add_argument("--height", type=cli.positive_int, default=360, help="video frame height [pixels]")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    cli.announce_run_time(p.prog, RUN_TIME)
 
     import gymnasium as gym
 
@@ -73,12 +80,14 @@ def main(argv: list[str] | None = None) -> int:
                              args.video_steps),
         "bare env (again)": (lambda: bare(), args.steps),
     }
+    from tqdm import tqdm
+
     results: dict[str, list[float]] = {k: [] for k in configs}
-    for _ in range(args.repeats):
-        for name, (make, steps) in configs.items():
-            env = make()
-            results[name].append(_run(env, steps))
-            env.close()
+    runs = [(name, make, steps) for _ in range(args.repeats) for name, (make, steps) in configs.items()]
+    for name, make, steps in tqdm(runs, desc="runs", disable=args.no_progress, leave=False):
+        env = make()
+        results[name].append(_run(env, steps))
+        env.close()
     base = statistics.median(results["bare env"] + results["bare env (again)"])
     print(f"{'configuration':<40} {'us/step':>10} {'x bare':>8} {'ms/frame':>9}")
     for name, values in results.items():

@@ -110,6 +110,9 @@ def plot(rows: list[dict], out: Path) -> Path:
     return figures.save(fig, out)
 
 
+RUN_TIME = "takes about 35 s at the defaults (measured on this 2-core machine when idle, 15 Dec 2026)"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_scaling", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -126,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     if min(args.sizes) < 1 or args.trials < 1 or args.budget < 1:
         parser.error("--sizes, --trials and --budget must be >= 1")
+    cli.announce_run_time(parser.prog, RUN_TIME)
     rows = [row for env_id in ids for row in measure(env_id, args.sizes, args.trials, args.budget)]
     print(f"{'env id':28s} {'N':>5s} {'batch sims':>10s} {'ratio':>6s}  (min-max)   episodes ended")
     for r in rows:

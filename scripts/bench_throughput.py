@@ -114,16 +114,22 @@ def integrator_costs(airframe_name: str = "casau", substeps: int = 20000, trials
     return {k: statistics.median(v) for k, v in samples.items()}
 
 
+RUN_TIME = "takes about 40 s at the defaults (measured on this 2-core machine, Dec 2026; `make bench`)"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_throughput", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     cli.add_version(parser)
     parser.add_argument("--steps", type=int, default=5000, help="env steps per trial")
     parser.add_argument("--trials", type=int, default=7, help="interleaved trials (median reported)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     if args.steps < 1 or args.trials < 1:
         parser.error("--steps and --trials must be >= 1")
-    results = [measure(env_id, args.steps, args.trials) for env_id in tqdm(ENV_IDS, desc="ids", leave=False)]
+    cli.announce_run_time(parser.prog, RUN_TIME)
+    results = [measure(env_id, args.steps, args.trials) for env_id in tqdm(ENV_IDS, desc="ids", leave=False,
+                                                                           disable=args.no_progress)]
     print(f"{'env id':30s} {'airframe':8s} {'integrator':10s} {'step':>8s} {'skip':>4s} "
           f"{'env/bare same model':>20s} {'sim-s per CPU-s vs Euler 2 ms':>30s} {'contact':>8s}")
     for r in results:

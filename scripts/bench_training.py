@@ -166,6 +166,9 @@ def format_table(records: list[dict[str, Any]]) -> str:
     return "\n".join(lines + notes)
 
 
+RUN_TIME = "takes about 90 s at the defaults (2 setups of 150 k steps; measured on this 2-core machine, Dec 2026)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_training", description=__doc__.split("\n\n")[0],
                                 formatter_class=HelpFormatter)
@@ -189,6 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         problem = cli.output_file_problem(args.json, args.overwrite, "--json")
         if problem:
             parser.error(problem)
+    cli.announce_run_time(parser.prog, RUN_TIME)
     load = os.getloadavg()
     records = []
     with cli.stop_signals():

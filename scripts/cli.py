@@ -87,6 +87,14 @@ def interrupt_status(error: BaseException | None = None, stop: StopSignals | Non
     return EXIT_TERMINATED if terminated(error, stop) else EXIT_INTERRUPTED
 
 
+def announce_run_time(prog: str, measured: str) -> None:
+    """Print (to stderr) how long a benchmark script takes: ``measured`` says what was measured,
+    on which machine and when; a loaded machine takes longer (the load average now is added)."""
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"{prog}: {measured}; load average now {load:.1f} on {os.cpu_count()} CPUs (a loaded machine takes longer)",
+          file=sys.stderr, flush=True)
+
+
 def add_version(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """``--version``: print ``<prog> <tailsitter's version>`` and exit 0."""
     from tailsitter import __version__
