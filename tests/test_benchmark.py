@@ -23,17 +23,12 @@ from tailsitter.scripts.benchmarking.episodes import METRICS, TIMING_METRICS, Gr
 
 @pytest.fixture(scope="module")
 def agent_dir(tmp_path_factory):
-    """A tiny PPO hover agent (one update), so that the benchmark has an SB3 policy to run."""
+    """An SB3 hover agent given by path, as a user's own: a copy of the shipped ``hover_ppo`` in a
+    folder named ``final`` (training one here took 106 s of the suite)."""
     pytest.importorskip("stable_baselines3")
-    from tailsitter.scripts.rl_configs import get_config
-    from tailsitter.scripts.train import train
+    from tailsitter.controllers.sb3_policy import agent_directory
 
-    out = tmp_path_factory.mktemp("agent")
-    config = get_config("hover", "ppo").with_changes(total_timesteps=512, eval_freq=512, eval_episodes=1,
-                                                     checkpoint_freq=512)
-    config = config.with_changes(hyperparams={**config.hyperparams, "n_steps": 256, "batch_size": 64})
-    train(config, out, seed=0, progress=False)
-    return out / "final"
+    return Path(shutil.copytree(agent_directory("hover_ppo"), tmp_path_factory.mktemp("agent") / "final"))
 
 
 def test_two_episode_benchmark_writes_table_csv_and_plots(tmp_path, agent_dir):

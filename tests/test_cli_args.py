@@ -245,7 +245,7 @@ def test_help_explains_every_option_and_its_default(name):
     formatter = parser._get_formatter()
     text = parser.format_help()
     for action in parser._actions:
-        if isinstance(action, argparse._HelpAction):
+        if isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
             continue
         assert action.help and action.help != argparse.SUPPRESS, f"{name}: {action.dest} has no help"
         shown = formatter._get_help_string(action)
