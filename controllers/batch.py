@@ -59,6 +59,7 @@ class PolicyBatch:
         return [p.mode for p in self.policies]
 
     def reset(self) -> None:
+        """Reset every aircraft's policy (a new episode for all)."""
         for p in self.policies:
             p.reset()
 

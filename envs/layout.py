@@ -43,10 +43,12 @@ class ObservationLayout:
 
     @classmethod
     def with_task(cls, task_names: tuple[str, ...]) -> ObservationLayout:
+        """The state block followed by a task's observation names."""
         return cls(STATE_NAMES + tuple(task_names))
 
     @property
     def size(self) -> int:
+        """Number of observation entries."""
         return len(self.names)
 
     def index(self, name: str) -> int:

@@ -42,6 +42,7 @@ class SensorNoise:
 
     @property
     def is_zero(self) -> bool:
+        """Every standard deviation is zero (measurements are the true state)."""
         return self.position == self.velocity == self.pitch == self.pitch_rate == 0.0
 
     def measure(self, xp, state, normals) -> State:

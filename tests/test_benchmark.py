@@ -31,6 +31,7 @@ def agent_dir(tmp_path_factory):
     return Path(shutil.copytree(agent_directory("hover_ppo"), tmp_path_factory.mktemp("agent") / "final"))
 
 
+@pytest.mark.slow  # the whole benchmark end to end (~1-2 min): `pytest -m slow`, run by `make test`
 def test_two_episode_benchmark_writes_table_csv_and_plots(tmp_path, agent_dir):
     result = bench.run(["--tasks", "hover", "transition", "--episodes", "2", "--agents", str(agent_dir),
                          "--baselines", "casau", "--sweep", "mass", "--sweep-episodes", "1", "--out", str(tmp_path),

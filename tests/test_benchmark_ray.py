@@ -20,6 +20,8 @@ from tailsitter.scripts import benchmark as bench
 from tailsitter.scripts.benchmarking import backends
 from tailsitter.scripts.benchmarking.episodes import TIMING_METRICS
 
+pytestmark = pytest.mark.slow  # a Ray cluster per test module (~3 min): `pytest -m slow`, run by `make test`
+
 pytest.importorskip("ray")
 
 ARGS = ["--tasks", "hover", "--baselines", "casau", "--agents", "--episodes", "2", "--seed", "4", "--no-progress"]

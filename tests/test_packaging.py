@@ -14,6 +14,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow  # builds the wheel, compiling the plugin (~1 min): `pytest -m slow`, run by `make test`
 @pytest.mark.timeout(900)
 def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
     wheel_dir = tmp_path / "dist"

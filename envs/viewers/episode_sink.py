@@ -11,11 +11,14 @@ import gymnasium as gym
 class EpisodeSink(Protocol):
     """What a viewer does with a flight: told of every reset and step, closed once."""
 
-    def on_reset(self, seed: int | None = None) -> None: ...
+    def on_reset(self, seed: int | None = None) -> None:
+        """A reset happened (the env is at the new episode's start)."""
 
-    def on_step(self, reward: float, terminated: bool, truncated: bool, info: dict) -> None: ...
+    def on_step(self, reward: float, terminated: bool, truncated: bool, info: dict) -> None:
+        """A step happened (what ``env.step`` returned, but the observation)."""
 
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """The recording is complete."""
 
 
 class EpisodeSinkWrapper(gym.Wrapper):

@@ -54,6 +54,7 @@ class OutputFile:
         return self._move(partial_path(self.path))
 
     def discard(self) -> None:
+        """Delete the temporary file (nothing is kept)."""
         self.temporary.unlink(missing_ok=True)
 
     def _move(self, target: Path) -> Path | None:

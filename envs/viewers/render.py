@@ -155,6 +155,7 @@ class OffscreenRenderer:
         self.width, self.height = width, height
 
     def render(self, data: mujoco.MjData, overlay: Overlay | None = None) -> np.ndarray:
+        """The frame of ``data`` (height, width, 3) uint8, with ``overlay`` drawn on it."""
         if self._free is not None:
             self._free.lookat[:] = (data.qpos[self._qpos_adr[0]], 0.0, data.qpos[self._qpos_adr[1]])
             self._renderer.update_scene(data, camera=self._free)
@@ -173,4 +174,5 @@ class OffscreenRenderer:
         add_overlay_geoms(self._renderer.scene, overlay, self._line_width)
 
     def close(self) -> None:
+        """Free the GL context."""
         self._renderer.close()

@@ -53,6 +53,7 @@ class FrameColumns:
     # --- capture ------------------------------------------------------------------------
 
     def add_pose(self, t: float, frame: int, translation: Vec3, quaternion_xyzw) -> None:
+        """One frame's aircraft pose at episode time ``t`` [s]: position [m], quaternion (x, y, z, w)."""
         self.pose_times.append(t)
         self.pose_frames.append(frame)
         self.translations.append(translation)
@@ -79,6 +80,7 @@ class FrameColumns:
             self.timeline = timeline
 
     def add_trail_point(self, point: Vec3) -> None:
+        """The aircraft's position [m] now, appended to the episode's trail."""
         self.trail.append(point)
 
     def add_trail_row(self, t: float, frame: int) -> None:

@@ -108,6 +108,7 @@ class FleetWind:
 
     @property
     def has_sampled(self) -> bool:
+        """Some aircraft fly a sampled wind (Dryden turbulence, advanced once per control step)."""
         return bool(self.plugin_wind.sampled)
 
     def reset(self, i: int, rng: np.random.Generator) -> None:

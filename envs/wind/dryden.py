@@ -165,6 +165,7 @@ class DrydenFilter:
 
     @classmethod
     def of(cls, p: DrydenParameters) -> DrydenFilter:
+        """The filter's exact discretisation at the control period of ``p`` (its ``dt``)."""
         h_u = p.airspeed * p.dt / p.length_u
         ((f11, f12), (f21, f22)), (l11, l21, l22) = dryden_vertical_discretisation(p.airspeed * p.dt / p.length_w)
         return cls(math.exp(-h_u), math.sqrt(-math.expm1(-2.0 * h_u)), f11, f12, f21, f22, l11, l21, l22,
