@@ -13,8 +13,7 @@ import gymnasium as gym
 
 import tailsitter  # noqa: F401  (first: off-screen rendering on a machine without display)
 from tailsitter.controllers.registry import make_policy
-from tailsitter.envs.viewers.recording import record_rerun
-from tailsitter.envs.viewers.video import record_video
+from tailsitter.controllers.recorded_flights import record_rerun, record_video
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--duration", type=float, default=20.0, help="flight time [s]")

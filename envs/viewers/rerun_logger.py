@@ -45,7 +45,7 @@ from tailsitter.envs.viewers.rerun_geometry import (
     snapshot_archetypes,
 )
 from tailsitter.envs.units import unit_labels
-from tailsitter.envs.viewers.viewer_rollout import default_modes, mode_reader
+from tailsitter.envs.viewers.policy_modes import default_modes, mode_reader
 
 DEFAULT_GRPC_PORT = 9876
 OVERVIEW_PATH_POINTS = 2.0
