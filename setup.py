@@ -17,6 +17,7 @@ from pathlib import Path
 
 from setuptools import Extension, setup
 from setuptools.command.build_ext import build_ext
+from setuptools.command.build_py import build_py
 
 NATIVE = Path("envs") / "physics" / "native"
 
@@ -47,6 +48,14 @@ class BuildMujocoPlugin(build_ext):
         return []  # a plugin library, not a Python module: no PyInit_ symbol to export
 
 
+class BuildPy(build_py):
+    """build_py without this file: the package's root is the repository's (``tailsitter`` = ``.``),
+    and a wheel must not install ``tailsitter/setup.py``."""
+
+    def find_package_modules(self, package, package_dir):
+        return [m for m in super().find_package_modules(package, package_dir) if m[:2] != ("tailsitter", "setup")]
+
+
 setup(
     ext_modules=[
         Extension(
@@ -61,5 +70,5 @@ setup(
             libraries=["m", "pthread"],
         )
     ],
-    cmdclass={"build_ext": BuildMujocoPlugin},
+    cmdclass={"build_ext": BuildMujocoPlugin, "build_py": BuildPy},
 )

@@ -31,6 +31,8 @@ def test_wheel_installs_in_a_clean_venv_and_makes_an_env(tmp_path):
         for name in ("meta.json", "policy.json", "policy.safetensors", "vecnormalize.json"):
             assert f"tailsitter/models/{agent}/{name}" in names, f"{agent}/{name} not in the wheel"
     assert not [n for n in names if n.endswith((".pkl", ".zip"))], "a pickle in the wheel"
+    assert "tailsitter/setup.py" not in names, "the build script is installed as tailsitter.setup"
+    assert "tailsitter/py.typed" in names, "no PEP 561 marker: type checkers ignore the annotations"
     assert any(n.endswith(".dist-info/licenses/LICENSE") or n.endswith(".dist-info/LICENSE") for n in names)
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
