@@ -1,7 +1,8 @@
 """tailsitter: MuJoCo simulation environments for tail-sitter VTOL aircraft.
 
 ``import tailsitter`` registers the Gymnasium ids ``TailSitter/Hover-v0``,
-``TailSitter/Transition-v0``, ``TailSitter/Recovery-v0`` and ``TailSitter/PathFollowing-v0``.
+``TailSitter/Transition-v0``, ``TailSitter/Recovery-v0``, ``TailSitter/PathFollowing-v0`` and
+``TailSitter/Landing-v0``.
 On a machine without a display it also selects MuJoCo's EGL backend for off-screen rendering
 (``MUJOCO_GL=egl``) unless ``MUJOCO_GL`` is already set; import tailsitter before mujoco for that.
 """
