@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import textwrap
@@ -18,28 +17,6 @@ import numpy as np
 import pytest
 
 from tailsitter.envs.viewers.flight_scene import COLORS
-
-XVFB = shutil.which("Xvfb")
-
-
-@pytest.fixture(scope="module")
-def display():
-    """The number of a fresh Xvfb display (1280x800, 24 bit), stopped after the module."""
-    if XVFB is None:
-        pytest.skip("no Xvfb on this machine (Debian package xvfb, installed by .ci/system-deps.sh)")
-    read, write = os.pipe()
-    server = subprocess.Popen([XVFB, "-displayfd", str(write), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-                              pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    with os.fdopen(read) as pipe:
-        number = pipe.readline().strip()
-    if not number:
-        server.kill()
-        pytest.skip("Xvfb did not start a display")
-    yield f":{number}"
-    server.terminate()
-    server.wait(timeout=10)
-
 
 FLY = textwrap.dedent("""
     import json, sys, time
