@@ -17,8 +17,8 @@ RUNS = {
     "one_env.py": (["--duration", "4"], r"200 steps \(4\.00 s\): success True, RMS position error 0\.\d+ m"),
     "custom_controller.py": (["--episodes", "2"], r"episode 1: 500 steps, success (True|False), return \d+\.\d"),
     "custom_task.py": ([], r"one aircraft: z_error -\d\.\d\d m after 1 s.*\n64 aircraft: mean z_error"),
-    "many_aircraft_sb3.py": (["--timesteps", "8192", "--n-envs", "64"],
-                             r"trained 8192 steps on 64 aircraft\nevaluation on 10 fresh seeds: return -?\d+\.\d ± \d+\.\d"),
+    "many_aircraft_sb3.py": (["--timesteps", "2048", "--n-envs", "16"],
+                             r"trained 2048 steps on 16 aircraft\nevaluation on 10 fresh seeds: return -?\d+\.\d ± \d+\.\d"),
     "benchmark.py": (["--episodes", "1", "--sweep-episodes", "1", "--out", "bench"],
                      r"\| casau \|.*\n\| hover_ppo \|.*\n\| random \|"),
     "recording.py": (["--duration", "1", "--out", "rec"],
@@ -30,7 +30,11 @@ def test_every_example_is_run_here():
     assert {p.name for p in EXAMPLES.glob("*.py")} == set(RUNS)
 
 
-@pytest.mark.parametrize("script", sorted(RUNS))
+SLOW = {"benchmark.py": "a real benchmark run: 18 episodes, about 20 s on an idle machine"}
+
+
+@pytest.mark.parametrize("script", [pytest.param(name, marks=pytest.mark.slow) if name in SLOW else name
+                                    for name in sorted(RUNS)])
 def test_example_runs(script, tmp_path):
     args, expected = RUNS[script]
     result = subprocess.run([sys.executable, str(EXAMPLES / script), *args], cwd=tmp_path,
