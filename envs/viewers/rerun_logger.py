@@ -4,8 +4,8 @@ What it draws comes from the shared viewer modules, so it knows no task: the arr
 :func:`.flight_scene.flight_vectors`, the reference of :meth:`~tailsitter.envs.env.TailSitterEnv.reference_geometry`, the unit
 labels of :mod:`.units`; the entity paths are those of :mod:`.rerun_entities` and the layout is
 :func:`.rerun_blueprint.make_blueprint`, sent at the first reset (it frames the aircraft where
-it starts). Buffered frames (:mod:`.rerun_buffers`) are sent every ``flush_every`` steps, at
-every episode end, at ``close()``, and, for a logger that is never closed, when it is garbage
+it starts). Buffered frames (:mod:`.rerun_buffers`) are sent every ``flush_every`` recorded
+frames, at every episode end, at ``close()``, and, for a logger that is never closed, when it is garbage
 collected or the interpreter exits (an ``atexit`` hook holding only a weak reference).
 """
 
@@ -72,6 +72,14 @@ def _close_at_exit(ref: weakref.ref) -> None:
         logger.close()
 
 
+LIVE_FLUSH_EVERY = 100
+"""Frames buffered between sends when a viewer watches the recording live (2 s at 50 Hz)."""
+FILE_FLUSH_EVERY = 5000
+"""Frames buffered between writes of a file-only recording (100 s at 50 Hz; episodes flush at
+their end anyway). The demo recording (20 s, 1000 frames): 116 chunks and 1.06 MB against 356
+chunks and 1.47 MB with 100, and it loads in Rerun's web viewer in about half the time."""
+
+
 class FlightLogger:
     """Logs frames of one tailsitter env to one Rerun recording.
 
@@ -94,6 +102,11 @@ class FlightLogger:
         snapshots: the aircraft is drawn in the whole-flight view at this many instants of an
             episode of the task's full duration (and at its start).
         flush_every: recorded frames buffered before they are sent (and always at an episode's end).
+            Each flush is one Rerun chunk per entity, and the web viewer's load time grows with the
+            number of chunks, so None (default) is :data:`LIVE_FLUSH_EVERY` when streaming to a
+            viewer (``spawn``, ``connect``: the viewer sees the flight as it goes) and
+            :data:`FILE_FLUSH_EVERY` for a file alone (an episode of up to that many frames is one
+            chunk per entity).
         trail_every: the growing end of the trail is updated every this many steps (its points are
             every step); at each flush the points since the previous flush become one line strip.
         force_scale: arrow length per unit force [m/N]; velocity_scale: per unit speed [s]
@@ -115,7 +128,7 @@ class FlightLogger:
         modes: Sequence[str] | None = None,
         max_rate: float | None = 50.0,
         snapshots: int = 10,
-        flush_every: int = 100,
+        flush_every: int | None = None,
         trail_every: int = 2,
         force_scale: float | None = None,
         velocity_scale: float | None = None,
@@ -128,6 +141,8 @@ class FlightLogger:
         self._closed = True  # until the sinks exist
         if path is None and not spawn and not connect:
             raise ValueError("FlightLogger needs a sink: path (.rrd), spawn=True or connect=True/URL")
+        if flush_every is None:
+            flush_every = LIVE_FLUSH_EVERY if (spawn or connect) else FILE_FLUSH_EVERY
         if int(flush_every) < 1 or int(trail_every) < 1:
             raise ValueError(f"flush_every and trail_every must be >= 1, got {flush_every}, {trail_every}")
         if max_rate is not None and not (isinstance(max_rate, (int, float)) and math.isfinite(max_rate) and max_rate > 0):
