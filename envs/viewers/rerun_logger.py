@@ -77,7 +77,9 @@ LIVE_FLUSH_EVERY = 100
 FILE_FLUSH_EVERY = 5000
 """Frames buffered between writes of a file-only recording (100 s at 50 Hz; episodes flush at
 their end anyway). The demo recording (20 s, 1000 frames): 116 chunks and 1.06 MB against 356
-chunks and 1.47 MB with 100, and it loads in Rerun's web viewer in about half the time."""
+chunks and 1.47 MB with 100; Rerun's web viewer in headless Chromium (software GL, a loaded
+machine) showed it whole 45-50 s after opening, against more than 74 s, and a 0.1 s recording
+after 31 s (the viewer's own start)."""
 
 
 class FlightLogger:
