@@ -491,8 +491,22 @@ def test_whole_flight_shows_the_path_and_the_aircraft_at_intervals(tmp_path):
     wing_half = np.sort(model.geom_size[wing])
     sizes = np.array([np.sort(h) for h in boxes["Boxes3D:half_sizes"][-1]])
     assert np.any(np.all(np.isclose(sizes, scale * wing_half, rtol=1e-4), axis=1)), "the wing, enlarged"
+    # shown all through the episode: logged at its first instant
+    rows = data["/world/overview/episode000/path"]["rows"]
+    assert rows["episode 000"] == [0.0] * len(rows["episode 000"]) and set(rows["step"]) == {0}
+    # the view orbits a sphere spanning the whole flight (centre of its box, side-on)
+    from tailsitter.envs.viewers.rerun_blueprint import WHOLE_FLIGHT_FRAMING, WHOLE_FLIGHT_MARGIN
+
+    framing = np.array(data["/" + WHOLE_FLIGHT_FRAMING]["rows"]["Points3D:positions"][-1])
+    lo, hi = path_points[:, [0, 2]].min(axis=0), path_points[:, [0, 2]].max(axis=0)
+    assert np.allclose(framing[:, [0, 2]], (lo + hi) / 2, atol=1e-6)
+    pad = scale * aircraft_radius(model)
+    assert np.allclose(np.abs(framing[:, 1]), WHOLE_FLIGHT_MARGIN * (np.linalg.norm(hi - lo) / 2 + pad), rtol=1e-6)
     views = blueprint_views(reader)
-    assert "whole flight" in views
+    whole = views["whole flight"]
+    assert "/" + whole["EyeControls3D:tracking_entity"] == "/" + WHOLE_FLIGHT_FRAMING
+    offset = np.array(whole["EyeControls3D:position"]) - np.array(whole["EyeControls3D:look_target"])
+    assert offset[1] < 0 and np.allclose(offset[[0, 2]], 0.0, atol=1e-6), "side-on: looking along +y"
 
 
 def test_snapshot_geometry_is_the_aircraft_posed_and_enlarged():

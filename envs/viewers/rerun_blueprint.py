@@ -35,6 +35,12 @@ CHASE_RADII = 4.0
 """Chase eye distance in aircraft radii (closer than the video's 8: the views are smaller)."""
 SIDE_RADII = 6.0
 """Side-on eye distance in aircraft radii: the aircraft with its force and velocity arrows."""
+WHOLE_FLIGHT_MARGIN = 0.85
+"""The whole-flight view's framing sphere (:func:`whole_flight_framing`) over the flight's
+half-extent; Rerun orbits it at :data:`RERUN_ORBIT_FACTOR` times that: the demo's 297 m flight
+spans about 80 % of the view's width in the web viewer (1.3: 53 %)."""
+WHOLE_FLIGHT_FRAMING = f"{OVERVIEW}/framing"
+"""The invisible points the whole-flight view tracks: their bounding sphere spans the flight."""
 LEGEND_MARGIN = 0.8
 """The plots' time axis starts this fraction of the episode's duration before t = 0: room for
 the legend (~45 % of a plot's width) where no data is."""
@@ -68,6 +74,20 @@ class Framing:
             out.append((f"{FRAMING}/{name}", rr.Points3D([[0.0, -r, 0.0], [0.0, r, 0.0]], radii=[0.0],
                                                           colors=[[0, 0, 0, 0]])))
         return out
+
+
+def whole_flight_framing(points, pad: float = 0.0):
+    """The whole-flight view's framing entity for a flight through ``points`` ((x, z) [m]):
+    two invisible points at (x_c, ±r, z_c), the centre of the flight's box and r =
+    :data:`WHOLE_FLIGHT_MARGIN` · (its half-diagonal + ``pad`` [m], e.g. the enlarged aircraft's
+    radius), whose bounding sphere the view orbits at :data:`RERUN_ORBIT_FACTOR` · r, side-on."""
+    import rerun as rr
+
+    xs, zs = [p[0] for p in points], [p[1] for p in points]
+    cx, cz = (min(xs) + max(xs)) / 2, (min(zs) + max(zs)) / 2
+    half = math.hypot(max(xs) - min(xs), max(zs) - min(zs)) / 2 + pad
+    r = WHOLE_FLIGHT_MARGIN * max(half, 1e-3)
+    return rr.Points3D([[cx, -r, cz], [cx, r, cz]], radii=[0.0], colors=[[0, 0, 0, 0]])
 
 
 def plot_titles(units: UnitLabels, tracking_title: str | None = None) -> dict[str, str]:
@@ -128,7 +148,8 @@ def make_blueprint(*, look_at: tuple[float, float, float], framing: Framing, air
     side = rrb.Spatial3DView(origin=WORLD, name="side-on (x right, z up)", line_grid=grid(), contents=close_up,
                              eye_controls=tracking_eye(look_at, framing.side_offset, f"{FRAMING}/side"))
     whole = rrb.Spatial3DView(origin=WORLD, name="whole flight", line_grid=grid(),
-                              contents=[f"+ {OVERVIEW}/**", f"+ {REFERENCE}/**"])
+                              contents=[f"+ {OVERVIEW}/**", f"+ {REFERENCE}/**"],
+                              eye_controls=tracking_eye(look_at, framing.side_offset, WHOLE_FLIGHT_FRAMING))
     titles = plot_titles(units, tracking_title)
     axis = None
     if episode_duration is not None and math.isfinite(episode_duration) and episode_duration > 0:

@@ -22,7 +22,10 @@ forces are in the airframe's units (SI; normalised for ``pvtol``, see :mod:`.uni
 ``world/overview/episodeNNN/*``    the whole-flight view of episode NNN: ``path`` (the path flown,
                                    2 UI points wide at any zoom) and ``aircraft/*`` (the aircraft at
                                    intervals, enlarged to be seen over the whole flight; boxes,
-                                   capsules, cylinders, ellipsoids); shown in that view only
+                                   capsules, cylinders, ellipsoids); shown in that view only,
+                                   logged at the episode's first instant (the whole flight all
+                                   through it); ``world/overview/framing``: the invisible points
+                                   whose bounding sphere that view orbits (the whole flight)
 ``world/reference/<name>``         the task's reference shapes (:mod:`.reference_geometry`:
                                    ``target`` point, ``altitude`` line, ``path`` line strip) and
                                    ``velocity``, the reference velocity arrow

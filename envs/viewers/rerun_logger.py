@@ -22,7 +22,7 @@ from typing import Any
 
 from tailsitter.envs.viewers.flight_scene import ArrowScales, arrow_kinds, flight_vectors, line_radius, rgb8
 from tailsitter.envs.viewers.render import ChaseCamera, aircraft_radius
-from tailsitter.envs.viewers.rerun_blueprint import Framing, make_blueprint
+from tailsitter.envs.viewers.rerun_blueprint import WHOLE_FLIGHT_FRAMING, Framing, make_blueprint, whole_flight_framing
 from tailsitter.envs.viewers.rerun_buffers import TRAIL_WIDTH, FrameColumns
 from tailsitter.envs.viewers.rerun_entities import (
     AIRCRAFT,
@@ -74,12 +74,12 @@ def _close_at_exit(ref: weakref.ref) -> None:
 
 LIVE_FLUSH_EVERY = 100
 """Frames buffered between sends when a viewer watches the recording live (2 s at 50 Hz)."""
-FILE_FLUSH_EVERY = 5000
-"""Frames buffered between writes of a file-only recording (100 s at 50 Hz; episodes flush at
-their end anyway). The demo recording (20 s, 1000 frames): 116 chunks and 1.06 MB against 356
-chunks and 1.47 MB with 100; Rerun's web viewer in headless Chromium (software GL, a loaded
-machine) showed it whole 45-50 s after opening, against more than 74 s, and a 0.1 s recording
-after 31 s (the viewer's own start)."""
+FILE_FLUSH_EVERY = 500
+"""Frames buffered between writes of a file-only recording (10 s of flight at 50 Hz; episodes
+flush at their end anyway): a killed process loses at most that. The demo recording (20 s, 1001
+frames): 168 chunks and 1.10 MB, against 356 chunks and 1.47 MB with 100 (one flush per episode:
+116 chunks, 1.06 MB); in Rerun's web viewer (headless Chromium, software GL, machine load 11-14)
+it was whole 58 and 64 s after opening against 88 s and more, a 0.1 s recording 45 s."""
 
 
 class FlightLogger:
@@ -213,7 +213,7 @@ class FlightLogger:
         self.episode_return = 0.0
         self._last_time = 0.0
         self._previous: tuple[float, int] = (0.0, 0)  # (episode time, frame) of the step before
-        self._last_pose_time: tuple[float, int] | None = None  # (episode time, frame) of the last recorded frame
+        self._episode_start: tuple[float, int] | None = None  # (episode time, frame) of the episode's reset
         self._last_mode: str | None = None
         self._overview: list[tuple[float, float]] = []  # the episode's path, every step
         self._snapshots: list[tuple[float, float, float]] = []  # (x, z, θ) of its whole-flight aircraft
@@ -363,10 +363,11 @@ class FlightLogger:
         """The episode's whole path and its aircraft at intervals, as they are now (one row each)."""
         import rerun as rr
 
-        if not self._overview or self._last_pose_time is None:
+        if not self._overview or self._episode_start is None:
             return
-        t, frame = self._last_pose_time
-        self._set_time(t, frame)
+        # at the episode's first instant: its whole flight (so far, while a viewer watches live;
+        # a later row at the same instant replaces an earlier one) is there all through the episode
+        self._set_time(*self._episode_start)
         root = f"{OVERVIEW}/episode{self.episode:03d}"
         stride = max(1, math.ceil(len(self._overview) / OVERVIEW_MAX_POINTS))
         points = self._overview[::stride] + ([self._overview[-1]] if (len(self._overview) - 1) % stride else [])
@@ -375,6 +376,7 @@ class FlightLogger:
         scale = self.overview_scale()
         for kind, arch in snapshot_archetypes(self.sim.model, self._snapshots, scale).items():
             self.rec.log(f"{root}/aircraft/{kind}", arch)
+        self.rec.log(WHOLE_FLIGHT_FRAMING, whole_flight_framing(self._overview, scale * self.aircraft_radius))
 
     # --- episode events -----------------------------------------------------------------
 
@@ -393,7 +395,7 @@ class FlightLogger:
         t = self.sim.time
         self._last_time = t
         self._previous = (t, self.frame)
-        self._last_pose_time = (t, self.frame)
+        self._episode_start = (t, self.frame)
         self._set_time(t, self.frame)
         x, z, th = self.sim.state_tuple()[:3]
         if self.episode == 0:
@@ -466,7 +468,6 @@ class FlightLogger:
             reference = self.base.reference_values()
             state = self._capture_frame(reference)
             self._capture_scalars(state, info, float(reward), reference)
-            self._last_pose_time = (t, self.frame)
             if ended or (self.episode_steps // self.stride) % self.trail_every == 0:
                 self._buffer.add_trail_row(t, self.frame)
         self._previous = (t, self.frame)
