@@ -78,8 +78,8 @@ FILE_FLUSH_EVERY = 500
 """Frames buffered between writes of a file-only recording (10 s of flight at 50 Hz; episodes
 flush at their end anyway): a killed process loses at most that. The demo recording (20 s, 1001
 frames): 168 chunks and 1.10 MB, against 356 chunks and 1.47 MB with 100 (one flush per episode:
-116 chunks, 1.06 MB); in Rerun's web viewer (headless Chromium, software GL, machine load 11-14)
-it was whole 58 and 64 s after opening against 88 s and more, a 0.1 s recording 45 s."""
+116 chunks, 1.06 MB); in Rerun's web viewer (headless Chromium, software GL, machine load 2-5)
+it was whole 39 s after opening against 59 s, a recording of one point 14 s."""
 
 
 class FlightLogger:
