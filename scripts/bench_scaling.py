@@ -27,6 +27,7 @@ import tailsitter  # noqa: F401
 from tailsitter.envs import resolve_env_id
 from tailsitter.envs.physics.fleet import default_threads
 from tailsitter.scripts import figures
+from tailsitter.scripts import cli
 
 RESTART_EVERY = 200
 
@@ -109,9 +110,13 @@ def plot(rows: list[dict], out: Path) -> Path:
     return figures.save(fig, out)
 
 
+RUN_TIME = "takes about 35 s at the defaults (measured on this 2-core machine when idle, 15 Dec 2026)"
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+    parser = argparse.ArgumentParser(prog="python -m tailsitter.scripts.bench_scaling", description=__doc__.splitlines()[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    cli.add_version(parser)
     parser.add_argument("--ids", nargs="+", default=["hover", "transition"], help="env ids or aliases")
     parser.add_argument("--sizes", nargs="+", type=int, default=[1, 16, 64, 256, 1024], help="numbers of aircraft")
     parser.add_argument("--trials", type=int, default=3, help="interleaved trials per size (median reported)")
@@ -124,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(exc))
     if min(args.sizes) < 1 or args.trials < 1 or args.budget < 1:
         parser.error("--sizes, --trials and --budget must be >= 1")
+    cli.announce_run_time(parser.prog, RUN_TIME)
     rows = [row for env_id in ids for row in measure(env_id, args.sizes, args.trials, args.budget)]
     print(f"{'env id':28s} {'N':>5s} {'batch sims':>10s} {'ratio':>6s}  (min-max)   episodes ended")
     for r in rows:
