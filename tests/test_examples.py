@@ -14,7 +14,8 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 # each script with short arguments, and a pattern its output must show
 RUNS = {
-    "one_env.py": (["--duration", "4"], r"200 steps \(4\.00 s\): success True, RMS position error 0\.\d+ m"),
+    # 6 s: Hover's success is the point held for its last 3 s (success_hold), which 4 s of flight do not give
+    "one_env.py": (["--duration", "6"], r"300 steps \(6\.00 s\): success True, RMS position error 0\.\d+ m"),
     "custom_controller.py": (["--episodes", "2"], r"episode 1: 500 steps, success (True|False), return \d+\.\d"),
     "custom_task.py": ([], r"one aircraft: z_error -\d\.\d\d m after 1 s.*\n64 aircraft: mean z_error"),
     "many_aircraft_sb3.py": (["--timesteps", "2048", "--n-envs", "16"],
