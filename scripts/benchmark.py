@@ -207,8 +207,9 @@ def _run(argv: list[str] | None, stop: cli.StopSignals) -> dict[str, Any]:
                disable=args.no_progress, dynamic_ncols=True)
 
     def keep(record: dict[str, Any]) -> None:
-        records.append(record)
-        log.write(record)
+        with stop.held():  # the row on disk and the record in the tables, or neither
+            log.write(record)
+            records.append(record)
         bar.update(1)
 
     fly = backends.run_ray if args.backend == "ray" else backends.run_local

@@ -43,13 +43,32 @@ class StopSignals:
         self.received: int | None = None
         self.ignored = 0
         self._previous: dict[int, object] = {}
+        self._holding = 0
+        self._pending: KeyboardInterrupt | None = None
 
     def _handle(self, signum, frame) -> None:
         if self.received is not None:
             self.ignored += 1
             return
         self.received = signum
-        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        error = Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+        if self._holding:
+            self._pending = error
+            return
+        raise error
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        """Within: a stop signal waits until the block is done, then raises as it would have (so
+        that what the block writes is written whole: an episode's row and its record together)."""
+        self._holding += 1
+        try:
+            yield
+        finally:
+            self._holding -= 1
+        if not self._holding and self._pending is not None:
+            error, self._pending = self._pending, None
+            raise error
 
     def install(self) -> None:
         """(Re)install the handlers (after a library, e.g. Ray, replaced them); main thread only."""

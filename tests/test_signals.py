@@ -6,6 +6,7 @@ SIGKILLed run leaves no file under its final name (only ``.incomplete-<pid>`` on
 from __future__ import annotations
 
 import csv
+import os
 import signal
 import subprocess
 import sys
@@ -13,6 +14,8 @@ import time
 from pathlib import Path
 
 import pytest
+
+from tailsitter.scripts import cli
 
 BIN = Path(sys.executable).parent
 
@@ -168,3 +171,22 @@ def test_the_python_recorders_keep_an_interrupted_flight_as_partial(tmp_path):
         assert not (tmp_path / name).exists() and (tmp_path / f"{stem}.partial.{suffix}").is_file()
     assert _frames(tmp_path / "flight.partial.mp4") >= 10  # 40 steps at 2 steps per frame
     assert not _incomplete(tmp_path)
+
+
+@pytest.mark.parametrize("signum, error", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, cli.Terminated)])
+def test_a_signal_inside_a_held_block_waits_for_its_end(signum, error):
+    """The benchmark writes an episode's row and keeps its record inside ``held()``: a stop signal
+    arriving between the two (the race that once left 3 rows beside 'interrupted after 4') waits."""
+    done = []
+    with cli.stop_signals() as stop:
+        with pytest.raises(error):
+            with stop.held():
+                os.kill(os.getpid(), signum)
+                time.sleep(0.05)  # the handler has run by now: it must not have raised here
+                done.append("row")
+                done.append("record")
+        assert done == ["row", "record"] and stop.received == signum
+        with stop.held():  # a second signal is only counted, as before
+            os.kill(os.getpid(), signum)
+            time.sleep(0.05)
+        assert stop.ignored == 1
