@@ -231,17 +231,19 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     # models/hover_ppo: 3 M steps; the task's position and velocity terms 5x and 3x (the env's
     # weights left the agent 0.4 m off the point at the end, 64 % success on fresh seeds)
     ("TailSitter/Hover-v0", "ppo"): TrainConfig(
-        "TailSitter/Hover-v0", "ppo", total_timesteps=3_000_000, n_envs=64, drop_observations=_POSITION,
+        "TailSitter/Hover-v0", "ppo", total_timesteps=2_500_000, n_envs=64, drop_observations=_POSITION,
         train_env_kwargs={"weights": {"position": 0.5, "velocity": 0.3}}, hyperparams=_PPO_NATIVE,
     ),
     ("TailSitter/Hover-v0", "sac"): TrainConfig(
         "TailSitter/Hover-v0", "sac", total_timesteps=60_000, norm_reward=False,
         drop_observations=_POSITION, hyperparams=_SAC, eval_freq=10_000,
     ),
-    # Transition (pucci, 20 s = 1000 steps, ramp to 20 m/s).
+    # Transition (pucci, 20 s = 1000 steps, ramp to 20 m/s; the default start: ±20 m, ±20°, ±2 m/s,
+    # light turbulence). On 64 aircraft of the native env (the earlier agent: 2 workers of 2048
+    # steps, 1.4 k steps/s), gamma 0.995 as before.
     ("TailSitter/Transition-v0", "ppo"): TrainConfig(
-        "TailSitter/Transition-v0", "ppo", total_timesteps=1_000_000, drop_observations=_POSITION,
-        hyperparams={**_PPO, "n_steps": 2048, "gamma": 0.995},
+        "TailSitter/Transition-v0", "ppo", total_timesteps=1_000_000, n_envs=64, drop_observations=_POSITION,
+        hyperparams={**_PPO_NATIVE, "gamma": 0.995},
     ),
     ("TailSitter/Transition-v0", "sac"): TrainConfig(
         "TailSitter/Transition-v0", "sac", total_timesteps=80_000, norm_reward=False,
@@ -250,7 +252,7 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
     # Recovery (casau, any attitude; 10 s). Absolute altitude kept: the ground is 80 m below.
     # models/recovery_ppo: 3 M steps (every evaluation a success from 180 k on)
     ("TailSitter/Recovery-v0", "ppo"): TrainConfig(
-        "TailSitter/Recovery-v0", "ppo", total_timesteps=3_000_000, n_envs=64, drop_observations=("x",),
+        "TailSitter/Recovery-v0", "ppo", total_timesteps=1_500_000, n_envs=64, drop_observations=("x",),
         hyperparams=_PPO_NATIVE,
     ),
     ("TailSitter/Recovery-v0", "sac"): TrainConfig(
@@ -286,6 +288,33 @@ CONFIGS: dict[tuple[str, str], TrainConfig] = {
         hyperparams=_SAC, eval_freq=20_000, eval_episodes=3,
     ),
 }
+
+
+CASAU_NOISE_5X = {"velocity": 0.5, "pitch": 0.008726646259971648, "pitch_rate": 0.004363323129985824}
+"""5x Casau's sensor noise (VII-A: 0.1 m/s, 0.1°, 0.05 °/s), SI: what recovery_ppo_noise_trained trains under."""
+
+AGENT_CONFIGS: dict[str, TrainConfig] = {
+    "hover_ppo": CONFIGS[("TailSitter/Hover-v0", "ppo")],
+    "hover_ppo_randomized": CONFIGS[("TailSitter/Hover-v0", "ppo")].with_changes(
+        randomization={"mass": (0.8, 1.2), "aero_scale": (0.8, 1.2)}),
+    "transition_ppo": CONFIGS[("TailSitter/Transition-v0", "ppo")],
+    "recovery_ppo": CONFIGS[("TailSitter/Recovery-v0", "ppo")],
+    "recovery_ppo_noise_trained": CONFIGS[("TailSitter/Recovery-v0", "ppo")].with_changes(
+        train_env_kwargs={"sensor_noise": CASAU_NOISE_5X}),
+    "path_following_ppo": CONFIGS[("TailSitter/PathFollowing-v0", "ppo")],
+    "landing_ppo": CONFIGS[("TailSitter/Landing-v0", "ppo")],
+}
+"""The shipped agents' configs by agent name (``tailsitter/models/<name>``): what
+``python -m tailsitter.scripts.train_seeds <name>`` trains over several seeds."""
+
+TRAINING_SEEDS = (1_000_000, 1_100_000, 1_200_000, 1_300_000, 1_400_000)
+"""Training seeds of the runs of a config, in the order they are trained (the first 3 by
+default). Worker ``i`` of a run is seeded ``seed + i`` and its evaluation ``seed + 10000 + i``:
+far from the selection seeds (:data:`SELECTION_SEEDS`) and the benchmark's evaluation seeds."""
+SELECTION_SEEDS = (20_000, 100)
+"""(first seed, episodes) on which the shipped agent of a config is chosen among its runs."""
+EVALUATION_SEED = 40_000
+"""First seed of the documented benchmark (fresh: no training or selection flew it)."""
 
 
 GENERIC_PPO = TrainConfig("", "ppo", total_timesteps=1_000_000, n_envs=64, hyperparams=_PPO_NATIVE)
