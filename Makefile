@@ -25,9 +25,10 @@ $(STAMP): pyproject.toml $(NATIVE)
 
 install: $(STAMP)
 
-# the whole suite, each test once: the fast tests, then the end-to-end ones marked slow
+# the whole suite, each test once: the fast tests on every core (pytest-xdist), then the
+# end-to-end ones marked slow, one after the other (they start Ray, build a wheel)
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n auto
 	$(PY) -m pytest -m slow
 
 # the fast tests only (pytest's default: -m "not slow" in pyproject.toml)
