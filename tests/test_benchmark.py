@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import json
 import math
 import shutil
 from pathlib import Path
@@ -28,7 +29,12 @@ def agent_dir(tmp_path_factory):
     pytest.importorskip("stable_baselines3")
     from tailsitter.controllers.sb3_policy import agent_directory
 
-    return Path(shutil.copytree(agent_directory("hover_ppo"), tmp_path_factory.mktemp("agent") / "final"))
+    folder = Path(shutil.copytree(agent_directory("hover_ppo"), tmp_path_factory.mktemp("agent") / "final"))
+    meta_path = folder / "meta.json"  # a run of its own, not one of a config's training seeds
+    meta = json.loads(meta_path.read_text())
+    meta.pop("family", None)
+    meta_path.write_text(json.dumps(meta))
+    return folder
 
 
 @pytest.mark.slow  # the whole benchmark end to end (~1-2 min): `pytest -m slow`, run by `make test`
