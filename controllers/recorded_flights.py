@@ -36,6 +36,19 @@ def fly_episodes(env, policy, episodes: int, seed: int | None) -> list[dict]:
     return [{k: e[k] for k in keys} for e in outcome.episodes]
 
 
+def _fly_into(recorder: gym.Env, output, policy, episodes: int, seed: int | None) -> list[dict]:
+    """Fly through ``recorder`` and close its ``output`` (a Rerun logger or a video): under its final
+    name when done, under the partial name when interrupted or failed (then the error goes on)."""
+    try:
+        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
+    except BaseException:
+        output.mark_interrupted()
+        output.close()
+        raise
+    output.close()
+    return episodes_flown
+
+
 def record_rerun(env: gym.Env, policy, path: str | Path | None = None, *, episodes: int = 1,
                  seed: int | None = 0, **logger_kwargs) -> list[dict]:
     """Fly ``policy`` (``predict``/``reset``) on ``env`` for ``episodes`` episodes, logging to Rerun
@@ -45,14 +58,7 @@ def record_rerun(env: gym.Env, policy, path: str | Path | None = None, *, episod
     if "mode_fn" not in logger_kwargs and has_modes(policy):
         logger_kwargs["policy"] = policy
     recorder = RerunRecorder(env, path, **logger_kwargs)
-    try:
-        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
-    except BaseException:  # interrupted or failed: what was recorded is kept under the partial name
-        recorder.logger.mark_interrupted()
-        recorder.logger.close()
-        raise
-    recorder.logger.close()
-    return episodes_flown
+    return _fly_into(recorder, recorder.logger, policy, episodes, seed)
 
 
 def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, seed: int | None = 0,
@@ -63,12 +69,6 @@ def record_video(env: gym.Env, policy, path: str | Path, *, episodes: int = 1, s
     if "mode_fn" not in video_kwargs and has_modes(policy):
         video_kwargs["policy"] = policy
     recorder = VideoRecorder(env, path, **video_kwargs)
-    try:
-        episodes_flown = fly_episodes(recorder, policy, episodes, seed)
-    except BaseException:  # interrupted or failed: what was recorded is kept under the partial name
-        recorder.video.mark_interrupted()
-        recorder.video.close()
-        raise
-    recorder.video.close()
+    episodes_flown = _fly_into(recorder, recorder.video, policy, episodes, seed)
     return {"path": str(path), "frames": recorder.video.frames, "fps": recorder.video.fps,
             "steps": sum(e["steps"] for e in episodes_flown)}
